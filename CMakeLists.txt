@@ -1,0 +1,32 @@
+cmake_minimum_required(VERSION 3.20)
+project(granular VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(cmake/GranularWarnings.cmake)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.81 REQUIRED COMPONENTS json url)
+find_package(SQLite3 REQUIRED)
+find_package(CLI11 CONFIG QUIET)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
+
+# The engine version is part of every job's identity (DESIGN §5): bump it when results change.
+set(GRANULAR_ENGINE_VERSION "${PROJECT_VERSION}")
+
+enable_testing()
+
+add_subdirectory(schema)
+add_subdirectory(engine)
+add_subdirectory(analysis)
+add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(tests)

@@ -1,0 +1,62 @@
+#pragma once
+/// The engine's typed input: one scene, its contact model and the pour protocol.
+
+#include <cstdint>
+
+#include "granular/schema/JobSpec.hpp"
+#include "granular/schema/Packing.hpp"
+
+namespace granular::engine {
+
+using schema::ContactLaw;
+using schema::SceneKind;
+using schema::SettleSpec;
+
+/// Everything the engine needs to build and run a scene. Units d = m = g = 1 (DESIGN §1).
+/// Defaults are the paper's (Silbert, Grest & Landry 2002, Sec. II).
+struct SceneSpec {
+  SceneKind scene = SceneKind::PeriodicRough;
+  double lx = 10.0;                ///< periodic length in x [d]
+  double ly = 10.0;                ///< periodic length in y [d]
+  double cylinderDiameter = 20.0;  ///< cylinder wall diameter D [d]
+  /// Tests only: periodic in z as well, with length lz and no base (a bulk box).
+  bool periodicZ = false;
+  double lz = 10.0;
+  /// The flat base plane at z = 0 (always present in the three product scenes; under a
+  /// rough base it is a backstop that no particle should reach).
+  bool baseWall = true;
+
+  ContactLaw law = ContactLaw::Hooke;
+  double mu = 0.5;
+  double kn = 2e5;
+  double kt = 2e5 * 2.0 / 7.0;
+  double gammaN = 50.0;
+  double gammaT = 0.0;
+  double dt = 1e-4;
+  double gravity = 1.0;  ///< g along -z [d/tau^2]
+
+  std::int64_t n = 2000;  ///< mobile particles of a pour
+  std::uint64_t seed = 1;
+  int threads = 1;
+  double fill = 0.3;  ///< volume fraction of the dilute column the pour starts from
+  SettleSpec settle;
+
+  double skin = 0.15;          ///< Verlet skin [d]; the list is rebuilt after skin/2 of travel
+  double overlapBound = 0.05;  ///< a run stops when any overlap exceeds this [d]
+  int checkInterval = 100;     ///< steps between invariant checks (NaN, overlap, energy)
+};
+
+/// Maps a resolved JobSpec onto a SceneSpec (the worker's only translation step).
+SceneSpec sceneSpecFromJob(const schema::JobSpec& job);
+
+/// Critical time step of velocity Verlet for the stiffest two-body mode of the scene:
+/// dt_c = (2/omega)(sqrt(1 + zeta^2) - zeta), zeta = gamma / (2 omega), over the normal and
+/// (if mu > 0) tangential modes of particle-particle and particle-wall contacts. Hooke is
+/// exact; Hertz uses the stiffness at the largest overlap a run may reach (overlapBound).
+double criticalTimeStep(const SceneSpec& spec);
+
+/// Throws schema::ConfigError naming the field if the spec is out of range or dt is above
+/// criticalTimeStep (the message gives the limit).
+void validateScene(const SceneSpec& spec);
+
+}  // namespace granular::engine

@@ -1,0 +1,411 @@
+// The pair loop and the contact kernel (DESIGN §1; paper Eqs. 1-2). One kernel, specialised at
+// compile time by the law (Hooke/Hertz), friction (mu > 0) and tangential damping (gamma_t > 0).
+// The order is fixed here: normal spring + damping -> tangential spring + damping -> Coulomb cap.
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "State.hpp"
+#include "granular/engine/ContactLaws.hpp"
+
+namespace granular::engine {
+namespace {
+
+/// Coefficients the kernel reads, copied once per evaluation so the loop sees locals.
+struct Coefficients {
+  double kn, kt, gammaN, gammaT, mu, dt;
+};
+
+Coefficients coefficientsOf(const SceneSpec& s) {
+  return {s.kn, s.kt, s.gammaN, s.gammaT, s.mu, s.dt};
+}
+
+/// Forces of one contact on i. n: unit normal from j (or the wall) to i; overlap delta > 0;
+/// contactDiameter: d of f(delta/d); effectiveMass m_eff; relativeVelocity v_i - v_j;
+/// rolledSpin r_i w_i + r_j w_j. With Advance the spring is integrated, projected into the
+/// tangent plane and truncated; without it (output) the spring is only read.
+/// Returns |F_t| / (mu |F_n|) after the cap (0 without friction).
+template <class Law, bool Friction, bool Damped, bool Advance>
+inline double contactForce(const Coefficients& c, const V3& n, double overlap,
+                           double contactDiameter, double effectiveMass,
+                           const V3& relativeVelocity, const V3& rolledSpin, V3& spring,
+                           V3& normalForce, V3& tangentialForce) {
+  const double f = Law::factor(overlap, contactDiameter);
+  // normal: f (k_n delta - m_eff gamma_n v_n) n
+  const double vn = dot(relativeVelocity, n);
+  const double normalMagnitude = f * (c.kn * overlap - effectiveMass * c.gammaN * vn);
+  normalForce = normalMagnitude * n;
+  if constexpr (!Friction) {
+    tangentialForce = {};
+    return 0.0;
+  } else {
+    // relative surface velocity, tangential part: v_t - (r_i w_i + r_j w_j) x n
+    const V3 vt = relativeVelocity - vn * n;
+    const V3 vSurface = vt - cross(rolledSpin, n);
+    if constexpr (Advance) {
+      // integrate the spring, then rotate it into the current tangent plane
+      spring += c.dt * vSurface;
+      spring -= dot(spring, n) * n;
+    }
+    V3 ft = -(f * c.kt) * spring;
+    if constexpr (Damped) ft -= (f * effectiveMass * c.gammaT) * vSurface;
+    const double ftMagnitude = std::sqrt(dot(ft, ft));
+    const double cap = c.mu * std::fabs(normalMagnitude);
+    double ratio = cap > 0.0 ? ftMagnitude / cap : 0.0;
+    if (ftMagnitude > cap) {
+      // Coulomb: rescale so that |F_t| = mu |F_n|, the damping part included
+      const double scale = cap / ftMagnitude;
+      if constexpr (Advance) {
+        const double springNorm2 = dot(spring, spring);
+        if (springNorm2 != 0.0) {
+          if constexpr (Damped) {
+            const V3 dampingShift = (effectiveMass * c.gammaT / c.kt) * vSurface;
+            spring = scale * (spring + dampingShift) - dampingShift;
+          } else {
+            spring = scale * spring;
+          }
+        }
+      }
+      ft = scale * ft;
+      ratio = cap > 0.0 ? std::sqrt(dot(ft, ft)) / cap : 0.0;
+    }
+    tangentialForce = ft;
+    return ratio;
+  }
+}
+
+/// Per-thread diagnostics of one force evaluation.
+struct Diagnostics {
+  double maxOverlap = 0.0;
+  std::int64_t i = -1, j = -1;
+  double maxCoulomb = 0.0;
+};
+
+template <class Law, bool Friction, bool Damped>
+void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
+              std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& diag) {
+  const V3* pos = s.pos.data();
+  const V3* vel = s.vel.data();
+  const V3* spin = s.spin.data();
+  const double* radius = s.radius.data();
+  const double* invMass = s.invMass.data();
+  const std::int32_t* start = s.list.start.data();
+  const std::int32_t* nbr = s.list.j.data();
+  const std::uint8_t* shift = s.list.shift.data();
+  V3* spring = s.list.spring.data();
+  const V3* shiftTable = s.shiftTable.data();
+  for (std::int32_t i = rowBegin; i < rowEnd; ++i) {
+    const V3 xi = pos[i];
+    const double ri = radius[i];
+    V3 fi{}, ti{};
+    for (std::int32_t k = start[i]; k < start[i + 1]; ++k) {
+      const std::int32_t j = nbr[k];
+      const V3 d = xi - pos[j] + shiftTable[shift[k]];
+      const double r2 = dot(d, d);
+      const double radsum = ri + radius[j];
+      if (r2 >= radsum * radsum) {
+        if constexpr (Friction) spring[k] = {};
+        continue;
+      }
+      // contact geometry, computed once
+      const double r = std::sqrt(r2);
+      const double overlap = radsum - r;
+      const V3 n = (1.0 / r) * d;
+      const double meff = 1.0 / (invMass[i] + invMass[j]);
+      V3 fn, ft;
+      V3 rolled{};
+      if constexpr (Friction) rolled = ri * spin[i] + radius[j] * spin[j];
+      const double ratio = contactForce<Law, Friction, Damped, true>(
+          c, n, overlap, radsum, meff, vel[i] - vel[j], rolled, spring[k], fn, ft);
+      const V3 total = fn + ft;
+      fi += total;
+      force[j] -= total;
+      if constexpr (Friction) {
+        const V3 lever = cross(n, ft);
+        ti -= ri * lever;
+        torque[j] -= radius[j] * lever;
+        diag.maxCoulomb = std::max(diag.maxCoulomb, ratio);
+      }
+      if (overlap > diag.maxOverlap) {
+        diag.maxOverlap = overlap;
+        diag.i = i;
+        diag.j = j;
+      }
+    }
+    force[i] += fi;
+    if constexpr (Friction) torque[i] += ti;
+  }
+}
+
+/// Contacts of mobile particle i with the flat base and the cylinder wall (walls: m_eff = m).
+template <class Law, bool Friction, bool Damped, bool Advance, class Sink>
+inline void wallContacts(const Simulation::State& s, const Coefficients& c, std::size_t i,
+                         V3* baseSpring, V3* cylinderSpring, Sink&& sink) {
+  const V3 x = s.pos[i];
+  const double ri = s.radius[i];
+  if (s.baseWall) {
+    const double gap = x.z - s.baseZ;
+    if (gap < ri) {
+      const V3 n{0.0, 0.0, 1.0};
+      V3 fn, ft;
+      const V3 rolled = Friction ? ri * s.spin[i] : V3{};
+      const double ratio = contactForce<Law, Friction, Damped, Advance>(
+          c, n, ri - gap, 2.0 * ri, s.mass[i], s.vel[i], rolled, baseSpring[i], fn, ft);
+      sink(schema::WallKind::Base, n, ri - gap, V3{x.x, x.y, s.baseZ}, fn, ft, ratio);
+    } else if constexpr (Friction && Advance) {
+      baseSpring[i] = {};
+    }
+  }
+  if (s.cylinderWall) {
+    const double rho = std::sqrt(x.x * x.x + x.y * x.y);
+    const double overlap = rho + ri - s.cylinderRadius;
+    if (overlap > 0.0 && rho > 0.0) {
+      const V3 n{-x.x / rho, -x.y / rho, 0.0};
+      V3 fn, ft;
+      const V3 rolled = Friction ? ri * s.spin[i] : V3{};
+      const double ratio = contactForce<Law, Friction, Damped, Advance>(
+          c, n, overlap, 2.0 * ri, s.mass[i], s.vel[i], rolled, cylinderSpring[i], fn, ft);
+      const V3 point{-n.x * s.cylinderRadius, -n.y * s.cylinderRadius, x.z};
+      sink(schema::WallKind::Cylinder, n, overlap, point, fn, ft, ratio);
+    } else if constexpr (Friction && Advance) {
+      cylinderSpring[i] = {};
+    }
+  }
+}
+
+template <class Law, bool Friction, bool Damped>
+void computeForcesT(Simulation::State& s) {
+  const Coefficients c = coefficientsOf(s.spec);
+  const int threads = std::max(1, s.spec.threads);
+  const std::size_t n = s.nTotal;
+  std::vector<Diagnostics> diag(static_cast<std::size_t>(threads));
+  if (static_cast<int>(s.threadForce.size()) != threads - 1 ||
+      (threads > 1 && s.threadForce[0].size() != n)) {
+    s.threadForce.assign(static_cast<std::size_t>(threads - 1), std::vector<V3>(n));
+    s.threadTorque.assign(static_cast<std::size_t>(threads - 1), std::vector<V3>(n));
+  }
+  auto body = [&](int t) {
+    V3* force = t == 0 ? s.force.data() : s.threadForce[static_cast<std::size_t>(t - 1)].data();
+    V3* torque = t == 0 ? s.torque.data() : s.threadTorque[static_cast<std::size_t>(t - 1)].data();
+    std::fill(force, force + n, V3{});
+    if constexpr (Friction) std::fill(torque, torque + n, V3{});
+  };
+  auto pairs = [&](int t) {
+    V3* force = t == 0 ? s.force.data() : s.threadForce[static_cast<std::size_t>(t - 1)].data();
+    V3* torque = t == 0 ? s.torque.data() : s.threadTorque[static_cast<std::size_t>(t - 1)].data();
+    pairRows<Law, Friction, Damped>(s, c, s.chunk[static_cast<std::size_t>(t)],
+                                    s.chunk[static_cast<std::size_t>(t) + 1], force, torque,
+                                    diag[static_cast<std::size_t>(t)]);
+  };
+  // reduce the thread buffers in thread order (deterministic), add walls and gravity
+  auto finish = [&](std::size_t lo, std::size_t hi, Diagnostics& d) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      for (int t = 1; t < threads; ++t) {
+        s.force[i] += s.threadForce[static_cast<std::size_t>(t - 1)][i];
+        if constexpr (Friction) s.torque[i] += s.threadTorque[static_cast<std::size_t>(t - 1)][i];
+      }
+      if (i >= s.nMobile) continue;
+      wallContacts<Law, Friction, Damped, true>(
+          s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
+          [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
+              const V3& ft, double ratio) {
+            s.force[i] += fn + ft;
+            if constexpr (Friction) {
+              s.torque[i] -= s.radius[i] * cross(nrm, ft);
+              d.maxCoulomb = std::max(d.maxCoulomb, ratio);
+            }
+            if (overlap > d.maxOverlap) {
+              d.maxOverlap = overlap;
+              d.i = static_cast<std::int64_t>(i);
+              d.j = -1;
+            }
+          });
+      s.force[i].z -= s.mass[i] * s.spec.gravity;
+    }
+  };
+  if (threads == 1) {
+    body(0);
+    pairs(0);
+    finish(0, n, diag[0]);
+  } else {
+#pragma omp parallel num_threads(threads)
+    {
+      const int t = omp_get_thread_num();
+      body(t);
+#pragma omp barrier
+      pairs(t);
+#pragma omp barrier
+      const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads);
+      const std::size_t hi =
+          n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads);
+      Diagnostics local;
+      finish(lo, hi, local);
+      Diagnostics& mine = diag[static_cast<std::size_t>(t)];
+      if (local.maxOverlap > mine.maxOverlap) {
+        mine.maxOverlap = local.maxOverlap;
+        mine.i = local.i;
+        mine.j = local.j;
+      }
+      mine.maxCoulomb = std::max(mine.maxCoulomb, local.maxCoulomb);
+    }
+  }
+  double stepMax = 0.0;
+  for (const Diagnostics& d : diag) {
+    stepMax = std::max(stepMax, d.maxOverlap);
+    if (d.maxOverlap > s.maxOverlap) {
+      s.maxOverlap = d.maxOverlap;
+      s.maxOverlapI = d.i >= 0 ? s.tag[static_cast<std::size_t>(d.i)] : -1;
+      s.maxOverlapJ = d.j >= 0 ? s.tag[static_cast<std::size_t>(d.j)] : -1;
+    }
+    s.maxCoulombRatio = std::max(s.maxCoulombRatio, d.maxCoulomb);
+  }
+  s.lastStepMaxOverlap = stepMax;
+}
+
+/// Wraps a point into the periodic cell.
+V3 wrapPoint(const Simulation::State& s, V3 p) {
+  double* c[3] = {&p.x, &p.y, &p.z};
+  for (int a = 0; a < 3; ++a) {
+    if (s.periodic[static_cast<std::size_t>(a)]) {
+      const double l = s.length[static_cast<std::size_t>(a)];
+      *c[a] -= l * std::floor(*c[a] / l);
+    }
+  }
+  return p;
+}
+
+template <class Law, bool Friction, bool Damped>
+void collectContactsT(const Simulation::State& s, std::vector<schema::Contact>& out) {
+  const Coefficients c = coefficientsOf(s.spec);
+  auto vec = [](const V3& v) { return schema::Vec3{v.x, v.y, v.z}; };
+  for (std::size_t i = 0; i < s.nTotal; ++i) {
+    for (std::int32_t k = s.list.start[i]; k < s.list.start[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(s.list.j[static_cast<std::size_t>(k)]);
+      const V3 d = s.pos[i] - s.pos[j] + s.shiftTable[s.list.shift[static_cast<std::size_t>(k)]];
+      const double r2 = dot(d, d);
+      const double radsum = s.radius[i] + s.radius[j];
+      if (r2 >= radsum * radsum) continue;
+      const double r = std::sqrt(r2);
+      const double overlap = radsum - r;
+      V3 n = (1.0 / r) * d;
+      const double meff = 1.0 / (s.invMass[i] + s.invMass[j]);
+      V3 spring = s.list.spring[static_cast<std::size_t>(k)];
+      V3 fn, ft;
+      const V3 rolled = Friction ? s.radius[i] * s.spin[i] + s.radius[j] * s.spin[j] : V3{};
+      contactForce<Law, Friction, Damped, false>(c, n, overlap, radsum, meff, s.vel[i] - s.vel[j],
+                                                 rolled, spring, fn, ft);
+      // contact point: the middle of the overlap, on the line of centres
+      V3 point = s.pos[i] - (s.radius[i] - 0.5 * overlap) * n;
+      std::size_t a = i, b = j;
+      const bool frozenA = a >= s.nMobile, frozenB = b >= s.nMobile;
+      // i is the mobile particle of a pf contact, the smaller id of a pp contact
+      if (frozenA || (!frozenB && s.tag[a] > s.tag[b])) {
+        std::swap(a, b);
+        fn = -1.0 * fn;
+        ft = -1.0 * ft;
+        n = -1.0 * n;
+      }
+      schema::Contact contact;
+      contact.i = s.tag[a];
+      contact.j = s.tag[b];
+      contact.kind = (frozenA || frozenB) ? schema::ContactKind::ParticleFrozen
+                                          : schema::ContactKind::ParticleParticle;
+      contact.normalForce = vec(fn);
+      contact.tangentialForce = vec(ft);
+      contact.point = vec(wrapPoint(s, point));
+      contact.normal = vec(n);
+      contact.overlap = overlap;
+      out.push_back(contact);
+    }
+  }
+  std::vector<V3> baseSpring(s.baseSpring), cylinderSpring(s.cylinderSpring);
+  for (std::size_t i = 0; i < s.nMobile; ++i) {
+    wallContacts<Law, Friction, Damped, false>(
+        s, c, i, baseSpring.data(), cylinderSpring.data(),
+        [&](schema::WallKind wall, const V3& nrm, double overlap, const V3& point, const V3& fn,
+            const V3& ft, double) {
+          schema::Contact contact;
+          contact.i = s.tag[i];
+          contact.j = -1;
+          contact.kind = schema::ContactKind::ParticleWall;
+          contact.wall = wall;
+          contact.normalForce = vec(fn);
+          contact.tangentialForce = vec(ft);
+          contact.point = vec(wrapPoint(s, point));
+          contact.normal = vec(nrm);
+          contact.overlap = overlap;
+          out.push_back(contact);
+        });
+  }
+}
+
+template <class Law, bool Friction, bool Damped>
+void select(Simulation::State& s) {
+  s.computeForces = &computeForcesT<Law, Friction, Damped>;
+  s.collectContacts = &collectContactsT<Law, Friction, Damped>;
+}
+
+template <class Law>
+void selectFriction(Simulation::State& s) {
+  if (s.spec.mu == 0.0) {
+    select<Law, false, false>(s);
+  } else if (s.spec.gammaT == 0.0) {
+    select<Law, true, false>(s);
+  } else {
+    select<Law, true, true>(s);
+  }
+}
+
+}  // namespace
+
+void Simulation::State::selectKernels() {
+  if (spec.law == ContactLaw::Hooke) {
+    selectFriction<HookeLaw>(*this);
+  } else {
+    selectFriction<HertzLaw>(*this);
+  }
+}
+
+double Simulation::State::elasticEnergy() const {
+  double e = 0.0;
+  const bool hooke = spec.law == ContactLaw::Hooke;
+  auto normal = [&](double overlap, double diameter) {
+    return hooke ? HookeLaw::normalEnergy(spec.kn, overlap, diameter)
+                 : HertzLaw::normalEnergy(spec.kn, overlap, diameter);
+  };
+  auto tangential = [&](const V3& spring, double overlap, double diameter) {
+    const double f = hooke ? 1.0 : HertzLaw::factor(overlap, diameter);
+    return 0.5 * f * spec.kt * dot(spring, spring);
+  };
+  for (std::size_t i = 0; i < nTotal; ++i) {
+    for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
+      const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
+      const double radsum = radius[i] + radius[j];
+      const double r = std::sqrt(dot(d, d));
+      if (r >= radsum) continue;
+      e += normal(radsum - r, radsum);
+      if (spec.mu > 0.0) e += tangential(list.spring[static_cast<std::size_t>(k)], radsum - r, radsum);
+    }
+  }
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    if (baseWall && pos[i].z - baseZ < radius[i]) {
+      const double overlap = radius[i] - (pos[i].z - baseZ);
+      e += normal(overlap, 2.0 * radius[i]);
+      if (spec.mu > 0.0) e += tangential(baseSpring[i], overlap, 2.0 * radius[i]);
+    }
+    if (cylinderWall) {
+      const double rho = std::sqrt(pos[i].x * pos[i].x + pos[i].y * pos[i].y);
+      const double overlap = rho + radius[i] - cylinderRadius;
+      if (overlap > 0.0) {
+        e += normal(overlap, 2.0 * radius[i]);
+        if (spec.mu > 0.0) e += tangential(cylinderSpring[i], overlap, 2.0 * radius[i]);
+      }
+    }
+  }
+  return e;
+}
+
+}  // namespace granular::engine

@@ -1,0 +1,213 @@
+// Cells + Verlet list (O(N)): particles are binned into cells no smaller than the list cutoff
+// 2 r_max + skin; each cell is paired with itself and 13 of its 26 neighbours (a half
+// stencil), so every pair appears once. Springs are carried over from the previous list by
+// particle identity, so contact history survives rebuilds and periodic wraps.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "State.hpp"
+
+namespace granular::engine {
+
+void Simulation::State::wrapPositions() {
+  for (std::size_t i = 0; i < nTotal; ++i) {
+    double* c[3] = {&pos[i].x, &pos[i].y, &pos[i].z};
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (!periodic[a]) continue;
+      const double l = length[a];
+      if (*c[a] < 0.0 || *c[a] >= l) {
+        *c[a] -= l * std::floor(*c[a] / l);
+        if (*c[a] >= l) *c[a] -= l;  // -tiny + l rounds to l
+      }
+    }
+  }
+}
+
+V3 Simulation::State::minimumImage(V3 d) const {
+  double* c[3] = {&d.x, &d.y, &d.z};
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (periodic[a]) *c[a] -= length[a] * std::round(*c[a] / length[a]);
+  }
+  return d;
+}
+
+namespace {
+
+/// Finds the spring of pair (i, j) in the previous list, as seen from i.
+bool previousSpring(const NeighbourList& old, std::int32_t i, std::int32_t j, V3& spring) {
+  for (std::int32_t k = old.start[static_cast<std::size_t>(i)];
+       k < old.start[static_cast<std::size_t>(i) + 1]; ++k) {
+    if (old.j[static_cast<std::size_t>(k)] == j) {
+      spring = old.spring[static_cast<std::size_t>(k)];
+      return true;
+    }
+  }
+  for (std::int32_t k = old.start[static_cast<std::size_t>(j)];
+       k < old.start[static_cast<std::size_t>(j) + 1]; ++k) {
+    if (old.j[static_cast<std::size_t>(k)] == i) {
+      const V3 s = old.spring[static_cast<std::size_t>(k)];
+      spring = {-s.x, -s.y, -s.z};
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+void Simulation::State::buildNeighbours() {
+  wrapPositions();
+  const double cutoff = 2.0 * maxRadius + spec.skin;
+
+  // the grid: periodic axes are split evenly, open axes span the particles
+  std::array<int, 3> cells{};
+  std::array<double, 3> origin{}, size{};
+  std::array<double, 3> lo{}, hi{};
+  lo.fill(std::numeric_limits<double>::max());
+  hi.fill(std::numeric_limits<double>::lowest());
+  for (std::size_t i = 0; i < nTotal; ++i) {
+    const double c[3] = {pos[i].x, pos[i].y, pos[i].z};
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], c[a]);
+      hi[a] = std::max(hi[a], c[a]);
+    }
+  }
+  double scale = 1.0;
+  const double maxCells = std::max<double>(4096.0, 8.0 * static_cast<double>(nTotal));
+  for (;;) {
+    double total = 1.0;
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (periodic[a]) {
+        // at least 3 cells so that the half stencil never meets the same cell twice
+        cells[a] = std::max(3, static_cast<int>(std::floor(length[a] / (cutoff * scale))));
+        size[a] = length[a] / cells[a];
+        origin[a] = 0.0;
+      } else {
+        size[a] = cutoff * scale;
+        origin[a] = lo[a] - 1e-9;
+        cells[a] = std::max(1, static_cast<int>(std::floor((hi[a] - origin[a]) / size[a])) + 1);
+      }
+      total *= cells[a];
+    }
+    if (total <= maxCells) break;
+    scale *= 1.25;
+  }
+  const std::size_t cellCount = static_cast<std::size_t>(cells[0]) * cells[1] * cells[2];
+
+  // counting sort of particles into cells (stable: deterministic order)
+  std::vector<std::int32_t> cellOf(nTotal);
+  std::vector<std::int32_t> cellStart(cellCount + 1, 0);
+  for (std::size_t i = 0; i < nTotal; ++i) {
+    const double c[3] = {pos[i].x, pos[i].y, pos[i].z};
+    int idx[3];
+    for (std::size_t a = 0; a < 3; ++a) {
+      idx[a] = static_cast<int>(std::floor((c[a] - origin[a]) / size[a]));
+      idx[a] = std::clamp(idx[a], 0, cells[a] - 1);
+    }
+    cellOf[i] = idx[0] + cells[0] * (idx[1] + cells[1] * idx[2]);
+    ++cellStart[static_cast<std::size_t>(cellOf[i]) + 1];
+  }
+  for (std::size_t c = 0; c < cellCount; ++c) cellStart[c + 1] += cellStart[c];
+  std::vector<std::int32_t> cellParticles(nTotal);
+  {
+    std::vector<std::int32_t> fillPos(cellStart.begin(), cellStart.end() - 1);
+    for (std::size_t i = 0; i < nTotal; ++i) {
+      cellParticles[static_cast<std::size_t>(fillPos[static_cast<std::size_t>(cellOf[i])]++)] =
+          static_cast<std::int32_t>(i);
+    }
+  }
+
+  // the half stencil: self + 13 neighbours with a positive lexicographic offset
+  struct Offset {
+    int x, y, z;
+  };
+  std::vector<Offset> stencil;
+  for (int oz = -1; oz <= 1; ++oz)
+    for (int oy = -1; oy <= 1; ++oy)
+      for (int ox = -1; ox <= 1; ++ox)
+        if (oz > 0 || (oz == 0 && (oy > 0 || (oy == 0 && ox > 0)))) stencil.push_back({ox, oy, oz});
+
+  NeighbourList old = std::move(list);
+  const bool carry = !old.start.empty() && spec.mu > 0.0;
+  list = NeighbourList{};
+  list.start.assign(nTotal + 1, 0);
+  list.j.reserve(old.j.size() + nTotal);
+  list.shift.reserve(old.j.size() + nTotal);
+  const double cut2 = cutoff * cutoff;
+
+  auto consider = [&](std::size_t i, std::int32_t j, int shiftCode) {
+    if (i >= nMobile && static_cast<std::size_t>(j) >= nMobile) return;  // frozen-frozen
+    const V3 d = pos[i] - pos[static_cast<std::size_t>(j)] + shiftTable[static_cast<std::size_t>(shiftCode)];
+    if (dot(d, d) >= cut2) return;
+    list.j.push_back(j);
+    list.shift.push_back(static_cast<std::uint8_t>(shiftCode));
+  };
+  for (std::size_t i = 0; i < nTotal; ++i) {
+    const int c = cellOf[i];
+    const int cx = c % cells[0], cy = (c / cells[0]) % cells[1], cz = c / (cells[0] * cells[1]);
+    // same cell: partners later in the cell's order
+    const auto self = static_cast<std::size_t>(c);
+    bool after = false;
+    for (std::int32_t k = cellStart[self]; k < cellStart[self + 1]; ++k) {
+      const std::int32_t j = cellParticles[static_cast<std::size_t>(k)];
+      if (after) consider(i, j, 13);
+      if (static_cast<std::size_t>(j) == i) after = true;
+    }
+    for (const Offset& o : stencil) {
+      int idx[3] = {cx + o.x, cy + o.y, cz + o.z};
+      int sh[3] = {0, 0, 0};
+      bool inside = true;
+      for (std::size_t a = 0; a < 3 && inside; ++a) {
+        if (idx[a] >= 0 && idx[a] < cells[a]) continue;
+        if (!periodic[a]) {
+          inside = false;
+        } else if (idx[a] < 0) {
+          idx[a] += cells[a];
+          sh[a] = 1;  // the partner's image is x_j - L: d = x_i - x_j + L
+        } else {
+          idx[a] -= cells[a];
+          sh[a] = -1;
+        }
+      }
+      if (!inside) continue;
+      const auto cc = static_cast<std::size_t>(idx[0] + cells[0] * (idx[1] + cells[1] * idx[2]));
+      const int shiftCode = (sh[0] + 1) + 3 * (sh[1] + 1) + 9 * (sh[2] + 1);
+      for (std::int32_t k = cellStart[cc]; k < cellStart[cc + 1]; ++k) {
+        consider(i, cellParticles[static_cast<std::size_t>(k)], shiftCode);
+      }
+    }
+    list.start[i + 1] = static_cast<std::int32_t>(list.j.size());
+  }
+
+  // carry the springs over by identity
+  list.spring.assign(list.j.size(), V3{});
+  if (carry) {
+    for (std::size_t i = 0; i < nTotal; ++i) {
+      for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
+        V3 spring;
+        if (previousSpring(old, static_cast<std::int32_t>(i), list.j[static_cast<std::size_t>(k)], spring)) {
+          list.spring[static_cast<std::size_t>(k)] = spring;
+        }
+      }
+    }
+  }
+
+  // balance the threads' rows by pair count
+  const int threads = std::max(1, spec.threads);
+  chunk.assign(static_cast<std::size_t>(threads) + 1, 0);
+  const double pairs = static_cast<double>(list.j.size()) + static_cast<double>(nTotal);
+  std::size_t row = 0;
+  for (int t = 1; t < threads; ++t) {
+    const double target = pairs * t / threads;
+    while (row < nTotal && static_cast<double>(list.start[row]) + static_cast<double>(row) < target) ++row;
+    chunk[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(row);
+  }
+  chunk[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(nTotal);
+
+  referencePos = pos;
+  ++builds;
+}
+
+}  // namespace granular::engine

@@ -1,0 +1,110 @@
+#include "granular/engine/SceneSpec.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "granular/schema/ConfigError.hpp"
+
+namespace granular::engine {
+
+SceneSpec sceneSpecFromJob(const schema::JobSpec& job) {
+  const schema::JobSpec r = job.resolved();
+  SceneSpec s;
+  s.scene = r.scene;
+  s.lx = r.box[0];
+  s.ly = r.box[1];
+  s.cylinderDiameter = r.diameter;
+  s.law = r.law;
+  s.mu = r.mu;
+  s.kn = r.kn;
+  s.kt = r.kt;
+  s.gammaN = r.gammaN;
+  s.gammaT = r.gammaT;
+  s.dt = r.dt;
+  s.n = r.n;
+  s.seed = r.seed;
+  s.threads = r.threads;
+  s.fill = r.fill;
+  s.settle = r.settle;
+  return s;
+}
+
+namespace {
+
+/// Stability limit of velocity Verlet for x'' + gamma x' + omega^2 x = 0.
+double verletLimit(double omega2, double gamma) {
+  if (omega2 <= 0.0) return INFINITY;
+  const double omega = std::sqrt(omega2);
+  const double zeta = gamma / (2.0 * omega);
+  return 2.0 / omega * (std::sqrt(1.0 + zeta * zeta) - zeta);
+}
+
+}  // namespace
+
+double criticalTimeStep(const SceneSpec& s) {
+  // equal spheres of mass m = 1 and diameter d = 1 (DESIGN §1); I = m d^2 / 10
+  const double m = 1.0, radius = 0.5, inertia = 0.1;
+  // Hertz: the stiffness d|F|/d delta = 1.5 k_n sqrt(delta/d) at the largest overlap allowed
+  const double f = s.law == ContactLaw::Hooke ? 1.0 : std::sqrt(s.overlapBound);
+  const double stiffness = s.law == ContactLaw::Hooke ? 1.0 : 1.5;
+  double dtc = INFINITY;
+  // normal modes: particle-particle (m_eff = m/2) and particle-wall (m_eff = m)
+  for (double invMeff : {2.0 / m, 1.0 / m}) {
+    dtc = std::min(dtc, verletLimit(stiffness * f * s.kn * invMeff, f * s.gammaN));
+  }
+  if (s.mu > 0.0) {
+    // tangential modes, rotation included: 1/m + r^2/I per body
+    const double perBody = 1.0 / m + radius * radius / inertia;
+    // (inverse tangential mass, translational m_eff of the damping term)
+    const double modes[2][2] = {{2.0 * perBody, 0.5 * m}, {perBody, m}};
+    for (const auto& mode : modes) {
+      dtc = std::min(dtc, verletLimit(f * s.kt * mode[0], f * s.gammaT * mode[1] * mode[0]));
+    }
+  }
+  return dtc;
+}
+
+namespace {
+void need(bool ok, const char* field, const std::string& message) {
+  if (!ok) throw schema::ConfigError(field, message);
+}
+std::string str(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+}  // namespace
+
+void validateScene(const SceneSpec& s) {
+  need(s.n >= 0, "n", "n = " + std::to_string(s.n) + " must be >= 0");
+  need(s.kn > 0.0, "kn", "kn = " + str(s.kn) + " must be > 0");
+  need(s.kt >= 0.0, "kt", "kt = " + str(s.kt) + " must be >= 0");
+  need(s.mu >= 0.0, "mu", "mu = " + str(s.mu) + " must be >= 0");
+  need(s.gammaN >= 0.0, "gamma_n", "gamma_n = " + str(s.gammaN) + " must be >= 0");
+  need(s.gammaT >= 0.0, "gamma_t", "gamma_t = " + str(s.gammaT) + " must be >= 0");
+  need(s.mu == 0.0 || s.kt > 0.0, "kt", "kt must be > 0 when mu > 0");
+  need(s.threads >= 1, "threads", "threads = " + std::to_string(s.threads) + " must be >= 1");
+  need(s.skin > 0.0 && s.skin <= 0.3, "skin", "skin = " + str(s.skin) + " must be in (0, 0.3]");
+  const double cutoff = 1.0 + s.skin;
+  if (s.scene == SceneKind::Cylinder) {
+    need(s.cylinderDiameter >= 4.0, "diameter",
+         "diameter = " + str(s.cylinderDiameter) + " must be >= 4");
+  } else {
+    need(s.lx >= 3.0 * cutoff, "box", "box Lx = " + str(s.lx) + " must be >= " + str(3 * cutoff));
+    need(s.ly >= 3.0 * cutoff, "box", "box Ly = " + str(s.ly) + " must be >= " + str(3 * cutoff));
+  }
+  if (s.periodicZ) need(s.lz >= 3.0 * cutoff, "lz", "lz = " + str(s.lz) + " is too small");
+  need(std::isfinite(s.dt) && s.dt > 0.0, "dt", "dt = " + str(s.dt) + " must be > 0");
+  const double dtc = criticalTimeStep(s);
+  if (s.dt >= dtc) {
+    throw schema::ConfigError(
+        "dt", "dt = " + str(s.dt) + " is unstable: the critical time step of this job is " +
+                  str(dtc) + " tau (velocity Verlet, 2/omega with damping, " +
+                  std::string(s.law == ContactLaw::Hooke ? "Hooke" : "Hertz at 5% overlap") +
+                  ", kn = " + str(s.kn) + "); choose dt < " + str(dtc));
+  }
+}
+
+}  // namespace granular::engine

@@ -1,0 +1,460 @@
+// Simulation lifecycle, velocity Verlet (translation and rotation, as LAMMPS fix nve/sphere),
+// invariant checks and the settle monitor (DESIGN §2).
+
+#include "granular/engine/Simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "State.hpp"
+#include "granular/engine/Errors.hpp"
+
+namespace granular::engine {
+
+const char* runEndName(RunEnd end) {
+  switch (end) {
+    case RunEnd::Running: return "running";
+    case RunEnd::SettledKinetic: return "kinetic";
+    case RunEnd::SettledStructural: return "structural";
+    case RunEnd::TimeLimit: return "time_limit";
+    case RunEnd::Cancelled: return "cancelled";
+    case RunEnd::StepLimit: return "step_limit";
+  }
+  return "?";
+}
+
+void Simulation::State::setupGeometry() {
+  const bool cylinder = spec.scene == SceneKind::Cylinder;
+  periodic = {!cylinder, !cylinder, spec.periodicZ};
+  length = {cylinder ? 0.0 : spec.lx, cylinder ? 0.0 : spec.ly, spec.periodicZ ? spec.lz : 0.0};
+  baseWall = spec.baseWall && !spec.periodicZ;
+  baseZ = 0.0;
+  cylinderWall = cylinder;
+  cylinderRadius = 0.5 * spec.cylinderDiameter;
+  for (int sz = -1; sz <= 1; ++sz)
+    for (int sy = -1; sy <= 1; ++sy)
+      for (int sx = -1; sx <= 1; ++sx) {
+        shiftTable[static_cast<std::size_t>((sx + 1) + 3 * (sy + 1) + 9 * (sz + 1))] = {
+            sx * length[0], sy * length[1], sz * length[2]};
+      }
+  selectKernels();
+}
+
+void Simulation::State::allocate(std::size_t n) {
+  nTotal = n;
+  pos.assign(n, {});
+  vel.assign(n, {});
+  spin.assign(n, {});
+  force.assign(n, {});
+  torque.assign(n, {});
+  radius.assign(n, 0.5);
+  mass.assign(n, 1.0);
+  invMass.assign(n, 1.0);
+  invInertia.assign(n, 0.0);
+  tag.assign(n, 0);
+  index.assign(n, 0);
+  baseSpring.assign(nMobile, {});
+  cylinderSpring.assign(nMobile, {});
+}
+
+Simulation::Simulation(std::unique_ptr<State> state) : m_state(std::move(state)) {}
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+Simulation::~Simulation() = default;
+
+Simulation::Simulation(const SceneSpec& spec, const std::vector<ParticleState>& mobile,
+                       const std::vector<ParticleState>& frozen)
+    : m_state(std::make_unique<State>()) {
+  validateScene(spec);
+  State& s = *m_state;
+  s.spec = spec;
+  s.rng.reseed(spec.seed);
+  s.nMobile = mobile.size();
+  s.allocate(mobile.size() + frozen.size());
+  s.setupGeometry();
+  double top = 0.0;
+  for (std::size_t i = 0; i < s.nTotal; ++i) {
+    const bool isFrozen = i >= s.nMobile;
+    const ParticleState& p = isFrozen ? frozen[i - s.nMobile] : mobile[i];
+    s.pos[i] = p.position;
+    s.vel[i] = isFrozen ? V3{} : p.velocity;
+    s.spin[i] = isFrozen ? V3{} : p.spin;
+    s.radius[i] = p.radius;
+    s.mass[i] = p.mass;
+    // frozen particles act as walls: infinite mass, so m_eff = m of the mobile partner
+    s.invMass[i] = isFrozen ? 0.0 : 1.0 / p.mass;
+    s.invInertia[i] = isFrozen ? 0.0 : 1.0 / (0.4 * p.mass * p.radius * p.radius);
+    s.tag[i] = static_cast<std::int64_t>(i);
+    s.index[i] = static_cast<std::int32_t>(i);
+    s.maxRadius = std::max(s.maxRadius, p.radius);
+    if (isFrozen) top = std::max(top, p.position.z + p.radius);
+  }
+  s.roughBaseTop = top;
+  s.buildNeighbours();
+  // initial forces without advancing springs (as a run's setup does)
+  const std::vector<V3> springs = s.list.spring;
+  const std::vector<V3> base = s.baseSpring, cyl = s.cylinderSpring;
+  s.computeForces(s);
+  s.list.spring = springs;
+  s.baseSpring = base;
+  s.cylinderSpring = cyl;
+  s.maxOverlap = 0.0;
+  s.maxCoulombRatio = 0.0;
+  s.resetEnergyBound();
+}
+
+void Simulation::State::resetEnergyBound() {
+  // a dissipative system never gains energy: kinetic energy above twice the initial total
+  // (kinetic + gravitational above the lowest particle + elastic) is a blow-up
+  double lowest = 0.0;
+  if (nMobile > 0) {
+    lowest = pos[0].z;
+    for (std::size_t i = 0; i < nMobile; ++i) lowest = std::min(lowest, pos[i].z);
+  }
+  double gravitational = 0.0;
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    gravitational += mass[i] * spec.gravity * (pos[i].z - std::min(lowest, baseZ));
+  }
+  energyBound = 2.0 * (kineticEnergy() + gravitational + elasticEnergy()) +
+                1e-6 * static_cast<double>(std::max<std::size_t>(nMobile, 1));
+}
+
+void Simulation::State::initialIntegrate(double& maxDisplacement2) {
+  const double dt = spec.dt, half = 0.5 * spec.dt;
+  const bool rotate = spec.mu > 0.0;
+  const int threads = std::max(1, spec.threads);
+  double result = 0.0;
+  auto body = [&](std::size_t lo, std::size_t hi) {
+    double m2 = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      vel[i] += (half * invMass[i]) * force[i];
+      pos[i] += dt * vel[i];
+      if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
+      const V3 d = pos[i] - referencePos[i];
+      m2 = std::max(m2, dot(d, d));
+    }
+    return m2;
+  };
+  if (threads == 1) {
+    result = body(0, nMobile);
+  } else {
+    std::vector<double> partial(static_cast<std::size_t>(threads), 0.0);
+#pragma omp parallel num_threads(threads)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto nt = static_cast<std::size_t>(threads);
+      partial[t] = body(nMobile * t / nt, nMobile * (t + 1) / nt);
+    }
+    result = *std::max_element(partial.begin(), partial.end());
+  }
+  maxDisplacement2 = result;
+}
+
+void Simulation::State::finalIntegrate() {
+  const double half = 0.5 * spec.dt;
+  const bool rotate = spec.mu > 0.0;
+  const int threads = std::max(1, spec.threads);
+  auto body = [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      vel[i] += (half * invMass[i]) * force[i];
+      if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
+    }
+  };
+  if (threads == 1) {
+    body(0, nMobile);
+  } else {
+#pragma omp parallel num_threads(threads)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto nt = static_cast<std::size_t>(threads);
+      body(nMobile * t / nt, nMobile * (t + 1) / nt);
+    }
+  }
+}
+
+double Simulation::State::kineticEnergy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    e += 0.5 * mass[i] * dot(vel[i], vel[i]);
+    if (invInertia[i] > 0.0) e += 0.5 / invInertia[i] * dot(spin[i], spin[i]);
+  }
+  return e;
+}
+
+double Simulation::State::gravitationalEnergy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < nMobile; ++i) e += mass[i] * spec.gravity * (pos[i].z - baseZ);
+  return e;
+}
+
+void Simulation::State::checkInvariants() {
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    const double sum = pos[i].x + pos[i].y + pos[i].z + vel[i].x + vel[i].y + vel[i].z +
+                       spin[i].x + spin[i].y + spin[i].z;
+    if (!std::isfinite(sum)) {
+      std::ostringstream msg;
+      msg << "non-finite state of particle " << tag[i] << " at step " << step
+          << " (position or velocity is NaN/Inf): the time step is too large or the input is bad";
+      throw SimulationError(step, tag[i], msg.str());
+    }
+  }
+  if (maxOverlap > spec.overlapBound) {
+    std::ostringstream msg;
+    msg << "overlap " << maxOverlap << " d between particle " << maxOverlapI << " and "
+        << (maxOverlapJ >= 0 ? "particle " + std::to_string(maxOverlapJ) : std::string("a wall"))
+        << " by step " << step << " exceeds the bound " << spec.overlapBound
+        << " d: the springs are too soft for the load or dt is too large";
+    throw SimulationError(step, maxOverlapI, msg.str());
+  }
+  const double ke = kineticEnergy();
+  if (!(ke <= energyBound)) {
+    std::ostringstream msg;
+    msg << "kinetic energy " << ke << " m g d at step " << step << " exceeds twice the initial "
+        << "total energy (bound " << energyBound << "): the integration is unstable";
+    throw SimulationError(step, -1, msg.str());
+  }
+  maxOverlap = 0.0;
+}
+
+void Simulation::State::contactSignature(std::int64_t& count, std::uint64_t& hash) const {
+  count = 0;
+  hash = 0;
+  for (std::size_t i = 0; i < nTotal; ++i) {
+    for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
+      const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
+      const double rs = radius[i] + radius[j];
+      if (dot(d, d) >= rs * rs) continue;
+      ++count;
+      const auto a = static_cast<std::uint64_t>(std::min(tag[i], tag[j]));
+      const auto b = static_cast<std::uint64_t>(std::max(tag[i], tag[j]));
+      std::uint64_t h = a * 0x9e3779b97f4a7c15ULL ^ (b + 0x632be59bd9b4e019ULL + (a << 6));
+      h ^= h >> 31;
+      h *= 0xbf58476d1ce4e5b9ULL;
+      h ^= h >> 29;
+      hash ^= h;  // order-independent
+    }
+  }
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    if (baseWall && pos[i].z - baseZ < radius[i]) {
+      ++count;
+      hash ^= 0xa0761d6478bd642fULL * static_cast<std::uint64_t>(tag[i] + 1);
+    }
+  }
+}
+
+void Simulation::State::updateSettle() {
+  const SettleSpec& rule = spec.settle;
+  const std::int64_t keEvery = std::clamp<std::int64_t>(rule.holdSteps / 10, 1, 100);
+  const double perParticle = 1.0 / static_cast<double>(std::max<std::size_t>(nMobile, 1));
+  const double weight = spec.gravity > 0.0 ? spec.gravity : 1.0;  // m g d with m = d = 1
+  if (step % keEvery == 0) {
+    const double ke = kineticEnergy() * perParticle / weight;
+    settle.windowMaxKe = std::max(settle.windowMaxKe, ke);
+    if (ke < rule.keRatio) {
+      if (settle.keBelowSince < 0) settle.keBelowSince = step;
+      if (step - settle.keBelowSince >= rule.holdSteps) {
+        end = RunEnd::SettledKinetic;
+        return;
+      }
+    } else {
+      settle.keBelowSince = -1;
+    }
+  }
+  if (step % rule.windowSteps == 0) {
+    std::int64_t count = 0;
+    std::uint64_t hash = 0;
+    contactSignature(count, hash);
+    if (settle.snapshotStep >= 0) {
+      double maxDisp2 = 0.0;
+      for (std::size_t i = 0; i < nMobile; ++i) {
+        const V3 d = minimumImage(pos[i] - settle.snapshot[i]);
+        maxDisp2 = std::max(maxDisp2, dot(d, d));
+      }
+      const bool still = std::sqrt(maxDisp2) < rule.maxDisplacement;
+      if (still && count == settle.snapshotContacts && hash == settle.snapshotHash &&
+          settle.windowMaxKe < rule.structuralKeRatio && count > 0) {
+        end = RunEnd::SettledStructural;
+        return;
+      }
+    }
+    settle.snapshot.assign(pos.begin(), pos.begin() + static_cast<std::ptrdiff_t>(nMobile));
+    settle.snapshotStep = step;
+    settle.snapshotContacts = count;
+    settle.snapshotHash = hash;
+    settle.windowMaxKe = 0.0;
+  }
+  if (time >= rule.maxTime - 0.5 * spec.dt) end = RunEnd::TimeLimit;
+}
+
+void Simulation::State::advance() {
+  // velocity Verlet: half kick + drift, forces at the new positions, half kick
+  double maxDisplacement2 = 0.0;
+  initialIntegrate(maxDisplacement2);
+  if (maxDisplacement2 > 0.25 * spec.skin * spec.skin) buildNeighbours();  // moved > skin/2
+  computeForces(*this);
+  finalIntegrate();
+  ++step;
+  time = static_cast<double>(step) * spec.dt;
+  if (step % spec.checkInterval == 0) checkInvariants();
+}
+
+void Simulation::step(std::int64_t steps) {
+  State& s = *m_state;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::int64_t k = 0; k < steps; ++k) s.advance();
+  s.wallSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.timedSteps += steps;
+}
+
+RunEnd Simulation::run(const RunCallbacks& callbacks, std::int64_t maxSteps) {
+  State& s = *m_state;
+  const std::int64_t stepsMax =
+      static_cast<std::int64_t>(std::ceil(s.spec.settle.maxTime / s.spec.dt - 1e-9));
+  const std::int64_t firstStep = s.step;
+  const std::int64_t progressEvery = std::max<std::int64_t>(1, callbacks.progressEvery);
+  auto lastReport = std::chrono::steady_clock::now();
+  std::int64_t lastReportStep = s.step;
+  s.end = RunEnd::Running;
+  while (s.end == RunEnd::Running) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::int64_t stepBefore = s.step;
+    // advance to the next event (progress or checkpoint boundary), one step at a time
+    std::int64_t next = (s.step / progressEvery + 1) * progressEvery;
+    if (callbacks.checkpointEvery > 0) {
+      next = std::min(next, (s.step / callbacks.checkpointEvery + 1) * callbacks.checkpointEvery);
+    }
+    if (maxSteps > 0) next = std::min(next, firstStep + maxSteps);
+    while (s.step < next && s.end == RunEnd::Running) {
+      s.advance();
+      s.updateSettle();
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    s.wallSeconds += std::chrono::duration<double>(t1 - t0).count();
+    s.timedSteps += s.step - stepBefore;
+    if (s.end == RunEnd::Running && maxSteps > 0 && s.step >= firstStep + maxSteps) {
+      s.end = RunEnd::StepLimit;
+    }
+    if (callbacks.checkpoint && callbacks.checkpointEvery > 0 &&
+        s.step % callbacks.checkpointEvery == 0 && s.end == RunEnd::Running) {
+      callbacks.checkpoint(s.step);
+    }
+    if (s.step % progressEvery == 0 || s.end != RunEnd::Running) {
+      const double seconds = std::chrono::duration<double>(t1 - lastReport).count();
+      Progress p;
+      p.step = s.step;
+      p.stepsMax = stepsMax;
+      p.time = s.time;
+      p.kineticPerParticle =
+          s.kineticEnergy() / static_cast<double>(std::max<std::size_t>(s.nMobile, 1));
+      p.particleStepsPerSecond =
+          seconds > 0.0 ? static_cast<double>(s.nMobile) * static_cast<double>(s.step - lastReportStep) / seconds
+                        : 0.0;
+      p.maxOverlap = s.lastStepMaxOverlap;
+      if (callbacks.progress) callbacks.progress(p);
+      lastReport = t1;
+      lastReportStep = s.step;
+      if (callbacks.cancelled && s.end == RunEnd::Running && callbacks.cancelled()) {
+        s.end = RunEnd::Cancelled;
+      }
+    }
+  }
+  return s.end;
+}
+
+schema::Packing Simulation::packing() const {
+  const State& s = *m_state;
+  schema::Packing p;
+  p.cell.scene = s.spec.scene;
+  p.cell.lx = s.periodic[0] ? s.length[0] : 0.0;
+  p.cell.ly = s.periodic[1] ? s.length[1] : 0.0;
+  p.cell.cylinderDiameter = s.cylinderWall ? s.spec.cylinderDiameter : 0.0;
+  p.cell.baseZ = s.baseZ;
+  p.cell.roughBaseTop = s.roughBaseTop;
+  p.gravity = s.spec.gravity;
+  p.friction = s.spec.mu;
+  p.particleMass = s.nMobile > 0 ? s.mass[0] : 1.0;
+  p.particles.resize(s.nTotal);
+  for (std::size_t id = 0; id < s.nTotal; ++id) {
+    const auto i = static_cast<std::size_t>(s.index[id]);
+    schema::Particle& q = p.particles[id];
+    q.id = static_cast<std::int64_t>(id);
+    V3 x = s.pos[i];
+    if (s.periodic[0]) x.x -= s.length[0] * std::floor(x.x / s.length[0]);
+    if (s.periodic[1]) x.y -= s.length[1] * std::floor(x.y / s.length[1]);
+    if (s.periodic[2]) x.z -= s.length[2] * std::floor(x.z / s.length[2]);
+    q.position = {x.x, x.y, x.z};
+    q.velocity = {s.vel[i].x, s.vel[i].y, s.vel[i].z};
+    q.spin = {s.spin[i].x, s.spin[i].y, s.spin[i].z};
+    q.radius = s.radius[i];
+    q.mass = s.mass[i];
+    q.frozen = i >= s.nMobile;
+  }
+  s.collectContacts(s, p.contacts);
+  std::sort(p.contacts.begin(), p.contacts.end(), [](const schema::Contact& a, const schema::Contact& b) {
+    if (a.i != b.i) return a.i < b.i;
+    if (a.kind != b.kind) return a.kind < b.kind;
+    if (a.j != b.j) return a.j < b.j;
+    return a.wall < b.wall;
+  });
+  return p;
+}
+
+std::size_t Simulation::mobileCount() const { return m_state->nMobile; }
+std::size_t Simulation::frozenCount() const { return m_state->nTotal - m_state->nMobile; }
+V3 Simulation::position(std::int64_t id) const {
+  return m_state->pos[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])];
+}
+V3 Simulation::velocity(std::int64_t id) const {
+  return m_state->vel[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])];
+}
+V3 Simulation::spin(std::int64_t id) const {
+  return m_state->spin[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])];
+}
+V3 Simulation::force(std::int64_t id) const {
+  return m_state->force[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])];
+}
+void Simulation::setVelocity(std::int64_t id, const V3& v) {
+  m_state->vel[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])] = v;
+  m_state->resetEnergyBound();
+}
+void Simulation::setSpin(std::int64_t id, const V3& w) {
+  m_state->spin[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])] = w;
+  m_state->resetEnergyBound();
+}
+std::int64_t Simulation::stepCount() const { return m_state->step; }
+double Simulation::time() const { return m_state->time; }
+double Simulation::kineticEnergy() const { return m_state->kineticEnergy(); }
+double Simulation::potentialEnergy() const {
+  return m_state->gravitationalEnergy() + m_state->elasticEnergy();
+}
+V3 Simulation::momentum() const {
+  V3 p;
+  for (std::size_t i = 0; i < m_state->nMobile; ++i) p += m_state->mass[i] * m_state->vel[i];
+  return p;
+}
+double Simulation::maxOverlap() const { return m_state->lastStepMaxOverlap; }
+double Simulation::maxCoulombRatio() const { return m_state->maxCoulombRatio; }
+const SceneSpec& Simulation::spec() const { return m_state->spec; }
+
+RunMetrics Simulation::metrics() const {
+  const State& s = *m_state;
+  RunMetrics m;
+  m.steps = s.step;
+  m.wallSeconds = s.wallSeconds;
+  m.particleStepsPerSecond =
+      s.wallSeconds > 0.0
+          ? static_cast<double>(s.nMobile) * static_cast<double>(s.timedSteps) / s.wallSeconds
+          : 0.0;
+  m.threads = s.spec.threads;
+  m.end = s.end;
+  m.time = s.time;
+  m.neighbourBuilds = s.builds;
+  return m;
+}
+
+}  // namespace granular::engine

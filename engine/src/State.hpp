@@ -1,0 +1,131 @@
+#pragma once
+// Internal state of a Simulation; shared by the engine's translation units only.
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "granular/engine/Random.hpp"
+#include "granular/engine/SceneSpec.hpp"
+#include "granular/engine/Simulation.hpp"
+
+namespace granular::engine {
+
+inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline V3 operator*(double s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
+inline V3& operator+=(V3& a, const V3& b) {
+  a.x += b.x;
+  a.y += b.y;
+  a.z += b.z;
+  return a;
+}
+inline V3& operator-=(V3& a, const V3& b) {
+  a.x -= b.x;
+  a.y -= b.y;
+  a.z -= b.z;
+  return a;
+}
+inline double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+/// The half Verlet list in compressed rows: pairs (i, nbrJ[k]) for k in [start[i], start[i+1]),
+/// with the periodic image of j given by a shift code and the tangential spring of the pair
+/// (the spring seen from i; zero when the pair is not touching).
+struct NeighbourList {
+  std::vector<std::int32_t> start;
+  std::vector<std::int32_t> j;
+  std::vector<std::uint8_t> shift;
+  std::vector<V3> spring;
+};
+
+/// Settle monitor (DESIGN §2); part of the checkpointed state.
+struct SettleMonitor {
+  std::int64_t keBelowSince = -1;       ///< first step of the current run of low-KE checks
+  std::int64_t snapshotStep = -1;       ///< step of the structural snapshot (-1: none)
+  std::vector<V3> snapshot;             ///< positions by index at snapshotStep
+  std::int64_t snapshotContacts = 0;
+  std::uint64_t snapshotHash = 0;
+  double windowMaxKe = 0.0;             ///< largest KE per particle seen in the window
+};
+
+struct Simulation::State {
+  SceneSpec spec;
+
+  // geometry
+  std::array<bool, 3> periodic{false, false, false};
+  std::array<double, 3> length{0.0, 0.0, 0.0};
+  bool baseWall = true;
+  double baseZ = 0.0;
+  bool cylinderWall = false;
+  double cylinderRadius = 0.0;
+  double roughBaseTop = 0.0;
+  std::array<V3, 27> shiftTable{};
+
+  // particles by internal index: mobile [0, nMobile), frozen [nMobile, nTotal)
+  std::size_t nMobile = 0;
+  std::size_t nTotal = 0;
+  std::vector<V3> pos, vel, spin, force, torque;
+  std::vector<double> radius, mass, invMass, invInertia;
+  std::vector<std::int64_t> tag;    ///< id of the particle at an index
+  std::vector<std::int32_t> index;  ///< index of the particle with an id
+
+  // neighbours
+  NeighbourList list;
+  std::vector<V3> referencePos;  ///< positions at the last build
+  double maxRadius = 0.5;
+  std::vector<std::int32_t> chunk;  ///< per-thread row ranges, balanced by pairs
+
+  // wall springs, per mobile particle
+  std::vector<V3> baseSpring, cylinderSpring;
+
+  // per-thread scratch (not state: rebuilt on demand)
+  std::vector<std::vector<V3>> threadForce, threadTorque;
+
+  // counters
+  std::int64_t step = 0;
+  double time = 0.0;
+  std::int64_t builds = 0;
+  Random rng{1};
+  SettleMonitor settle;
+  double energyBound = 0.0;
+  RunEnd end = RunEnd::Running;
+
+  // diagnostics of force evaluations since the last check
+  double maxOverlap = 0.0;
+  std::int64_t maxOverlapI = -1, maxOverlapJ = -1;
+  double maxCoulombRatio = 0.0;
+  double lastStepMaxOverlap = 0.0;
+
+  // timing (not bitwise state)
+  double wallSeconds = 0.0;
+  std::int64_t timedSteps = 0;
+
+  using ForceFn = void (*)(State&);
+  using ContactFn = void (*)(const State&, std::vector<schema::Contact>&);
+  ForceFn computeForces = nullptr;
+  ContactFn collectContacts = nullptr;
+
+  // helpers
+  void selectKernels();
+  void setupGeometry();
+  void allocate(std::size_t n);
+  void buildNeighbours();
+  void wrapPositions();
+  V3 minimumImage(V3 d) const;
+  void advance();
+  void initialIntegrate(double& maxDisplacement2);
+  void finalIntegrate();
+  double kineticEnergy() const;
+  double elasticEnergy() const;
+  double gravitationalEnergy() const;
+  void checkInvariants();
+  void updateSettle();
+  void contactSignature(std::int64_t& count, std::uint64_t& hash) const;
+  void resetEnergyBound();
+};
+
+}  // namespace granular::engine

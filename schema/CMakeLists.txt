@@ -1,0 +1,22 @@
+# schema/: the contract. Three targets so that each user links only what it needs:
+#   granular_schema       value types (Packing, JobSpec, Statistics) and their validation; no I/O
+#   granular_schema_json  their JSON mapping (Boost.JSON)
+#   granular_store        the SQLite store and migrations (see schema/sql/)
+add_library(granular_schema
+  src/Packing.cpp
+  src/JobSpec.cpp)
+target_include_directories(granular_schema PUBLIC include)
+granular_warnings(granular_schema)
+
+add_library(granular_schema_json
+  src/JobSpecJson.cpp)
+target_include_directories(granular_schema_json PUBLIC include)
+target_link_libraries(granular_schema_json PUBLIC granular_schema Boost::json)
+granular_warnings(granular_schema_json)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/store.cmake)
+  include(store.cmake)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/statistics.cmake)
+  include(statistics.cmake)
+endif()

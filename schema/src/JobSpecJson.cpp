@@ -1,0 +1,239 @@
+#include "granular/schema/JobSpecJson.hpp"
+
+#include <boost/json.hpp>
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <map>
+
+#include "granular/schema/ConfigError.hpp"
+
+namespace granular::schema {
+namespace json = boost::json;
+
+namespace {
+
+const char* kindName(json::kind k) {
+  switch (k) {
+    case json::kind::null: return "null";
+    case json::kind::bool_: return "a boolean";
+    case json::kind::int64:
+    case json::kind::uint64:
+    case json::kind::double_: return "a number";
+    case json::kind::string: return "a string";
+    case json::kind::array: return "an array";
+    case json::kind::object: return "an object";
+  }
+  return "?";
+}
+
+[[noreturn]] void wrongType(const std::string& field, const json::value& v, const char* want) {
+  throw ConfigError(field, field + " must be " + want + ", got " + kindName(v.kind()));
+}
+
+double toDouble(const std::string& field, const json::value& v) {
+  double d = 0.0;
+  if (v.is_double()) {
+    d = v.get_double();
+  } else if (v.is_int64()) {
+    d = static_cast<double>(v.get_int64());
+  } else if (v.is_uint64()) {
+    d = static_cast<double>(v.get_uint64());
+  } else {
+    wrongType(field, v, "a number");
+  }
+  if (!std::isfinite(d)) throw ConfigError(field, field + " must be a finite number");
+  return d;
+}
+
+std::int64_t toInteger(const std::string& field, const json::value& v) {
+  if (v.is_int64()) return v.get_int64();
+  if (v.is_uint64()) {
+    if (v.get_uint64() > static_cast<std::uint64_t>(INT64_MAX)) {
+      throw ConfigError(field, field + " is too large");
+    }
+    return static_cast<std::int64_t>(v.get_uint64());
+  }
+  const double d = toDouble(field, v);
+  if (d != std::floor(d) || std::fabs(d) > 9.0e15) {
+    throw ConfigError(field, field + " = " + formatNumber(d) + " must be an integer");
+  }
+  return static_cast<std::int64_t>(d);
+}
+
+std::string toString(const std::string& field, const json::value& v) {
+  if (!v.is_string()) wrongType(field, v, "a string");
+  return std::string(v.get_string());
+}
+
+using FieldSetter = std::function<void(JobSpec&, const std::string&, const json::value&)>;
+
+void parseSettle(SettleSpec& s, const json::value& v) {
+  if (!v.is_object()) wrongType("settle", v, "an object");
+  for (const auto& [key, val] : v.get_object()) {
+    const std::string field = "settle." + std::string(key);
+    if (key == "ke_ratio") {
+      s.keRatio = toDouble(field, val);
+    } else if (key == "hold_steps") {
+      s.holdSteps = toInteger(field, val);
+    } else if (key == "window_steps") {
+      s.windowSteps = toInteger(field, val);
+    } else if (key == "max_displacement") {
+      s.maxDisplacement = toDouble(field, val);
+    } else if (key == "structural_ke_ratio") {
+      s.structuralKeRatio = toDouble(field, val);
+    } else if (key == "max_time") {
+      s.maxTime = toDouble(field, val);
+    } else {
+      throw ConfigError(field, "unknown field " + field);
+    }
+  }
+}
+
+const std::map<std::string, FieldSetter>& setters() {
+  static const std::map<std::string, FieldSetter> table = {
+      {"scene",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         if (!parseSceneKind(toString(f, v), s.scene)) {
+           throw ConfigError(f, "scene must be periodic-flat, periodic-rough or cylinder");
+         }
+       }},
+      {"n", [](JobSpec& s, const std::string& f, const json::value& v) { s.n = toInteger(f, v); }},
+      {"box",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         if (!v.is_array() || v.get_array().size() != 2) wrongType(f, v, "an array [Lx, Ly]");
+         s.box = {toDouble(f, v.get_array()[0]), toDouble(f, v.get_array()[1])};
+       }},
+      {"diameter",
+       [](JobSpec& s, const std::string& f, const json::value& v) { s.diameter = toDouble(f, v); }},
+      {"law",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         if (!parseContactLaw(toString(f, v), s.law)) {
+           throw ConfigError(f, "law must be hooke or hertz");
+         }
+       }},
+      {"mu", [](JobSpec& s, const std::string& f, const json::value& v) { s.mu = toDouble(f, v); }},
+      {"kn", [](JobSpec& s, const std::string& f, const json::value& v) { s.kn = toDouble(f, v); }},
+      {"kt",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         s.kt = toDouble(f, v);
+         if (s.kt < 0.0) throw ConfigError(f, "kt = " + formatNumber(s.kt) + " must be >= 0");
+       }},
+      {"gamma_n",
+       [](JobSpec& s, const std::string& f, const json::value& v) { s.gammaN = toDouble(f, v); }},
+      {"gamma_t",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         s.gammaT = toDouble(f, v);
+         if (s.gammaT < 0.0) {
+           throw ConfigError(f, "gamma_t = " + formatNumber(s.gammaT) + " must be >= 0");
+         }
+       }},
+      {"dt", [](JobSpec& s, const std::string& f, const json::value& v) { s.dt = toDouble(f, v); }},
+      {"seed",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         const std::int64_t seed = toInteger(f, v);
+         if (seed < 0) throw ConfigError(f, "seed = " + std::to_string(seed) + " must be >= 0");
+         s.seed = static_cast<std::uint64_t>(seed);
+       }},
+      {"threads",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         const std::int64_t t = toInteger(f, v);
+         if (t < 1 || t > JobLimits::kMaxThreads) {
+           throw ConfigError(f, "threads = " + std::to_string(t) + " must be in [1, 256]");
+         }
+         s.threads = static_cast<int>(t);
+       }},
+      {"fill",
+       [](JobSpec& s, const std::string& f, const json::value& v) { s.fill = toDouble(f, v); }},
+      {"settle",
+       [](JobSpec& s, const std::string&, const json::value& v) { parseSettle(s.settle, v); }},
+  };
+  return table;
+}
+
+}  // namespace
+
+std::string formatNumber(double value) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, value);
+  return std::string(buf, res.ptr);
+}
+
+JobSpec jobSpecFromJson(const json::value& value) {
+  if (!value.is_object()) throw ConfigError("", "a job spec must be a JSON object");
+  JobSpec spec;
+  const auto& table = setters();
+  for (const auto& [key, val] : value.get_object()) {
+    const std::string field(key);
+    const auto it = table.find(field);
+    if (it == table.end()) throw ConfigError(field, "unknown field " + field);
+    it->second(spec, field, val);
+  }
+  JobSpec r = spec.resolved();
+  r.validate();
+  return r;
+}
+
+JobSpec jobSpecFromJsonText(const std::string& text) {
+  boost::system::error_code ec;
+  json::parse_options opts;
+  opts.max_depth = 16;
+  json::value v = json::parse(text, ec, {}, opts);
+  if (ec) throw ConfigError("", "the spec is not valid JSON");
+  return jobSpecFromJson(v);
+}
+
+std::string canonicalJson(const JobSpec& s) {
+  // keys in lexicographic order; numbers in shortest form
+  std::string out = "{";
+  auto num = [&](const char* key, double v) {
+    out += '"';
+    out += key;
+    out += "\":";
+    out += formatNumber(v);
+    out += ',';
+  };
+  auto integer = [&](const char* key, long long v) {
+    out += '"';
+    out += key;
+    out += "\":" + std::to_string(v) + ',';
+  };
+  auto str = [&](const char* key, const char* v) {
+    out += '"';
+    out += key;
+    out += "\":\"";
+    out += v;
+    out += "\",";
+  };
+  if (s.scene != SceneKind::Cylinder) {
+    out += "\"box\":[" + formatNumber(s.box[0]) + "," + formatNumber(s.box[1]) + "],";
+  } else {
+    num("diameter", s.diameter);
+  }
+  num("dt", s.dt);
+  num("fill", s.fill);
+  num("gamma_n", s.gammaN);
+  num("gamma_t", s.gammaT);
+  num("kn", s.kn);
+  num("kt", s.kt);
+  str("law", contactLawName(s.law));
+  num("mu", s.mu);
+  integer("n", s.n);
+  str("scene", sceneKindName(s.scene));
+  out += "\"seed\":" + std::to_string(s.seed) + ',';
+  out += "\"settle\":{";
+  out += "\"hold_steps\":" + std::to_string(s.settle.holdSteps);
+  out += ",\"ke_ratio\":" + formatNumber(s.settle.keRatio);
+  out += ",\"max_displacement\":" + formatNumber(s.settle.maxDisplacement);
+  out += ",\"max_time\":" + formatNumber(s.settle.maxTime);
+  out += ",\"structural_ke_ratio\":" + formatNumber(s.settle.structuralKeRatio);
+  out += ",\"window_steps\":" + std::to_string(s.settle.windowSteps);
+  out += "},";
+  integer("threads", s.threads);
+  out.back() = '}';
+  return out;
+}
+
+json::value toJson(const JobSpec& resolved) { return json::parse(canonicalJson(resolved)); }
+
+}  // namespace granular::schema

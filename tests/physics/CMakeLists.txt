@@ -1,0 +1,13 @@
+# Physics tests: two bodies against analytic answers, conservation laws, scenes, pours.
+function(granular_physics_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE granular_engine GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  granular_warnings(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS physics DISCOVERY_TIMEOUT 60)
+endfunction()
+
+granular_physics_test(physics_collision CollisionTest.cpp)
+granular_physics_test(physics_conservation ConservationTest.cpp)
+granular_physics_test(physics_friction FrictionTest.cpp)
+granular_physics_test(physics_scenes ScenesTest.cpp)

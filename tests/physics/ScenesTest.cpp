@@ -1,0 +1,166 @@
+// Scenes, determinism, checkpoint/restore and stability guards (issue [1] points 5, 6, 8).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "PhysicsHelpers.hpp"
+#include "granular/engine/Errors.hpp"
+#include "granular/schema/ConfigError.hpp"
+
+namespace granular::test {
+namespace {
+
+SceneSpec smallRough(double mu, int threads = 1) {
+  SceneSpec spec;
+  spec.scene = schema::SceneKind::PeriodicRough;
+  spec.lx = spec.ly = 6.0;
+  spec.n = 300;
+  spec.mu = mu;
+  spec.threads = threads;
+  spec.seed = 42;
+  return spec;
+}
+
+bool samePacking(const schema::Packing& a, const schema::Packing& b) {
+  if (a.particles.size() != b.particles.size() || a.contacts.size() != b.contacts.size()) return false;
+  for (std::size_t k = 0; k < a.particles.size(); ++k) {
+    const auto &p = a.particles[k], &q = b.particles[k];
+    if (std::memcmp(&p.position, &q.position, sizeof p.position) != 0 ||
+        std::memcmp(&p.velocity, &q.velocity, sizeof p.velocity) != 0 ||
+        std::memcmp(&p.spin, &q.spin, sizeof p.spin) != 0)
+      return false;
+  }
+  for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+    const auto &c = a.contacts[k], &d = b.contacts[k];
+    if (c.i != d.i || c.j != d.j || std::memcmp(&c.normalForce, &d.normalForce, sizeof c.normalForce) != 0 ||
+        std::memcmp(&c.tangentialForce, &d.tangentialForce, sizeof c.tangentialForce) != 0 ||
+        std::memcmp(&c.point, &d.point, sizeof c.point) != 0)
+      return false;
+  }
+  return true;
+}
+
+TEST(Scenes, FrozenBaseNeverMovesAndNobodyReachesThePlaneBelowIt) {
+  Simulation sim = Simulation::pour(smallRough(0.5));
+  ASSERT_GT(sim.frozenCount(), 20u);
+  const schema::Packing before = sim.packing();
+  sim.step(30000);
+  const schema::Packing after = sim.packing();
+  for (std::size_t k = sim.mobileCount(); k < before.particles.size(); ++k) {
+    ASSERT_TRUE(after.particles[k].frozen);
+    EXPECT_EQ(std::memcmp(&before.particles[k].position, &after.particles[k].position,
+                          sizeof(schema::Vec3)), 0);
+  }
+  int pf = 0;
+  for (const schema::Contact& c : after.contacts) {
+    EXPECT_NE(c.kind, schema::ContactKind::ParticleWall) << "a particle fell through the rough base";
+    if (c.kind == schema::ContactKind::ParticleFrozen) ++pf;
+  }
+  EXPECT_GT(pf, 10);
+}
+
+TEST(Scenes, CylinderKeepsEveryParticleInside) {
+  SceneSpec spec;
+  spec.scene = schema::SceneKind::Cylinder;
+  spec.cylinderDiameter = 6.0;
+  spec.n = 250;
+  spec.mu = 0.5;
+  Simulation sim = Simulation::pour(spec);
+  int wallContacts = 0;
+  for (int chunk = 0; chunk < 80; ++chunk) {
+    sim.step(1000);
+    for (std::size_t i = 0; i < sim.mobileCount(); ++i) {
+      const V3 x = sim.position(static_cast<std::int64_t>(i));
+      ASSERT_LT(std::hypot(x.x, x.y) + 0.5 - 3.0, spec.overlapBound) << "particle " << i;
+      ASSERT_GT(x.z, 0.5 - spec.overlapBound);
+    }
+  }
+  for (const schema::Contact& c : sim.packing().contacts) {
+    if (c.wall == schema::WallKind::Cylinder) ++wallContacts;
+  }
+  EXPECT_GT(wallContacts, 10);
+}
+
+TEST(Determinism, SameSpecAndSeedGiveIdenticalPackings) {
+  for (int threads : {1, 2}) {
+    Simulation a = Simulation::pour(smallRough(0.5, threads));
+    Simulation b = Simulation::pour(smallRough(0.5, threads));
+    a.step(8000);
+    b.step(8000);
+    EXPECT_TRUE(samePacking(a.packing(), b.packing())) << threads << " threads";
+  }
+  // a different seed gives a different packing (the test can fail)
+  SceneSpec other = smallRough(0.5);
+  other.seed = 43;
+  Simulation a = Simulation::pour(smallRough(0.5)), c = Simulation::pour(other);
+  a.step(100);
+  c.step(100);
+  EXPECT_FALSE(samePacking(a.packing(), c.packing()));
+}
+
+TEST(Checkpoint, RestoredRunEndsBitwiseIdentical) {
+  const auto dir = std::filesystem::temp_directory_path() / ("granular-ckpt-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  for (double mu : {0.0, 0.5}) {
+    for (int threads : {1, 2}) {
+      Simulation uninterrupted = Simulation::pour(smallRough(mu, threads));
+      uninterrupted.step(12000);
+      Simulation first = Simulation::pour(smallRough(mu, threads));
+      first.step(5321);
+      const std::string path = (dir / "state.ckpt").string();
+      first.checkpoint(path, "spec-A");
+      EXPECT_THROW(Simulation::restore(path, "spec-B"), std::runtime_error);
+      Simulation resumed = Simulation::restore(path, "spec-A");
+      resumed.step(12000 - 5321);
+      EXPECT_EQ(resumed.stepCount(), 12000);
+      EXPECT_TRUE(samePacking(uninterrupted.packing(), resumed.packing()))
+          << "mu " << mu << " threads " << threads;
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Stability, UnstableTimeStepIsRefusedNamingTheLimit) {
+  SceneSpec spec = smallRough(0.5);
+  const double dtc = engine::criticalTimeStep(spec);
+  std::printf("critical dt (hooke, defaults): %.4e\n", dtc);
+  EXPECT_NEAR(dtc, 2.0 / std::sqrt(2.0 * spec.kn) * (std::sqrt(1 + std::pow(50 / (2 * std::sqrt(4e5)), 2)) - 50 / (2 * std::sqrt(4e5))), 1e-9);
+  spec.dt = 1.01 * dtc;
+  try {
+    Simulation::pour(spec);
+    FAIL() << "an unstable dt was accepted";
+  } catch (const schema::ConfigError& e) {
+    EXPECT_EQ(e.field(), "dt");
+    EXPECT_NE(std::string(e.what()).find("critical time step"), std::string::npos) << e.what();
+  }
+  spec.dt = 0.99 * dtc;
+  EXPECT_NO_THROW(Simulation::pour(spec));
+}
+
+TEST(Stability, BlowUpStopsTheRunWithADiagnostic) {
+  // far too soft springs for a head-on impact at 50 d/tau: the overlap bound is crossed
+  SceneSpec spec = freeSpace();
+  ParticleState a, b;
+  a.position = {9.0, 10.0, 10.0};
+  b.position = {10.01, 10.0, 10.0};
+  a.velocity = {25.0, 0.0, 0.0};
+  b.velocity = {-25.0, 0.0, 0.0};
+  Simulation sim(spec, {a, b});
+  try {
+    sim.step(1000);
+    FAIL() << "no diagnostic";
+  } catch (const engine::SimulationError& e) {
+    EXPECT_NE(std::string(e.what()).find("overlap"), std::string::npos) << e.what();
+    EXPECT_GE(e.step(), 1);
+  }
+  // a NaN velocity is caught at the next check
+  Simulation nan(spec, {a});
+  nan.setVelocity(0, {std::nan(""), 0.0, 0.0});
+  EXPECT_THROW(nan.step(200), engine::SimulationError);
+}
+
+}  // namespace
+}  // namespace granular::test
