@@ -1,0 +1,31 @@
+#pragma once
+/// What a job reads and writes in its directory (DESIGN §5 "Worker"): the analysis options,
+/// the particle and contact tables as CSV, and atomic file replacement.
+
+#include <boost/json/value.hpp>
+#include <string>
+
+#include "granular/analysis/AnalysisConfig.hpp"
+#include "granular/schema/Packing.hpp"
+
+namespace granular::server {
+
+/// Parses a study's "analysis" block: fcut, slab_width, bulk_margin_base, bulk_margin_top,
+/// bulk_margin_wall, force_bin_width, r_max, slice_thickness. Unknown keys, wrong types and
+/// bad values throw schema::ConfigError naming "analysis.<key>".
+analysis::AnalysisConfig analysisConfigFromJson(const boost::json::value& value);
+
+/// The canonical text of an analysis block (sorted keys, shortest numbers), for job identity.
+std::string canonicalAnalysisJson(const analysis::AnalysisConfig& config);
+
+/// Writes DESIGN §5's particles table: id,x,y,z,vx,vy,vz,wx,wy,wz,radius,frozen.
+void writeParticlesCsv(const schema::Packing& packing, const std::string& path);
+
+/// Writes DESIGN §5's contacts table: i,j,kind,fnx,fny,fnz,ftx,fty,ftz,cx,cy,cz,overlap
+/// followed by nx,ny,nz,wall (j empty for wall contacts). Numbers round-trip exactly.
+void writeContactsCsv(const schema::Packing& packing, const std::string& path);
+
+/// Writes `text` to PATH.tmp, flushes it to disk and renames it over PATH.
+void writeFileAtomically(const std::string& path, const std::string& text);
+
+}  // namespace granular::server
