@@ -11,3 +11,8 @@ granular_physics_test(physics_collision CollisionTest.cpp)
 granular_physics_test(physics_conservation ConservationTest.cpp)
 granular_physics_test(physics_friction FrictionTest.cpp)
 granular_physics_test(physics_scenes ScenesTest.cpp)
+
+add_executable(physics_pour_validation PourValidationTest.cpp)
+target_link_libraries(physics_pour_validation PRIVATE granular_engine granular_analysis GTest::gtest_main)
+granular_warnings(physics_pour_validation)
+gtest_discover_tests(physics_pour_validation PROPERTIES LABELS validation TIMEOUT 900 DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""granular-worker end to end: results, bad specs, failed runs, interruption and resume.
+
+Usage: worker_test.py PATH/TO/granular-worker
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+WORKER = sys.argv.pop(1) if len(sys.argv) > 1 else "granular-worker"
+SMALL = {"scene": "periodic-rough", "n": 200, "box": [5, 5], "mu": 0.5, "seed": 3,
+         "fill": 0.35, "settle": {"max_time": 6}}
+
+
+def run_worker(spec, out, extra=(), timeout=300):
+    path = os.path.join(out, "spec.json")
+    os.makedirs(out, exist_ok=True)
+    with open(path, "w") as f:
+        f.write(spec if isinstance(spec, str) else json.dumps(spec))
+    return subprocess.run([WORKER, "run", path, "--out", out, *extra],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+class WorkerTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory(prefix="granular-worker-")
+        self.dir = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_small_job_writes_every_result(self):
+        out = os.path.join(self.dir, "job")
+        r = run_worker(SMALL, out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        events = [json.loads(line) for line in r.stdout.splitlines()]
+        self.assertEqual(events[0]["event"], "started")
+        self.assertTrue(any(e["event"] == "progress" for e in events))
+        self.assertEqual(events[-1], {"event": "done", "state": "succeeded", "step": 60000})
+        with open(os.path.join(out, "result.json")) as f:
+            result = json.load(f)
+        self.assertEqual(result["state"], "succeeded")
+        for key in ["n", "phi_bulk", "z_mean", "z_mean_no_rattlers", "height", "contacts",
+                    "wall_contacts", "coulomb_fraction", "settled", "time"]:
+            self.assertIn(key, result["packing"])
+        for key in ["steps", "wall_s", "particle_steps_per_s", "threads", "engine_version"]:
+            self.assertIn(key, result["run"])
+        self.assertEqual(result["params"]["mu"], 0.5)
+        self.assertAlmostEqual(result["params"]["kt"], 2e5 * 2 / 7)
+        with open(os.path.join(out, "contacts.csv")) as f:
+            header = f.readline().strip().split(",")
+            rows = f.readlines()
+        self.assertEqual(header[:13], "i,j,kind,fnx,fny,fnz,ftx,fty,ftz,cx,cy,cz,overlap".split(","))
+        self.assertGreater(len(rows), 200)
+        with open(os.path.join(out, "particles.csv")) as f:
+            self.assertEqual(f.readline().strip(), "id,x,y,z,vx,vy,vz,wx,wy,wz,radius,frozen")
+            self.assertGreaterEqual(len(f.readlines()), 200)
+        self.assertTrue(os.path.exists(os.path.join(out, "plots", "pfn.svg")))
+        self.assertFalse(os.path.exists(os.path.join(out, "checkpoint.bin")))
+
+    def test_bad_specs_exit_2_naming_the_field(self):
+        cases = [({"n": -5}, "n"), ({"mu": -0.1}, "mu"), ({"scene": "box"}, "scene"),
+                 ({"colour": 1}, "colour"), ({"box": [1, 1]}, "box"), ({"dt": 0.01}, "dt"),
+                 ({"settle": {"max_time": "long"}}, "settle.max_time"), ({"seed": 1.5}, "seed")]
+        for spec, field in cases:
+            r = run_worker(spec, os.path.join(self.dir, "bad"))
+            self.assertEqual(r.returncode, 2, (spec, r.stderr))
+            self.assertIn(field, r.stderr, spec)
+            self.assertFalse(os.path.exists(os.path.join(self.dir, "bad", "result.json")))
+        r = run_worker("{not json", os.path.join(self.dir, "bad"))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("not valid JSON", r.stderr)
+        r = run_worker({"dt": 0.01}, os.path.join(self.dir, "bad"))
+        self.assertIn("critical time step", r.stderr)
+
+    def test_blow_up_fails_with_a_diagnostic_and_no_result_tables(self):
+        # springs far too soft for the weight of the pile: overlaps pass 5 % of d
+        spec = dict(SMALL, kn=30, dt=1e-3, settle={"max_time": 40})
+        out = os.path.join(self.dir, "blow")
+        r = run_worker(spec, out)
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertIn("overlap", r.stderr)
+        with open(os.path.join(out, "result.json")) as f:
+            result = json.load(f)
+        self.assertEqual(result["state"], "failed")
+        self.assertEqual(result["error"]["code"], "simulation_error")
+        self.assertNotIn("packing", result)
+        self.assertFalse(os.path.exists(os.path.join(out, "contacts.csv")))
+        self.assertFalse(os.path.exists(os.path.join(out, "particles.csv")))
+
+    def test_interrupted_job_resumes_to_the_identical_result(self):
+        spec = dict(SMALL, settle={"max_time": 12})
+        ref = os.path.join(self.dir, "ref")
+        self.assertEqual(run_worker(spec, ref).returncode, 0)
+        out = os.path.join(self.dir, "resumed")
+        os.makedirs(out)
+        with open(os.path.join(out, "spec.json"), "w") as f:
+            json.dump(spec, f)
+        p = subprocess.Popen([WORKER, "run", os.path.join(out, "spec.json"), "--out", out],
+                             stdout=subprocess.PIPE, text=True)
+        for line in p.stdout:  # interrupt once it has made progress
+            if json.loads(line)["event"] == "progress" and json.loads(line)["step"] >= 20000:
+                p.send_signal(signal.SIGTERM)
+                break
+        p.stdout.read()
+        p.stdout.close()
+        self.assertEqual(p.wait(timeout=60), 3)
+        self.assertTrue(os.path.exists(os.path.join(out, "checkpoint.bin")))
+        self.assertFalse(os.path.exists(os.path.join(out, "result.json")))
+        r = subprocess.run([WORKER, "run", os.path.join(out, "spec.json"), "--out", out],
+                           capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn('"event":"resumed"', r.stdout)
+        for name in ["contacts.csv", "particles.csv"]:
+            with open(os.path.join(ref, name), "rb") as a, open(os.path.join(out, name), "rb") as b:
+                self.assertEqual(a.read(), b.read(), name)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
