@@ -83,7 +83,7 @@ struct Diagnostics {
   double maxCoulomb = 0.0;
 };
 
-template <class Law, bool Friction, bool Damped>
+template <class Law, bool Friction, bool Damped, bool Advance>
 void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
               std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& diag) {
   const V3* pos = s.pos.data();
@@ -106,7 +106,7 @@ void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin
       const double r2 = dot(d, d);
       const double radsum = ri + radius[j];
       if (r2 >= radsum * radsum) {
-        if constexpr (Friction) spring[k] = {};
+        if constexpr (Friction && Advance) spring[k] = {};
         continue;
       }
       // contact geometry, computed once
@@ -117,7 +117,7 @@ void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin
       V3 fn, ft;
       V3 rolled{};
       if constexpr (Friction) rolled = ri * spin[i] + radius[j] * spin[j];
-      const double ratio = contactForce<Law, Friction, Damped, true>(
+      const double ratio = contactForce<Law, Friction, Damped, Advance>(
           c, n, overlap, radsum, meff, vel[i] - vel[j], rolled, spring[k], fn, ft);
       const V3 total = fn + ft;
       fi += total;
@@ -175,7 +175,10 @@ inline void wallContacts(const Simulation::State& s, const Coefficients& c, std:
   }
 }
 
-template <class Law, bool Friction, bool Damped>
+/// All forces and torques of the current state. With Advance the springs are integrated
+/// (a time step); without, they are only read (the setup evaluation before the first step,
+/// as LAMMPS does it, so that a run started from a state matches LAMMPS from step 1).
+template <class Law, bool Friction, bool Damped, bool Advance>
 void computeForcesT(Simulation::State& s) {
   const Coefficients c = coefficientsOf(s.spec);
   const int threads = std::max(1, s.spec.threads);
@@ -195,7 +198,7 @@ void computeForcesT(Simulation::State& s) {
   auto pairs = [&](int t) {
     V3* force = t == 0 ? s.force.data() : s.threadForce[static_cast<std::size_t>(t - 1)].data();
     V3* torque = t == 0 ? s.torque.data() : s.threadTorque[static_cast<std::size_t>(t - 1)].data();
-    pairRows<Law, Friction, Damped>(s, c, s.chunk[static_cast<std::size_t>(t)],
+    pairRows<Law, Friction, Damped, Advance>(s, c, s.chunk[static_cast<std::size_t>(t)],
                                     s.chunk[static_cast<std::size_t>(t) + 1], force, torque,
                                     diag[static_cast<std::size_t>(t)]);
   };
@@ -207,7 +210,7 @@ void computeForcesT(Simulation::State& s) {
         if constexpr (Friction) s.torque[i] += s.threadTorque[static_cast<std::size_t>(t - 1)][i];
       }
       if (i >= s.nMobile) continue;
-      wallContacts<Law, Friction, Damped, true>(
+      wallContacts<Law, Friction, Damped, Advance>(
           s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
           [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
               const V3& ft, double ratio) {
@@ -343,7 +346,8 @@ void collectContactsT(const Simulation::State& s, std::vector<schema::Contact>& 
 
 template <class Law, bool Friction, bool Damped>
 void select(Simulation::State& s) {
-  s.computeForces = &computeForcesT<Law, Friction, Damped>;
+  s.computeForces = &computeForcesT<Law, Friction, Damped, true>;
+  s.computeSetupForces = &computeForcesT<Law, Friction, Damped, false>;
   s.collectContacts = &collectContactsT<Law, Friction, Damped>;
 }
 

@@ -96,12 +96,7 @@ Simulation::Simulation(const SceneSpec& spec, const std::vector<ParticleState>& 
   s.roughBaseTop = top;
   s.buildNeighbours();
   // initial forces without advancing springs (as a run's setup does)
-  const std::vector<V3> springs = s.list.spring;
-  const std::vector<V3> base = s.baseSpring, cyl = s.cylinderSpring;
-  s.computeForces(s);
-  s.list.spring = springs;
-  s.baseSpring = base;
-  s.cylinderSpring = cyl;
+  s.computeSetupForces(s);
   s.maxOverlap = 0.0;
   s.maxCoulombRatio = 0.0;
   s.resetEnergyBound();

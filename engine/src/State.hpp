@@ -106,7 +106,8 @@ struct Simulation::State {
 
   using ForceFn = void (*)(State&);
   using ContactFn = void (*)(const State&, std::vector<schema::Contact>&);
-  ForceFn computeForces = nullptr;
+  ForceFn computeForces = nullptr;       ///< a step's forces: springs advance
+  ForceFn computeSetupForces = nullptr;  ///< forces of the state as it is: springs only read
   ContactFn collectContacts = nullptr;
 
   // helpers

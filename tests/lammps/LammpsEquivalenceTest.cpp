@@ -217,22 +217,16 @@ TEST_P(LammpsEquivalence, SameContactsAndForcesAfter1000Steps) {
 }
 
 std::vector<Case> cases() {
-  std::vector<Case> out = {Case{schema::ContactLaw::Hooke, 0.0, schema::SceneKind::PeriodicFlat},
-                           Case{schema::ContactLaw::Hooke, 0.0, schema::SceneKind::PeriodicRough},
-                           Case{schema::ContactLaw::Hertz, 0.0, schema::SceneKind::PeriodicFlat},
-                           Case{schema::ContactLaw::Hertz, 0.0, schema::SceneKind::PeriodicRough}};
-  if (std::getenv("GRANULAR_LAMMPS_FRICTION")) {
-    out.push_back(Case{schema::ContactLaw::Hooke, 0.5, schema::SceneKind::PeriodicFlat});
-    out.push_back(Case{schema::ContactLaw::Hooke, 0.5, schema::SceneKind::PeriodicRough});
-    out.push_back(Case{schema::ContactLaw::Hertz, 0.5, schema::SceneKind::PeriodicFlat});
-  }
+  std::vector<Case> out;
+  for (auto law : {schema::ContactLaw::Hooke, schema::ContactLaw::Hertz})
+    for (double mu : {0.0, 0.5})
+      for (auto scene : {schema::SceneKind::PeriodicFlat, schema::SceneKind::PeriodicRough})
+        out.push_back(Case{law, mu, scene});
   return out;
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Scenes, LammpsEquivalence,
-    // mu = 0.5 is not listed yet: after one step our tangential forces differ from LAMMPS's
-    // by ~5e-4 relative (issue [5] is open on it); GRANULAR_LAMMPS_FRICTION=1 adds those cases
     ::testing::ValuesIn(cases()),
     [](const ::testing::TestParamInfo<Case>& param) { return caseName(param.param); });
 
