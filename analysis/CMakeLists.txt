@@ -1,1 +1,15 @@
-# analysis/: filled in by its issue
+# analysis/: statistics of a Packing (DESIGN §3) and their pictures. Depends on schema's value
+# types, Eigen (Levenberg–Marquardt), PLplot (svg pictures) and OpenMP; no I/O libraries.
+add_library(granular_analysis
+  src/AnalysisConfig.cpp
+  src/Analysis.cpp
+  src/ForceLaw.cpp
+  src/PairStatistics.cpp
+  src/Networks.cpp
+  src/Aggregate.cpp
+  src/Plots.cpp)
+target_include_directories(granular_analysis PUBLIC include)
+target_link_libraries(granular_analysis
+  PUBLIC granular_schema
+  PRIVATE Eigen3::Eigen PkgConfig::PLPLOT OpenMP::OpenMP_CXX)
+granular_warnings(granular_analysis)

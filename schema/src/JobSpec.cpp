@@ -1,5 +1,6 @@
 #include "granular/schema/JobSpec.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -30,12 +31,10 @@ JobSpec JobSpec::resolved() const {
 
 namespace {
 
-template <class T>
-std::string describe(const char* name, T value, const char* rule) {
-  std::ostringstream out;
-  out.precision(17);
-  out << name << " = " << value << " " << rule;
-  return out.str();
+std::string describe(const char* name, double value, const char* rule) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, value);  // shortest round trip: 0.1
+  return std::string(name) + " = " + std::string(buf, res.ptr) + " " + rule;
 }
 
 void require(bool ok, const char* field, double value, const char* rule) {

@@ -1,0 +1,87 @@
+#pragma once
+/// Configuration of the statistics of a packing (DESIGN §3). Every parameter has a documented
+/// default; validate() throws std::invalid_argument naming the parameter and its value.
+
+#include <string>
+#include <vector>
+
+namespace granular::analysis {
+
+/// Which statistics analyse() computes; only those asked for are computed. The packing scalars
+/// (phi_bulk, z, Coulomb fraction, height) are always computed: they are cheap and define the
+/// bulk region the others use. Names are those of DESIGN §5.
+struct StatisticsSelection {
+  bool phiProfile = true;        ///< "phi_profile"
+  bool pfn = true;               ///< "pfn"
+  bool pfnPartial = true;        ///< "pfn_partial"
+  bool pft = true;               ///< "pft"
+  bool pfnBase = true;           ///< "pfn_base"
+  bool pfnWall = true;           ///< "pfn_wall"
+  bool forceCorrelation = true;  ///< "force_correlation"
+  bool contactRdf = true;        ///< "contact_rdf"
+  bool contactAngles = true;     ///< "contact_angles"
+  bool networks = true;          ///< "networks"
+
+  /// Every statistic (the default).
+  static StatisticsSelection all();
+  /// Nothing but the packing scalars.
+  static StatisticsSelection none();
+  /// The statistics named (DESIGN §5 names); throws std::invalid_argument on an unknown name.
+  static StatisticsSelection fromNames(const std::vector<std::string>& names);
+};
+
+/// Parameters of analyse(). Lengths in d, forces normalised (f = F / F̄) unless stated.
+struct AnalysisConfig {
+  /// Width of the horizontal slabs whose mean force normalises f = F / F̄(z) (periodic scenes).
+  double slabWidth = 1.0;
+  /// Bulk region: contacts and particles at least this far above the base [d]
+  /// (the flat base plane, or the top of the rough base).
+  double bulkMarginBase = 5.0;
+  /// Bulk region: at least this far below the free surface [d].
+  double bulkMarginTop = 5.0;
+  /// Bulk region of a cylinder: at least this far from the wall [d].
+  double bulkMarginWall = 3.0;
+  /// Width of the linear force bins of P(f) [f].
+  double forceBinWidth = 0.1;
+  /// Upper end of the P(f) histogram [f]; samples beyond count in the normalisation.
+  double forceMax = 8.0;
+  /// Fit range: only bins inside [fitMin, fitMax] holding at least fitMinCount samples.
+  double fitMin = 0.0;
+  /// Upper end of the fit range [f].
+  double fitMax = 8.0;
+  /// Least samples a bin needs to enter the fit (keeps binomial weights meaningful).
+  int fitMinCount = 10;
+  /// Strong-network threshold on f_n for P(theta) (paper: 2).
+  double fcut = 2.0;
+  /// Thresholds of the network statistics; default 0, 0.1, ..., 5.
+  std::vector<double> fcutGrid = defaultFcutGrid();
+  /// Largest separation of F(r) and g(r) [d]; must not exceed half the periodic box.
+  double rMax = 5.0;
+  /// Bin width of F(r) and g(r) [d].
+  double rBinWidth = 0.05;
+  /// Bin width of P(theta) [deg]; must divide 90.
+  double angleBinWidthDeg = 5.0;
+  /// Bin width of the packing-fraction profile [d].
+  double profileBinWidth = 0.2;
+  /// Free surface: the highest z where phi(z) >= this fraction of the profile's median.
+  double surfacePhiFraction = 0.5;
+  /// A mobile particle with fewer contacts than this is a rattler (removed iteratively).
+  int rattlerMinContacts = 4;
+  /// A contact is at the Coulomb limit when |F_t| >= coulombTolerance mu |F_n|.
+  double coulombTolerance = 0.99;
+  /// Thickness of the force-network slice through the middle of the cell along y [d].
+  double sliceThickness = 4.0;
+  /// Threshold of the force-network pictures: f > networkPictureCut (depth-normalised) and
+  /// F > networkPictureCut F̄ (absolute).
+  double networkPictureCut = 2.0;
+  /// Which statistics to compute.
+  StatisticsSelection compute = StatisticsSelection::all();
+
+  /// Throws std::invalid_argument ("AnalysisConfig: rMax = -1 must be > 0") on a bad value.
+  void validate() const;
+
+  /// 0, 0.1, ..., 5.
+  static std::vector<double> defaultFcutGrid();
+};
+
+}  // namespace granular::analysis

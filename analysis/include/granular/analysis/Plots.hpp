@@ -1,0 +1,32 @@
+#pragma once
+/// Pictures of the statistics (DESIGN §5 plot names), drawn with PLplot's C++ binding on its
+/// svg device. PLplot keeps global state, so every picture is drawn under one process-wide mutex,
+/// one at a time.
+
+#include <string>
+#include <vector>
+
+#include "granular/analysis/AnalysisConfig.hpp"
+#include "granular/schema/Packing.hpp"
+#include "granular/schema/Statistics.hpp"
+
+namespace granular::analysis {
+
+/// Writes DIR/NAME.svg for every statistic present in stats: pfn, pfn_partial (P(f_n) with the
+/// fit, log y), pft, force_correlation, contact_rdf, contact_angles, networks, phi_profile;
+/// and, from the packing, force_network (slice of config.sliceThickness through the middle along
+/// y, bonds with depth-normalised f_n > config.networkPictureCut, seed Fig. 13 right) and
+/// force_network_absolute (F_n > cut F̄, Fig. 13 left), segments between the centres projected
+/// on the x-z plane, coloured continuously red (threshold) to blue (largest), the cell frame.
+/// Creates dir if needed. Returns the paths written. Throws std::runtime_error when a file
+/// cannot be written.
+std::vector<std::string> renderPlots(const schema::Packing& packing,
+                                     const schema::Statistics& stats, const std::string& dir,
+                                     const AnalysisConfig& config = {});
+
+/// Writes DIR/pfn_small_force.svg: the mean P(f_n) (with standard-error bars) at small forces,
+/// f < fMax, one curve per value of the swept parameter (seed Fig. 4). Returns the paths.
+std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
+                                          const std::string& dir, double fMax = 1.5);
+
+}  // namespace granular::analysis

@@ -1,0 +1,580 @@
+#include "granular/analysis/Plots.hpp"
+
+#include <plstream.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include "granular/analysis/Analysis.hpp"
+#include "granular/analysis/ForceLaw.hpp"
+
+namespace granular::analysis {
+namespace {
+
+/// PLplot keeps global state: one picture at a time, process-wide.
+std::mutex& plplotMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+// colour map 0 indices set by Figure
+constexpr PLINT kWhite = 0, kBlack = 1, kRed = 2, kBlue = 3, kGreen = 4, kOrange = 5, kPurple = 6,
+                kGrey = 7;
+constexpr PLINT kSeriesColours[] = {kBlue, kRed, kGreen, kOrange, kPurple, kBlack, kGrey};
+
+std::string format(const char* pattern, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, pattern, value);
+  return buffer;
+}
+
+/// One SVG picture: opens a PLplot stream on the svg device writing to path, closes it (and
+/// so finishes the file) when destroyed. Construct only under plplotMutex().
+class Figure {
+ public:
+  Figure(const std::string& path, PLINT width, PLINT height, PLINT columns = 1) {
+    // PLplot exits the process on an unwritable file: check first
+    {
+      std::ofstream probe(path);
+      if (!probe) throw std::runtime_error("renderPlots: cannot write " + path);
+    }
+    m_stream = std::make_unique<plstream>();
+    m_stream->sdev("svg");
+    m_stream->sfnam(path.c_str());
+    m_stream->spage(0, 0, width, height, 0, 0);
+    const PLINT r[] = {255, 0, 214, 31, 44, 255, 148, 127};
+    const PLINT g[] = {255, 0, 39, 119, 160, 127, 103, 127};
+    const PLINT b[] = {255, 0, 40, 180, 44, 14, 189, 127};
+    m_stream->scmap0(r, g, b, 8);
+    m_stream->ssub(columns, 1);
+    m_stream->init();
+    m_stream->schr(0.0, 0.85);
+    m_stream->col0(kBlack);
+  }
+  plstream& operator*() { return *m_stream; }
+  plstream* operator->() { return m_stream.get(); }
+
+ private:
+  std::unique_ptr<plstream> m_stream;
+};
+
+/// Axes with a box, ticks and labels on a fresh (sub)page; logY draws a log10 y axis.
+void axes(Figure& fig, double xmin, double xmax, double ymin, double ymax, bool logY,
+          const std::string& xlabel, const std::string& ylabel, const std::string& title) {
+  if (!(xmax > xmin)) xmax = xmin + 1.0;
+  if (!(ymax > ymin)) ymax = ymin + 1.0;
+  fig->col0(kBlack);
+  fig->width(1.0);
+  fig->env(xmin, xmax, ymin, ymax, 0, logY ? 20 : 0);
+  fig->lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
+}
+
+/// A legend of lines and/or symbols in the upper right corner.
+struct LegendEntry {
+  std::string text;
+  PLINT colour = kBlack;
+  bool line = true;
+  PLINT style = 1;
+  double width = 1.5;
+  bool symbol = false;
+};
+
+void legend(Figure& fig, const std::vector<LegendEntry>& entries, PLINT position) {
+  const auto n = static_cast<PLINT>(entries.size());
+  if (n == 0) return;
+  std::vector<PLINT> opt(entries.size()), textColours(entries.size(), kBlack),
+      lineColours(entries.size()), lineStyles(entries.size()), symbolColours(entries.size()),
+      symbolNumbers(entries.size(), 1), boxColours(entries.size(), 0),
+      boxPatterns(entries.size(), 0);
+  std::vector<PLFLT> lineWidths(entries.size()), symbolScales(entries.size(), 1.0),
+      boxScales(entries.size(), 1.0), boxLineWidths(entries.size(), 1.0);
+  std::vector<const char*> text(entries.size()), symbols(entries.size(), "#(850)");
+  for (std::size_t k = 0; k < entries.size(); ++k) {
+    opt[k] = (entries[k].line ? PL_LEGEND_LINE : 0) | (entries[k].symbol ? PL_LEGEND_SYMBOL : 0);
+    text[k] = entries[k].text.c_str();
+    lineColours[k] = symbolColours[k] = entries[k].colour;
+    lineStyles[k] = entries[k].style;
+    lineWidths[k] = entries[k].width;
+  }
+  PLFLT legendWidth = 0.0, legendHeight = 0.0;
+  fig->legend(&legendWidth, &legendHeight, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position,
+              0.02, 0.02, 0.06, kWhite, kBlack, 1, 0, 0, n, opt.data(), 0.8, 0.75, 1.8, 0.0,
+              textColours.data(), text.data(), boxColours.data(), boxPatterns.data(),
+              boxScales.data(), boxLineWidths.data(), lineColours.data(), lineStyles.data(),
+              lineWidths.data(), symbolColours.data(), symbolScales.data(), symbolNumbers.data(),
+              symbols.data());
+}
+
+/// Draws (x, y) as a polyline, broken at non-finite values.
+void polyline(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, PLINT colour,
+              PLINT style = 1, double width = 1.5) {
+  fig->col0(colour);
+  fig->lsty(style);
+  fig->width(width);
+  std::vector<PLFLT> px, py;
+  auto flush = [&] {
+    if (px.size() >= 2) fig->line(static_cast<PLINT>(px.size()), px.data(), py.data());
+    px.clear();
+    py.clear();
+  };
+  for (std::size_t k = 0; k < x.size() && k < y.size(); ++k) {
+    if (std::isfinite(x[k]) && std::isfinite(y[k])) {
+      px.push_back(x[k]);
+      py.push_back(y[k]);
+    } else {
+      flush();
+    }
+  }
+  flush();
+  fig->lsty(1);
+  fig->width(1.0);
+}
+
+/// Finite range of a set of series, padded.
+std::pair<double, double> range(const std::vector<const std::vector<double>*>& series,
+                                double pad = 0.05) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto* s : series) {
+    for (double v : *s) {
+      if (std::isfinite(v)) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+    }
+  }
+  if (!std::isfinite(lo)) return {0.0, 1.0};
+  if (hi <= lo) hi = lo + 1.0;
+  const double span = hi - lo;
+  return {lo - pad * span, hi + pad * span};
+}
+
+/// P(f) on a log scale with binomial error bars and the fitted seed Eq. 1.
+void plotDistribution(const std::string& path, const schema::ForceDistribution& d,
+                      const std::string& xlabel, const std::string& title) {
+  Figure fig(path, 720, 540);
+  std::vector<PLFLT> x, logP, lo, hi;
+  double fLast = 0.0;
+  for (std::size_t k = 0; k < d.f.size(); ++k) {
+    if (!(d.p[k] > 0.0)) continue;
+    x.push_back(d.f[k]);
+    logP.push_back(std::log10(d.p[k]));
+    lo.push_back(std::log10(std::max(d.p[k] - d.pStderr[k], 0.1 * d.p[k])));
+    hi.push_back(std::log10(d.p[k] + d.pStderr[k]));
+    fLast = d.f[k] + 0.5 * d.binWidth;
+  }
+  double ymin = -4.0, ymax = 1.0;
+  if (!logP.empty()) {
+    ymin = std::floor(*std::min_element(lo.begin(), lo.end()));
+    ymax = std::ceil(*std::max_element(hi.begin(), hi.end()) + 0.05);
+  }
+  axes(fig, 0.0, std::max(fLast, 1.0), ymin, ymax, true, xlabel, "probability density P(f)", title);
+  std::vector<LegendEntry> entries;
+  if (!x.empty()) {
+    fig->col0(kBlue);
+    fig->erry(static_cast<PLINT>(x.size()), x.data(), lo.data(), hi.data());
+    fig->poin(static_cast<PLINT>(x.size()), x.data(), logP.data(), 17);
+    LegendEntry data{"data (" + std::to_string(d.samples) + " contacts)", kBlue, false};
+    data.symbol = true;
+    entries.push_back(data);
+  }
+  if (d.fit && std::isfinite(d.fit->beta)) {
+    std::vector<double> fx, fy;
+    for (int k = 0; k <= 400; ++k) {
+      const double f = std::max(fLast, 1.0) * k / 400.0;
+      const double p = forceLawDensity(f, d.fit->a, d.fit->b, d.fit->beta);
+      fx.push_back(f);
+      fy.push_back(p > 0.0 && f >= d.fit->fMin && f <= d.fit->fMax ? std::log10(p)
+                                                                   : schema::kNotANumber);
+    }
+    polyline(fig, fx, fy, kRed, 1, 2.0);
+    entries.push_back(LegendEntry{
+        "fit a(1-b e#u-f#u2#d#d)e#u-#gbf#d: a = " + format("%.3g", d.fit->a) +
+            ", b = " + format("%.3g", d.fit->b) + ", #gb = " + format("%.3g", d.fit->beta),
+        kRed});
+    entries.push_back(LegendEntry{
+        "fit range " + format("%.2g", d.fit->fMin) + " - " + format("%.3g", d.fit->fMax) +
+            ", #gx#u2#d#dred#u = " + format("%.3g", d.fit->reducedChiSquare),
+        kRed, false});
+  }
+  legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+}
+
+void plotForceCorrelation(const std::string& path, const schema::ForceCorrelation& fc) {
+  Figure fig(path, 720, 540);
+  const auto [ymin, ymax] = range({&fc.normal, &fc.tangential});
+  axes(fig, 0.0, fc.r.empty() ? 1.0 : fc.r.back() + 0.5 * fc.binWidth, ymin, ymax, false,
+       "distance between contact points r [d]", "force-force correlation F(r)",
+       "spatial force-force correlation (bulk)");
+  polyline(fig, fc.r, fc.normal, kBlue, 1, 2.0);
+  polyline(fig, fc.r, fc.tangential, kRed, 2, 2.0);
+  legend(fig,
+         {LegendEntry{"normal forces f#dn#u", kBlue, true, 1, 2.0},
+          LegendEntry{"tangential forces f#dt#u", kRed, true, 2, 2.0}},
+         PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+}
+
+void plotRdf(const std::string& path, const schema::ContactRdf& rdf) {
+  Figure fig(path, 720, 540);
+  const auto [ymin, ymax] = range({&rdf.g});
+  const double xmax = rdf.r.empty() ? 1.0 : rdf.r.back() + 0.5 * rdf.binWidth;
+  axes(fig, 0.0, xmax, std::min(ymin, 0.0), ymax, false, "distance between contact points r [d]",
+       "radial distribution function g(r)", "g(r) of contact points (bulk, " + rdf.method + ")");
+  polyline(fig, {0.0, xmax}, {1.0, 1.0}, kGrey, 2, 1.0);
+  polyline(fig, rdf.r, rdf.g, kBlue, 1, 2.0);
+  legend(fig,
+         {LegendEntry{"g(r), " + std::to_string(rdf.points) + " contact points", kBlue},
+          LegendEntry{"ideal gas g = 1", kGrey, true, 2, 1.0}},
+         PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+}
+
+/// A histogram drawn as steps over bins of width w centred on x.
+void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, double w,
+           PLINT colour, PLINT style) {
+  std::vector<double> sx, sy;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    sx.push_back(x[k] - 0.5 * w);
+    sy.push_back(y[k]);
+    sx.push_back(x[k] + 0.5 * w);
+    sy.push_back(y[k]);
+  }
+  polyline(fig, sx, sy, colour, style, 2.0);
+}
+
+void plotAngles(const std::string& path, const schema::ContactAngles& a) {
+  Figure fig(path, 720, 540);
+  const auto [ymin, ymax] = range({&a.all, &a.strong});
+  axes(fig, 0.0, 90.0, 0.0, std::max(ymax, 1e-6), false,
+       "angle of the line of centres with the vertical #gh [deg]",
+       "probability density P(#gh) [1/deg]", "contact angles (bulk)");
+  (void)ymin;
+  steps(fig, a.thetaDeg, a.all, a.binWidthDeg, kBlue, 1);
+  steps(fig, a.thetaDeg, a.strong, a.binWidthDeg, kRed, 2);
+  legend(fig,
+         {LegendEntry{"all contacts (" + std::to_string(a.allCount) + ")", kBlue, true, 1},
+          LegendEntry{
+              "f#dn#u > " + format("%.3g", a.fcut) + " (" + std::to_string(a.strongCount) + ")",
+              kRed, true, 2}},
+         PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+}
+
+void plotNetworks(const std::string& path, const schema::ForceNetworks& n) {
+  Figure fig(path, 1200, 420, 3);
+  const double xmin = n.fcut.empty() ? 0.0 : *std::min_element(n.fcut.begin(), n.fcut.end());
+  const double xmax = n.fcut.empty() ? 1.0 : *std::max_element(n.fcut.begin(), n.fcut.end());
+  // the arrays follow fcutGrid's order; draw them sorted by fcut
+  std::vector<std::size_t> order(n.fcut.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return n.fcut[a] < n.fcut[b]; });
+  auto sorted = [&](const auto& v) {
+    std::vector<double> out;
+    for (std::size_t k : order) out.push_back(static_cast<double>(v[k]));
+    return out;
+  };
+  const std::vector<double> x = sorted(n.fcut);
+
+  axes(fig, xmin, xmax, 0.0, 1.0, false, "force threshold f#dcut#u", "fraction",
+       "strong and weak networks");
+  polyline(fig, x, sorted(n.forceAbove), kBlue, 1, 3.0);
+  polyline(fig, x, sorted(n.contactsAbove), kBlue, 1, 1.0);
+  polyline(fig, x, sorted(n.forceBelow), kRed, 2, 3.0);
+  polyline(fig, x, sorted(n.contactsBelow), kRed, 2, 1.0);
+  legend(fig,
+         {LegendEntry{"force share f#dn#u > f#dcut#u", kBlue, true, 1, 3.0},
+          LegendEntry{"contacts f#dn#u > f#dcut#u", kBlue, true, 1, 1.0},
+          LegendEntry{"force share f#dn#u < f#dcut#u", kRed, true, 2, 3.0},
+          LegendEntry{"contacts f#dn#u < f#dcut#u", kRed, true, 2, 1.0}},
+         PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+
+  const std::vector<double> z = sorted(n.coordination);
+  const auto [zlo, zhi] = range({&z});
+  axes(fig, xmin, xmax, 0.0, 1.3 * std::max(zhi, 1.5), false, "force threshold f#dcut#u",
+       "coordination of the sub-network z", "sub-network f#dn#u > f#dcut#u");
+  (void)zlo;
+  polyline(fig, x, z, kBlue, 1, 2.0);
+  polyline(fig, {xmin, xmax}, {1.0, 1.0}, kGrey, 2, 1.0);
+  legend(fig,
+         {LegendEntry{"bonds per network particle", kBlue, true, 1, 2.0},
+          LegendEntry{"pairs only: z = 1", kGrey, true, 2, 1.0}},
+         PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+
+  std::vector<double> meanSize = sorted(n.meanClusterSize), largest = sorted(n.largestCluster);
+  for (double& v : meanSize) v = v > 0.0 ? std::log10(v) : schema::kNotANumber;
+  for (double& v : largest) v = v > 0.0 ? std::log10(v) : schema::kNotANumber;
+  const auto [clo, chi] = range({&meanSize, &largest}, 0.0);
+  axes(fig, xmin, xmax, std::floor(std::min(clo, 0.0)), std::ceil(chi + 0.01) + 1.0, true,
+       "force threshold f#dcut#u", "cluster size [particles]", "connected components");
+  polyline(fig, x, meanSize, kBlue, 1, 2.0);
+  polyline(fig, x, largest, kRed, 2, 2.0);
+  legend(fig,
+         {LegendEntry{"mean cluster size", kBlue, true, 1, 2.0},
+          LegendEntry{"largest cluster", kRed, true, 2, 2.0}},
+         PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+}
+
+void plotProfile(const std::string& path, const schema::PhiProfile& profile,
+                 const schema::PackingScalars& scalars) {
+  Figure fig(path, 540, 720);
+  const double zmin = profile.z.empty() ? 0.0 : profile.z.front() - 0.5 * profile.binWidth;
+  const double zmax = profile.z.empty() ? 1.0 : profile.z.back() + 0.5 * profile.binWidth;
+  const auto [plo, phi] = range({&profile.phi});
+  (void)plo;
+  axes(fig, 0.0, std::max(phi, 0.1), zmin, zmax, false, "packing fraction #gf", "height z [d]",
+       "packing fraction profile");
+  polyline(fig, profile.phi, profile.z, kBlue, 1, 1.5);
+  std::vector<LegendEntry> entries{
+      LegendEntry{"#gf(z), slabs of " + format("%.2g", profile.binWidth) + " d", kBlue}};
+  if (std::isfinite(scalars.bulkZMin) && scalars.bulkZMax > scalars.bulkZMin) {
+    polyline(fig, {0.0, std::max(phi, 0.1)}, {scalars.bulkZMin, scalars.bulkZMin}, kRed, 2, 1.0);
+    polyline(fig, {0.0, std::max(phi, 0.1)}, {scalars.bulkZMax, scalars.bulkZMax}, kRed, 2, 1.0);
+    entries.push_back(
+        LegendEntry{"bulk, #gf#dbulk#u = " + format("%.4f", scalars.phiBulk), kRed, true, 2, 1.0});
+  }
+  legend(fig, entries, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+}
+
+/// Fig. 13 of the seed: bonds of a slice through the middle along y, coloured red (threshold)
+/// to blue (largest) by magnitude, with the cell frame.
+void plotForceNetwork(const std::string& path, const schema::Packing& packing,
+                      const AnalysisConfig& config, bool depthNormalised) {
+  const BulkRegion region = bulkRegion(packing, config);
+  const NormalisedForces pp =
+      normalisedForces(packing, config, region, ContactSet::ParticleParticle);
+  const bool periodic = region.periodic();
+  const double xLo = periodic ? region.x0 : -0.5 * packing.cell.cylinderDiameter;
+  const double xHi = periodic ? region.x0 + region.lx : 0.5 * packing.cell.cylinderDiameter;
+  const double yMid = periodic ? region.y0 + 0.5 * region.ly : 0.0;
+  double zHi = packing.cell.baseZ + 1.0;
+  for (const schema::Particle& p : packing.particles) zHi = std::max(zHi, p.position[2] + p.radius);
+  const double zLo = packing.cell.baseZ;
+
+  // index particles by id once (ids are 0..N-1 in order, else searched)
+  std::vector<std::int64_t> ids;
+  for (const schema::Particle& p : packing.particles) ids.push_back(p.id);
+  const bool direct = [&] {
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      if (ids[k] != static_cast<std::int64_t>(k)) return false;
+    return true;
+  }();
+  auto particle = [&](std::int64_t id) -> const schema::Particle* {
+    if (direct)
+      return id >= 0 && static_cast<std::size_t>(id) < ids.size()
+                 ? &packing.particles[static_cast<std::size_t>(id)]
+                 : nullptr;
+    auto it = std::find(ids.begin(), ids.end(), id);
+    return it == ids.end() ? nullptr : &packing.particles[std::size_t(it - ids.begin())];
+  };
+
+  struct Segment {
+    double x0, z0, x1, z1, value;
+  };
+  std::vector<Segment> segments;
+  const double cut = config.networkPictureCut;
+  for (std::size_t k = 0; k < pp.contact.size(); ++k) {
+    const schema::Contact& c = packing.contacts[pp.contact[k]];
+    if (std::abs(c.point[1] - yMid) > 0.5 * config.sliceThickness) continue;
+    const double absolute =
+        std::sqrt(c.normalForce[0] * c.normalForce[0] + c.normalForce[1] * c.normalForce[1] +
+                  c.normalForce[2] * c.normalForce[2]);
+    const double shown = depthNormalised ? pp.fn[k] : (pp.meanFn > 0 ? absolute / pp.meanFn : 0.0);
+    if (!(shown > cut)) continue;
+    const schema::Particle* a = particle(c.i);
+    const schema::Particle* b = particle(c.j);
+    if (!a || !b) continue;
+    double dx = b->position[0] - a->position[0];
+    if (periodic) dx -= region.lx * std::nearbyint(dx / region.lx);
+    segments.push_back(
+        Segment{a->position[0], a->position[2], a->position[0] + dx, b->position[2], shown});
+  }
+  // the colour scale ends at the 95th percentile of the bonds drawn (larger ones are blue),
+  // so that a few extreme forces do not wash the picture out
+  std::vector<double> values;
+  for (const Segment& s : segments) values.push_back(s.value);
+  double top = cut + 1.0;
+  if (!values.empty()) {
+    const auto k = static_cast<std::size_t>(0.95 * static_cast<double>(values.size() - 1));
+    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+    top = std::max(values[k], cut + 1e-6 * std::max(1.0, cut));
+  }
+
+  const double width = xHi - xLo, height = zHi - zLo;
+  const PLINT pageHeight = 900;
+  const auto pageWidth =
+      static_cast<PLINT>(std::clamp(pageHeight * width / height * 1.05 + 260.0, 360.0, 1600.0));
+  Figure fig(path, pageWidth, pageHeight);
+  fig->adv(0);
+  fig->vpor(0.12, 0.80, 0.09, 0.94);
+  fig->wind(xLo - 0.5, xHi + 0.5, zLo - 0.5, zHi + 0.5);
+  fig->col0(kBlack);
+  fig->box("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
+  const std::string title =
+      depthNormalised ? "force network, f#dn#u = F#dn#u/<F#dn#u>(z) > " + format("%.3g", cut)
+                      : "force network, F#dn#u > " + format("%.3g", cut) + " <F#dn#u>";
+  fig->lab(
+      "x [d]", "height z [d]",
+      (title + ", slice |y - y#dmid#u| < " + format("%.3g", 0.5 * config.sliceThickness) + " d")
+          .c_str());
+  // the cell frame
+  fig->width(2.0);
+  const PLFLT fx[] = {xLo, xHi, xHi, xLo, xLo};
+  const PLFLT fz[] = {zLo, zLo, zHi, zHi, zLo};
+  fig->line(5, fx, fz);
+  // continuous red (the threshold) to blue (the largest force)
+  const PLFLT stops[] = {0.0, 1.0}, red[] = {0.85, 0.12}, green[] = {0.12, 0.2},
+              blue[] = {0.12, 0.85};
+  fig->scmap1n(256);
+  fig->scmap1l(true, 2, stops, red, green, blue, nullptr);
+  fig->width(1.6);
+  std::sort(segments.begin(), segments.end(),
+            [](const Segment& a, const Segment& b) { return a.value < b.value; });
+  for (const Segment& s : segments) {
+    fig->col1(std::clamp((s.value - cut) / (top - cut), 0.0, 1.0));
+    fig->join(s.x0, s.z0, s.x1, s.z1);
+  }
+  fig->col0(kBlack);
+  fig->mtex("b", 4.2, 1.0, 1.0, (std::to_string(segments.size()) + " bonds").c_str());
+  // colour bar
+  fig->vpor(0.86, 0.89, 0.09, 0.94);
+  fig->wind(0.0, 1.0, cut, top);
+  constexpr int kBands = 64;
+  for (int k = 0; k < kBands; ++k) {
+    const double v0 = cut + (top - cut) * k / kBands, v1 = cut + (top - cut) * (k + 1) / kBands;
+    const PLFLT bx[] = {0.0, 1.0, 1.0, 0.0}, by[] = {v0, v0, v1, v1};
+    fig->col1((k + 0.5) / kBands);
+    fig->fill(4, bx, by);
+  }
+  fig->col0(kBlack);
+  fig->width(1.0);
+  fig->box("bc", 0.0, 0, "bcmstv", 0.0, 0);
+  fig->mtex("r", 4.5, 0.5, 0.5,
+            depthNormalised ? "f#dn#u (depth-normalised)" : "F#dn#u / <F#dn#u>");
+}
+
+std::string join(const std::string& dir, const std::string& name) {
+  return (std::filesystem::path(dir) / (name + ".svg")).string();
+}
+
+}  // namespace
+
+std::vector<std::string> renderPlots(const schema::Packing& packing,
+                                     const schema::Statistics& stats, const std::string& dir,
+                                     const AnalysisConfig& config) {
+  config.validate();
+  std::filesystem::create_directories(dir);
+  const std::lock_guard<std::mutex> lock(plplotMutex());
+  std::vector<std::string> written;
+  auto done = [&](const std::string& path) { written.push_back(path); };
+  const std::string normalisation =
+      packing.cell.scene == schema::SceneKind::Cylinder ? "F/<F>" : "F/<F>(z)";
+  if (stats.pfn) {
+    plotDistribution(join(dir, "pfn"), *stats.pfn,
+                     "normal force f#dn#u = " + normalisation + " (depth-normalised)",
+                     "P(f#dn#u), bulk, all contacts");
+    done(join(dir, "pfn"));
+  }
+  if (stats.pfnPartial) {
+    plotDistribution(join(dir, "pfn_partial"), *stats.pfnPartial,
+                     "normal force f#dn#u = " + normalisation + " (depth-normalised)",
+                     "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised");
+    done(join(dir, "pfn_partial"));
+  }
+  if (stats.pft) {
+    plotDistribution(join(dir, "pft"), *stats.pft,
+                     "tangential force f#dt#u = " + normalisation + " (depth-normalised)",
+                     "P(f#dt#u), bulk");
+    done(join(dir, "pft"));
+  }
+  if (stats.pfnBase) {
+    plotDistribution(join(dir, "pfn_base"), *stats.pfnBase,
+                     "normal force on the base f#dn#u = F#dn#u/<F#dn#u>", "P(f#dn#u), base");
+    done(join(dir, "pfn_base"));
+  }
+  if (stats.pfnWall) {
+    plotDistribution(join(dir, "pfn_wall"), *stats.pfnWall,
+                     "normal force on the wall f#dn#u = F#dn#u/<F#dn#u>", "P(f#dn#u), side wall");
+    done(join(dir, "pfn_wall"));
+  }
+  if (stats.forceCorrelation) {
+    plotForceCorrelation(join(dir, "force_correlation"), *stats.forceCorrelation);
+    done(join(dir, "force_correlation"));
+  }
+  if (stats.contactRdf) {
+    plotRdf(join(dir, "contact_rdf"), *stats.contactRdf);
+    done(join(dir, "contact_rdf"));
+  }
+  if (stats.contactAngles) {
+    plotAngles(join(dir, "contact_angles"), *stats.contactAngles);
+    done(join(dir, "contact_angles"));
+  }
+  if (stats.networks) {
+    plotNetworks(join(dir, "networks"), *stats.networks);
+    done(join(dir, "networks"));
+  }
+  if (stats.phiProfile) {
+    plotProfile(join(dir, "phi_profile"), *stats.phiProfile, stats.packing);
+    done(join(dir, "phi_profile"));
+  }
+  plotForceNetwork(join(dir, "force_network"), packing, config, true);
+  done(join(dir, "force_network"));
+  plotForceNetwork(join(dir, "force_network_absolute"), packing, config, false);
+  done(join(dir, "force_network_absolute"));
+  return written;
+}
+
+std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
+                                          const std::string& dir, double fMax) {
+  std::filesystem::create_directories(dir);
+  const std::lock_guard<std::mutex> lock(plplotMutex());
+  const std::string path = join(dir, "pfn_small_force");
+  Figure fig(path, 720, 540);
+  double ymax = 0.0;
+  for (const schema::StatisticsAggregate& a : sweep.aggregates) {
+    auto it = a.curves.find("pfn.p");
+    if (it == a.curves.end()) continue;
+    for (std::size_t k = 0; k < it->second.x.size(); ++k) {
+      if (it->second.x[k] <= fMax && std::isfinite(it->second.mean[k]))
+        ymax = std::max(ymax, it->second.mean[k] + (std::isfinite(it->second.standardError[k])
+                                                        ? it->second.standardError[k]
+                                                        : 0.0));
+    }
+  }
+  axes(fig, 0.0, fMax, 0.0, ymax > 0.0 ? 1.1 * ymax : 1.0, false,
+       "normal force f#dn#u (depth-normalised)", "probability density P(f#dn#u)",
+       "small-force region of P(f#dn#u) across " + sweep.parameter);
+  std::vector<LegendEntry> entries;
+  for (std::size_t v = 0; v < sweep.aggregates.size(); ++v) {
+    auto it = sweep.aggregates[v].curves.find("pfn.p");
+    if (it == sweep.aggregates[v].curves.end()) continue;
+    const schema::AggregatedCurve& c = it->second;
+    const PLINT colour = kSeriesColours[v % std::size(kSeriesColours)];
+    std::vector<double> x, y;
+    std::vector<PLFLT> ex, elo, ehi;
+    for (std::size_t k = 0; k < c.x.size(); ++k) {
+      if (c.x[k] > fMax) continue;
+      x.push_back(c.x[k]);
+      y.push_back(c.mean[k]);
+      if (std::isfinite(c.mean[k]) && std::isfinite(c.standardError[k])) {
+        ex.push_back(c.x[k]);
+        elo.push_back(c.mean[k] - c.standardError[k]);
+        ehi.push_back(c.mean[k] + c.standardError[k]);
+      }
+    }
+    polyline(fig, x, y, colour, 1 + static_cast<PLINT>(v % 4), 2.0);
+    fig->col0(colour);
+    if (!ex.empty()) fig->erry(static_cast<PLINT>(ex.size()), ex.data(), elo.data(), ehi.data());
+    entries.push_back(LegendEntry{sweep.parameter + " = " + format("%.3g", sweep.values[v]) + " (" +
+                                      std::to_string(sweep.aggregates[v].samples) + " seeds)",
+                                  colour, true, 1 + static_cast<PLINT>(v % 4), 2.0});
+  }
+  legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return {path};
+}
+
+}  // namespace granular::analysis

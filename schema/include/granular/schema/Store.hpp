@@ -1,0 +1,277 @@
+#pragma once
+/// The SQLite store (DESIGN §4): studies, jobs, results, statistics, particles, contacts and
+/// plots in one database. WAL, foreign keys, a busy timeout, prepared statements with bound
+/// parameters only, RAII transactions; one writer connection and a pool of readers.
+/// Migrations (schema/sql/NNNN_*.sql) are applied on open, forward only.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "granular/schema/Packing.hpp"
+
+namespace granular::schema {
+
+namespace detail {
+class Database;
+class Statement;
+}  // namespace detail
+
+/// A failed SQLite call: the SQLite (extended) result code and a message naming the call.
+class StoreError : public std::runtime_error {
+ public:
+  StoreError(int code, const std::string& message) : std::runtime_error(message), m_code(code) {}
+  int code() const noexcept { return m_code; }
+
+ private:
+  int m_code;
+};
+
+/// Job lifecycle (DESIGN §5): queued → running → succeeded | failed | cancelled.
+enum class JobState { Queued, Running, Succeeded, Failed, Cancelled };
+
+/// "queued", "running", ...
+const char* jobStateName(JobState state);
+/// Parses a state name; false on anything else.
+bool parseJobState(const std::string& name, JobState& out);
+/// True for succeeded, failed and cancelled.
+bool isTerminal(JobState state);
+
+/// One row of `jobs`. Times are Unix seconds; unset ones are nullopt.
+struct JobRecord {
+  std::int64_t key = 0;      ///< internal integer key (foreign key of the bulk tables)
+  std::string id;            ///< public id (prefix of the hash)
+  std::string hash;          ///< SHA-256 of canonical params + engine version + analysis
+  std::string params;        ///< canonical JSON of the job's parameters
+  std::string analysis;      ///< canonical JSON of the analysis config ("{}" by default)
+  std::string engineVersion;
+  std::int64_t seed = 0;
+  JobState state = JobState::Queued;
+  int attempts = 0;          ///< worker starts that ended abnormally (crash, signal)
+  std::int64_t step = 0;
+  std::int64_t stepsMax = 0;
+  double progress = 0.0;     ///< fraction 0..1
+  std::optional<double> kineticEnergy;
+  std::optional<double> particleStepsPerSecond;
+  double createdAt = 0.0;
+  std::optional<double> startedAt;
+  std::optional<double> finishedAt;
+  std::string error;         ///< JSON object, empty when none
+  std::string executor;      ///< "local", ...
+  std::optional<std::int64_t> workerPid;
+};
+
+/// One row of `studies`.
+struct StudyRecord {
+  std::int64_t key = 0;
+  std::string id;
+  std::string name;
+  std::string spec;  ///< the submitted study spec, as canonical JSON
+  double createdAt = 0.0;
+};
+
+/// A job as a member of a study: its position in the sweep and the swept values (JSON object).
+struct StudyMember {
+  std::string jobId;
+  int position = 0;
+  std::string sweep;
+};
+
+/// A job to create if no job with the same hash exists yet.
+struct NewJob {
+  std::string id;
+  std::string hash;
+  std::string params;
+  std::string analysis;
+  std::string engineVersion;
+  std::int64_t seed = 0;
+  std::string sweep;  ///< swept values of this job within its study (JSON object)
+};
+
+/// What insertStudy did.
+struct StudyInsertOutcome {
+  bool studyCreated = false;
+  int newJobs = 0;
+  int reusedJobs = 0;
+  int requeuedJobs = 0;  ///< reused jobs that had failed or been cancelled, queued again
+};
+
+/// Filter of listJobs; empty fields match everything.
+struct JobFilter {
+  std::optional<JobState> state;
+  std::optional<std::string> studyId;
+  int limit = 1000;
+};
+
+/// Progress reported by a worker.
+struct JobProgress {
+  std::int64_t step = 0;
+  std::int64_t stepsMax = 0;
+  double fraction = 0.0;
+  std::optional<double> kineticEnergy;
+  std::optional<double> particleStepsPerSecond;
+};
+
+/// The stored non-bulk parts of a job's result (DESIGN §5 job results), each a JSON text.
+struct StoredResult {
+  std::string state;
+  std::string params;
+  std::string packing;
+  std::string run;
+  std::vector<std::pair<std::string, std::string>> statistics;  ///< name → JSON, by name
+};
+
+/// Limits of the read-only SQL endpoint.
+struct QueryLimits {
+  int maxRows = 10000;
+  double maxSeconds = 2.0;
+  std::size_t maxSqlBytes = 8192;
+};
+
+/// The outcome of a read-only query: either columns and rows (as JSON text of an array of
+/// arrays) or an error (code: "invalid_sql", "forbidden_sql", "query_timeout").
+struct QueryOutcome {
+  std::vector<std::string> columns;
+  std::string rowsJson;  ///< "[[...],[...]]"
+  int rowCount = 0;
+  bool truncated = false;
+  std::string errorCode;
+  std::string errorMessage;
+  bool ok() const { return errorCode.empty(); }
+};
+
+class Store;
+
+/// Writes one job's result in one transaction; rolls back unless commit() is called.
+/// Obtain from Store::beginIngest; holds the store's writer for its lifetime.
+class ResultIngest {
+ public:
+  ~ResultIngest();
+  ResultIngest(const ResultIngest&) = delete;
+  ResultIngest& operator=(const ResultIngest&) = delete;
+
+  void addParticle(const Particle& particle);
+  void addContact(const Contact& contact);
+  void addStatistic(const std::string& name, const std::string& json);
+  void addPlot(const std::string& name, const std::string& svg);
+  /// Stores the summary blocks, marks the job succeeded and commits. Returns false (and rolls
+  /// back) if the job is no longer running, e.g. it was cancelled meanwhile.
+  bool commit(const std::string& state, const std::string& params, const std::string& packing,
+              const std::string& run);
+
+ private:
+  friend class Store;
+  struct Impl;
+  explicit ResultIngest(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m_impl;
+};
+
+/// Reads a job's contacts in order without loading them all (owns a read connection).
+class ContactCursor {
+ public:
+  ~ContactCursor();
+  ContactCursor(const ContactCursor&) = delete;
+  ContactCursor& operator=(const ContactCursor&) = delete;
+  /// Fills `out` with the next contact; false at the end.
+  bool next(Contact& out);
+
+ private:
+  friend class Store;
+  struct Impl;
+  explicit ContactCursor(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m_impl;
+};
+
+/// Reads a job's particles in id order without loading them all.
+class ParticleCursor {
+ public:
+  ~ParticleCursor();
+  ParticleCursor(const ParticleCursor&) = delete;
+  ParticleCursor& operator=(const ParticleCursor&) = delete;
+  bool next(Particle& out);
+
+ private:
+  friend class Store;
+  struct Impl;
+  explicit ParticleCursor(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> m_impl;
+};
+
+/// The store. Thread-safe: writes are serialised on one connection, reads use a pool.
+class Store {
+ public:
+  static constexpr int kBusyTimeoutMs = 10000;
+  static constexpr std::size_t kDefaultReaders = 8;
+
+  /// Opens (creating if needed) the database at `path` and applies pending migrations.
+  explicit Store(const std::string& path, std::size_t readers = kDefaultReaders);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  /// Number of migrations compiled in (the version a fresh database ends at).
+  static int latestVersion();
+  /// Applies migrations to the database at `path` up to `version` only (for migration tests).
+  static void migrateTo(const std::string& path, int version);
+  /// PRAGMA user_version of the open database.
+  int schemaVersion();
+
+  // ---- studies
+  /// Inserts the study (unless one with this id exists) and its jobs (reusing existing ones
+  /// with the same hash), all in one transaction.
+  StudyInsertOutcome insertStudy(const StudyRecord& study, const std::vector<NewJob>& jobs);
+  std::optional<StudyRecord> study(const std::string& id);
+  std::vector<StudyRecord> studies(int limit);
+  std::vector<StudyMember> studyMembers(const std::string& studyId);
+  /// Ids of the studies a job belongs to.
+  std::vector<std::string> studiesOfJob(const std::string& jobId);
+
+  // ---- jobs
+  std::optional<JobRecord> job(const std::string& id);
+  std::vector<JobRecord> jobs(const JobFilter& filter);
+  std::map<JobState, std::int64_t> jobCounts();
+  /// The next queued job, fair across studies: from the study with the fewest running jobs,
+  /// then the one served longest ago, then the oldest; within it, the first in sweep order.
+  std::optional<JobRecord> nextQueued();
+  /// queued → running; false when the job was not queued any more.
+  bool markRunning(const std::string& id, const std::string& executor, std::int64_t pid);
+  void updateProgress(const std::string& id, const JobProgress& progress);
+  /// running → queued (shutdown, or a crash to retry: `countAttempt`).
+  void requeue(const std::string& id, bool countAttempt);
+  /// → failed with an error JSON object.
+  void markFailed(const std::string& id, const std::string& errorJson, bool countAttempt);
+  /// queued | running → cancelled; false if already terminal.
+  bool markCancelled(const std::string& id);
+  /// Every job left `running` by a previous daemon: their ids and worker pids.
+  std::vector<JobRecord> runningJobs();
+
+  // ---- results
+  /// Starts ingesting the result of a job (deletes any partial bulk rows first).
+  std::unique_ptr<ResultIngest> beginIngest(const std::string& jobId);
+  std::optional<StoredResult> result(const std::string& jobId);
+  std::optional<std::string> plot(const std::string& jobId, const std::string& name);
+  std::vector<std::string> plotNames(const std::string& jobId);
+  std::unique_ptr<ContactCursor> contacts(const std::string& jobId);
+  std::unique_ptr<ParticleCursor> particles(const std::string& jobId);
+  std::int64_t contactCount(const std::string& jobId);
+
+  /// Runs one SELECT on a read-only connection with an authorizer that allows reads only,
+  /// a progress handler that stops it after `limits.maxSeconds` and a row limit.
+  QueryOutcome readOnlyQuery(const std::string& sql, const QueryLimits& limits);
+
+  /// Current Unix time in seconds.
+  static double now();
+
+  /// Opaque implementation (named by the cursors; not part of the API).
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace granular::schema

@@ -1,0 +1,126 @@
+#include "DaemonConfig.hpp"
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <charconv>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+namespace granular::server {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kMaxJobs = 256;
+constexpr int kMaxHttpThreads = 64;
+
+fs::path defaultWorker() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "granular-worker";
+  for (const fs::path& candidate : {self.parent_path() / "granular-worker",
+                                    self.parent_path() / "worker" / "granular-worker"}) {
+    if (fs::exists(candidate)) return candidate;
+  }
+  return self.parent_path() / "granular-worker";
+}
+
+std::string trim(const std::string& s) {
+  const auto begin = s.find_first_not_of(" \t\r\n");
+  if (begin == std::string::npos) return {};
+  const auto end = s.find_last_not_of(" \t\r\n");
+  return s.substr(begin, end - begin + 1);
+}
+
+}  // namespace
+
+bool parseListenAddress(const std::string& text, std::string& host, std::uint16_t& port) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size()) return false;
+  host = text.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  const std::string portText = text.substr(colon + 1);
+  unsigned value = 0;
+  const auto r = std::from_chars(portText.data(), portText.data() + portText.size(), value);
+  if (r.ec != std::errc() || r.ptr != portText.data() + portText.size() || value > 65535) {
+    return false;
+  }
+  port = static_cast<std::uint16_t>(value);
+  return !host.empty();
+}
+
+std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCode) {
+  DaemonConfig config;
+  CLI::App app{"granulard: queues granular packing jobs, runs them, stores and serves results"};
+  app.set_config("--config", "", "config file (TOML or INI; keys are the long flag names)");
+  std::string listen = "127.0.0.1:8470";
+  std::string dataDir = config.dataDir.string();
+  std::string tokenFile;
+  std::string worker;
+  app.add_option("--listen", listen, "HOST:PORT to serve on; port 0 picks a free one")
+      ->capture_default_str();
+  app.add_option("--data-dir", dataDir, "directory of the database and the job directories")
+      ->capture_default_str();
+  app.add_option("--jobs", config.jobs, "worker processes at once")
+      ->check(CLI::Range(1, kMaxJobs))
+      ->capture_default_str();
+  app.add_option("--threads", config.threads, "engine threads per job (unless its spec says)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--token-file", tokenFile, "file holding the bearer token clients must send");
+  app.add_option("--worker", worker, "granular-worker executable (default: next to granulard)");
+  app.add_option("--max-attempts", config.maxAttempts, "worker starts before a crashing job fails")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  app.add_option("--checkpoint-every", config.checkpointEverySeconds,
+                 "seconds between worker checkpoints")
+      ->check(CLI::Range(0.1, 86400.0))
+      ->capture_default_str();
+  app.add_option("--http-threads", config.httpThreads, "threads serving HTTP")
+      ->check(CLI::Range(1, kMaxHttpThreads))
+      ->capture_default_str();
+  app.add_option("--max-body-bytes", config.maxBodyBytes, "largest accepted request body")
+      ->check(CLI::Range(std::size_t{1024}, std::size_t{1} << 30))
+      ->capture_default_str();
+  app.add_option("--query-timeout", config.queryTimeoutSeconds, "time limit of /v1/query [s]")
+      ->check(CLI::Range(0.01, 600.0))
+      ->capture_default_str();
+  app.add_option("--query-max-rows", config.queryMaxRows, "row limit of /v1/query")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_flag("--keep-files", config.keepFiles,
+               "keep the CSV tables and checkpoint of a job after ingesting them");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    exitCode = app.exit(e) == 0 ? 0 : 2;
+    return std::nullopt;
+  }
+  if (!parseListenAddress(listen, config.host, config.port)) {
+    std::cerr << "granulard: --listen " << listen << " is not HOST:PORT\n";
+    exitCode = 2;
+    return std::nullopt;
+  }
+  config.dataDir = dataDir;
+  config.worker = worker.empty() ? defaultWorker() : fs::path(worker);
+  if (!tokenFile.empty()) {
+    config.tokenFile = tokenFile;
+    std::ifstream in(tokenFile);
+    std::stringstream text;
+    text << in.rdbuf();
+    config.token = trim(text.str());
+    if (!in || config.token.empty()) {
+      std::cerr << "granulard: --token-file " << tokenFile << " is unreadable or empty\n";
+      exitCode = 2;
+      return std::nullopt;
+    }
+  }
+  return config;
+}
+
+}  // namespace granular::server

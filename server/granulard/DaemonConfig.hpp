@@ -1,0 +1,37 @@
+#pragma once
+/// granulard's settings: the flags of DESIGN §5 and their config-file equivalents.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace granular::server {
+
+/// Everything the daemon is configured with.
+struct DaemonConfig {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 8470;
+  std::filesystem::path dataDir = "granular-data";
+  int jobs = 1;                  ///< concurrent workers
+  int threads = 1;               ///< engine threads of a job whose spec does not say
+  std::filesystem::path tokenFile;
+  std::string token;             ///< read from tokenFile
+  std::filesystem::path worker;  ///< granular-worker; default next to granulard
+  int maxAttempts = 3;
+  double checkpointEverySeconds = 5.0;
+  int httpThreads = 4;
+  std::size_t maxBodyBytes = 1 << 20;
+  double queryTimeoutSeconds = 2.0;
+  int queryMaxRows = 10000;
+  bool keepFiles = false;
+};
+
+/// Parses the command line (and a --config file, TOML/INI with the flags' long names as keys).
+/// Returns the config, or nullopt after printing help or an error (`exitCode` is then set).
+std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCode);
+
+/// Splits "HOST:PORT" ("[::1]:80" for IPv6); false if malformed.
+bool parseListenAddress(const std::string& text, std::string& host, std::uint16_t& port);
+
+}  // namespace granular::server

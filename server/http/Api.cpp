@@ -1,0 +1,646 @@
+#include "Api.hpp"
+
+#include <boost/json.hpp>
+#include <charconv>
+#include <cmath>
+#include <set>
+
+#include "granular/schema/ConfigError.hpp"
+#include "granular/schema/JobSpecJson.hpp"
+#include "jobs/Log.hpp"
+#include "jobs/SeedAggregate.hpp"
+
+namespace granular::server {
+
+namespace json = boost::json;
+using schema::Contact;
+using schema::JobRecord;
+using schema::JobState;
+using schema::Particle;
+
+namespace {
+
+constexpr std::size_t kMaxPlotName = 64;
+constexpr int kDefaultListLimit = 1000;
+
+json::value parseStored(const std::string& text) {
+  if (text.empty()) return nullptr;
+  boost::system::error_code ec;
+  json::value v = json::parse(text, ec);
+  return ec ? json::value(nullptr) : v;
+}
+
+json::value optionalValue(const std::optional<double>& v) {
+  if (v && std::isfinite(*v)) return *v;
+  return nullptr;
+}
+
+json::object jobJson(const JobRecord& j, const std::vector<std::string>& studies) {
+  json::array studyIds;
+  for (const auto& s : studies) studyIds.emplace_back(s);
+  std::optional<double> wall;
+  if (j.startedAt && j.finishedAt) wall = *j.finishedAt - *j.startedAt;
+  return json::object{
+      {"id", j.id},
+      {"state", schema::jobStateName(j.state)},
+      {"params", parseStored(j.params)},
+      {"analysis", parseStored(j.analysis)},
+      {"seed", j.seed},
+      {"attempts", j.attempts},
+      {"progress",
+       json::object{{"fraction", j.progress},
+                    {"step", j.step},
+                    {"steps_max", j.stepsMax},
+                    {"ke", optionalValue(j.kineticEnergy)},
+                    {"particle_steps_per_s", optionalValue(j.particleStepsPerSecond)}}},
+      {"created_at", j.createdAt},
+      {"started_at", optionalValue(j.startedAt)},
+      {"finished_at", optionalValue(j.finishedAt)},
+      {"wall_s", optionalValue(wall)},
+      {"error", parseStored(j.error)},
+      {"engine_version", j.engineVersion},
+      {"executor", j.executor.empty() ? json::value(nullptr) : json::value(j.executor)},
+      {"worker_pid", j.workerPid ? json::value(*j.workerPid) : json::value(nullptr)},
+      {"hash", j.hash},
+      {"studies", studyIds}};
+}
+
+/// Overall state of a set of jobs.
+std::string summaryState(const std::map<std::string, int>& counts) {
+  auto count = [&](const char* s) {
+    const auto it = counts.find(s);
+    return it == counts.end() ? 0 : it->second;
+  };
+  if (count("running") > 0) return "running";
+  if (count("queued") > 0) return "queued";
+  if (count("failed") > 0) return "failed";
+  if (count("cancelled") > 0) return "cancelled";
+  return "succeeded";
+}
+
+void appendNumber(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+void appendInteger(std::string& out, std::int64_t v) {
+  char buf[24];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+/// CSV numbers: shortest round-trip form; non-finite values as "nan"/"inf".
+void appendCsvNumber(std::string& out, double v) {
+  if (std::isnan(v)) {
+    out += "nan";
+  } else if (std::isinf(v)) {
+    out += v > 0 ? "inf" : "-inf";
+  } else {
+    appendNumber(out, v);
+  }
+}
+
+const char* kContactColumns[] = {"i",   "j",   "kind", "fnx", "fny", "fnz", "ftx",
+                                 "fty", "ftz", "cx",   "cy",  "cz",  "overlap", "nx",
+                                 "ny",  "nz",  "wall"};
+const char* kParticleColumns[] = {"id", "x",  "y",  "z",  "vx",     "vy",
+                                  "vz", "wx", "wy", "wz", "radius", "frozen"};
+
+void appendContact(std::string& out, const Contact& c, bool csv) {
+  const double values[] = {c.normalForce[0], c.normalForce[1],     c.normalForce[2],
+                           c.tangentialForce[0], c.tangentialForce[1], c.tangentialForce[2],
+                           c.point[0],       c.point[1],           c.point[2],
+                           c.overlap,        c.normal[0],          c.normal[1],
+                           c.normal[2]};
+  const char* wall = schema::wallKindName(c.wall);
+  if (csv) {
+    appendInteger(out, c.i);
+    out += ',';
+    if (c.j >= 0) appendInteger(out, c.j);
+    out += ',';
+    out += schema::contactKindName(c.kind);
+    for (double v : values) {
+      out += ',';
+      appendCsvNumber(out, v);
+    }
+    out += ',';
+    out += wall;
+    out += '\n';
+    return;
+  }
+  out += "{\"i\":";
+  appendInteger(out, c.i);
+  out += ",\"j\":";
+  if (c.j >= 0) {
+    appendInteger(out, c.j);
+  } else {
+    out += "null";
+  }
+  out += ",\"kind\":\"";
+  out += schema::contactKindName(c.kind);
+  out += '"';
+  for (int k = 0; k < 13; ++k) {
+    out += ",\"";
+    out += kContactColumns[3 + k];
+    out += "\":";
+    appendNumber(out, values[k]);
+  }
+  out += ",\"wall\":";
+  if (*wall != '\0') {
+    out += '"';
+    out += wall;
+    out += '"';
+  } else {
+    out += "null";
+  }
+  out += '}';
+}
+
+void appendParticle(std::string& out, const Particle& p, bool csv) {
+  const double values[] = {p.position[0], p.position[1], p.position[2], p.velocity[0],
+                           p.velocity[1], p.velocity[2], p.spin[0],     p.spin[1],
+                           p.spin[2],     p.radius};
+  if (csv) {
+    appendInteger(out, p.id);
+    for (double v : values) {
+      out += ',';
+      appendCsvNumber(out, v);
+    }
+    out += p.frozen ? ",1\n" : ",0\n";
+    return;
+  }
+  out += "{\"id\":";
+  appendInteger(out, p.id);
+  for (int k = 0; k < 10; ++k) {
+    out += ",\"";
+    out += kParticleColumns[1 + k];
+    out += "\":";
+    appendNumber(out, values[k]);
+  }
+  out += p.frozen ? ",\"frozen\":true}" : ",\"frozen\":false}";
+}
+
+/// A streamed table: CSV with a header line, or {"job": id, "<name>": [objects]}.
+template <class Cursor, class Row, class Append>
+BodyProducer tableProducer(std::shared_ptr<Cursor> cursor, bool csv, std::string header,
+                           std::string jsonPrefix, Append append) {
+  auto started = std::make_shared<bool>(false);
+  auto first = std::make_shared<bool>(true);
+  return [=](std::string& out) {
+    if (!*started) {
+      out += csv ? header : jsonPrefix;
+      *started = true;
+    }
+    Row row;
+    for (int k = 0; k < Api::kRowsPerChunk; ++k) {
+      if (!cursor->next(row)) {
+        if (!csv) out += "]}\n";
+        return false;
+      }
+      if (!csv) {
+        if (!*first) out += ',';
+        *first = false;
+      }
+      append(out, row, csv);
+    }
+    return true;
+  };
+}
+
+std::string header(const char* const* columns, std::size_t n) {
+  std::string h;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k > 0) h += ',';
+    h += columns[k];
+  }
+  return h + '\n';
+}
+
+/// Checks that only `allowed` query parameters are present.
+std::optional<HttpResponse> rejectUnknownParameters(const HttpRequest& request,
+                                                    const std::set<std::string>& allowed) {
+  for (const auto& [key, value] : request.query) {
+    if (!allowed.contains(key)) {
+      return errorResponse(400, "unknown_parameter", "unknown query parameter " + key, key);
+    }
+  }
+  return std::nullopt;
+}
+
+/// Parses ?format=json|csv (default json).
+std::optional<HttpResponse> parseFormat(const HttpRequest& request, bool& csv) {
+  const auto it = request.query.find("format");
+  csv = false;
+  if (it == request.query.end() || it->second == "json") return std::nullopt;
+  if (it->second == "csv") {
+    csv = true;
+    return std::nullopt;
+  }
+  return errorResponse(400, "invalid_parameter", "format must be json or csv", "format");
+}
+
+std::optional<HttpResponse> parseLimit(const HttpRequest& request, int& limit) {
+  limit = kDefaultListLimit;
+  const auto it = request.query.find("limit");
+  if (it == request.query.end()) return std::nullopt;
+  const std::string& text = it->second;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), limit);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size() || limit < 1 ||
+      limit > Api::kMaxListLimit) {
+    return errorResponse(400, "invalid_parameter",
+                         "limit must be an integer in [1, " + std::to_string(Api::kMaxListLimit) +
+                             "]",
+                         "limit");
+  }
+  return std::nullopt;
+}
+
+HttpResponse jobNotFound(const std::string& id) {
+  return errorResponse(404, "not_found", "no job " + id.substr(0, kIdLength * 2));
+}
+
+}  // namespace
+
+bool constantTimeEquals(const std::string& a, const std::string& b) {
+  const std::size_t n = std::max(a.size(), b.size());
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t k = 0; k < n; ++k) {
+    const unsigned char x = k < a.size() ? static_cast<unsigned char>(a[k]) : 0;
+    const unsigned char y = k < b.size() ? static_cast<unsigned char>(b[k]) : 0;
+    diff |= static_cast<unsigned char>(x ^ y);
+  }
+  return diff == 0;
+}
+
+Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig config)
+    : m_store(store), m_jobs(jobs), m_metrics(metrics), m_config(std::move(config)) {
+  using P = PathParams;
+  using R = HttpRequest;
+  Router& r = m_router;
+  r.add("POST", "/v1/studies", [this](const R& q, const P&) { return postStudy(q); });
+  r.add("GET", "/v1/studies", [this](const R& q, const P&) { return listStudies(q); });
+  r.add("GET", "/v1/studies/{id}", [this](const R&, const P& p) { return getStudy(p.at("id")); });
+  r.add("GET", "/v1/studies/{id}/results",
+        [this](const R&, const P& p) { return studyResults(p.at("id")); });
+  r.add("GET", "/v1/jobs", [this](const R& q, const P&) { return listJobs(q); });
+  r.add("GET", "/v1/jobs/{id}", [this](const R&, const P& p) { return getJob(p.at("id")); });
+  r.add("POST", "/v1/jobs/{id}/cancel",
+        [this](const R&, const P& p) { return cancelJob(p.at("id")); });
+  r.add("GET", "/v1/jobs/{id}/results",
+        [this](const R&, const P& p) { return jobResults(p.at("id")); });
+  r.add("GET", "/v1/jobs/{id}/contacts",
+        [this](const R& q, const P& p) { return jobContacts(q, p.at("id")); });
+  r.add("GET", "/v1/jobs/{id}/particles",
+        [this](const R& q, const P& p) { return jobParticles(q, p.at("id")); });
+  r.add("GET", "/v1/jobs/{id}/plots",
+        [this](const R&, const P& p) { return jobPlotList(p.at("id")); });
+  r.add("GET", "/v1/jobs/{id}/plots/{name}.svg",
+        [this](const R&, const P& p) { return jobPlot(p.at("id"), p.at("name")); });
+  r.add("GET", "/v1/query", [this](const R& q, const P&) { return query(q); });
+  r.add("GET", "/healthz", [this](const R&, const P&) { return health(); });
+  r.add("GET", "/metrics", [this](const R&, const P&) { return this->metrics(); });
+}
+
+bool Api::authorised(const HttpRequest& request) const {
+  if (m_config.token.empty()) return true;
+  static const std::string kScheme = "Bearer ";
+  const std::string& header = request.authorization;
+  const std::string presented =
+      header.compare(0, kScheme.size(), kScheme) == 0 ? header.substr(kScheme.size()) : "";
+  return constantTimeEquals(presented, m_config.token);
+}
+
+HttpResponse Api::handle(const HttpRequest& request, std::string& route) const {
+  if (!authorised(request)) {
+    route = "unauthorised";
+    auto response =
+        errorResponse(401, "unauthorized", "a valid Authorization: Bearer token is required");
+    response.headers.emplace_back("WWW-Authenticate", "Bearer");
+    return response;
+  }
+  try {
+    return m_router.route(request, &route);
+  } catch (const std::exception& e) {
+    logLine(std::string("internal error on ") + request.method + " " + route + ": " + e.what());
+    return errorResponse(500, "internal", "internal error; see the daemon's log");
+  }
+}
+
+HttpResponse Api::postStudy(const HttpRequest& request) const {
+  StudyPlan plan;
+  try {
+    plan = planStudyText(request.body, m_config.planner);
+  } catch (const JsonSyntaxError& e) {
+    return errorResponse(400, "invalid_json", e.what());
+  } catch (const schema::ConfigError& e) {
+    if (e.field().empty()) return errorResponse(400, "invalid_spec", e.what());
+    return errorResponse(400, "invalid_spec", e.what(), e.field());
+  }
+  const auto outcome = m_store.insertStudy(plan.study, plan.jobs);
+  m_jobs.wake();
+  HttpResponse response = getStudy(plan.study.id);
+  json::value body = json::parse(response.body);
+  body.as_object()["created"] = outcome.studyCreated;
+  body.as_object()["new_jobs"] = outcome.newJobs;
+  body.as_object()["reused_jobs"] = outcome.reusedJobs;
+  body.as_object()["requeued_jobs"] = outcome.requeuedJobs;
+  const std::string state(body.as_object()["state"].as_string());
+  const bool pending = state == "queued" || state == "running";
+  response.status = outcome.studyCreated ? (pending ? 202 : 201) : 200;
+  response.body = jsonText(body);
+  response.headers.emplace_back("Location", "/v1/studies/" + plan.study.id);
+  return response;
+}
+
+HttpResponse Api::listStudies(const HttpRequest& request) const {
+  if (auto bad = rejectUnknownParameters(request, {"limit"})) return *bad;
+  int limit = 0;
+  if (auto bad = parseLimit(request, limit)) return *bad;
+  json::array out;
+  for (const auto& s : m_store.studies(limit)) {
+    out.push_back(json::object{{"id", s.id}, {"name", s.name}, {"created_at", s.createdAt}});
+  }
+  return jsonResponse(200, jsonText(json::object{{"studies", out}}));
+}
+
+HttpResponse Api::getStudy(const std::string& id) const {
+  const auto study = m_store.study(id);
+  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  json::array jobs;
+  std::map<std::string, int> counts;
+  for (const auto& member : m_store.studyMembers(id)) {
+    const auto job = m_store.job(member.jobId);
+    if (!job) continue;
+    const std::string state = schema::jobStateName(job->state);
+    ++counts[state];
+    jobs.push_back(json::object{{"id", job->id},
+                                {"state", state},
+                                {"sweep", parseStored(member.sweep)},
+                                {"progress", job->progress}});
+  }
+  json::object countJson;
+  for (const char* s : {"queued", "running", "succeeded", "failed", "cancelled"}) {
+    countJson[s] = counts[s];
+  }
+  return jsonResponse(200, jsonText(json::object{{"id", study->id},
+                                                        {"name", study->name},
+                                                        {"created_at", study->createdAt},
+                                                        {"state", summaryState(counts)},
+                                                        {"counts", countJson},
+                                                        {"spec", parseStored(study->spec)},
+                                                        {"jobs", jobs}}));
+}
+
+HttpResponse Api::studyResults(const std::string& id) const {
+  const auto study = m_store.study(id);
+  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  struct Group {
+    json::value params;
+    json::array jobs;
+    json::array seeds;
+    std::vector<json::value> packings;
+    std::vector<json::value> statistics;
+    std::map<std::string, int> counts;
+  };
+  std::vector<std::string> order;
+  std::map<std::string, Group> groups;
+  std::set<std::string> groupBy;
+  for (const auto& member : m_store.studyMembers(id)) {
+    const auto job = m_store.job(member.jobId);
+    if (!job) continue;
+    json::value sweep = parseStored(member.sweep);
+    json::object params = sweep.is_object() ? sweep.get_object() : json::object{};
+    params.erase("seed");
+    for (const auto& [k, v] : params) groupBy.insert(std::string(k));
+    const std::string key = canonicalValue(params);
+    if (!groups.contains(key)) {
+      order.push_back(key);
+      groups[key].params = params;
+    }
+    Group& g = groups[key];
+    g.jobs.emplace_back(job->id);
+    g.seeds.emplace_back(job->seed);
+    ++g.counts[schema::jobStateName(job->state)];
+    if (job->state != JobState::Succeeded) continue;
+    const auto result = m_store.result(job->id);
+    if (!result) continue;
+    g.packings.push_back(parseStored(result->packing));
+    json::object stats;
+    for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
+    g.statistics.emplace_back(std::move(stats));
+  }
+  json::array out;
+  for (const auto& key : order) {
+    Group& g = groups[key];
+    std::vector<const json::value*> packings;
+    std::vector<const json::value*> statistics;
+    for (const auto& p : g.packings) packings.push_back(&p);
+    for (const auto& s : g.statistics) statistics.push_back(&s);
+    json::object counts;
+    for (const auto& [state, n] : g.counts) counts[state] = n;
+    out.push_back(json::object{{"params", g.params},
+                               {"jobs", g.jobs},
+                               {"seeds", g.seeds},
+                               {"counts", counts},
+                               {"samples", static_cast<std::int64_t>(g.packings.size())},
+                               {"packing", aggregateSamples(packings)},
+                               {"statistics", aggregateSamples(statistics)}});
+  }
+  json::array groupByJson;
+  for (const auto& k : groupBy) groupByJson.emplace_back(k);
+  return jsonResponse(200, jsonText(json::object{{"study", study->id},
+                                                        {"name", study->name},
+                                                        {"group_by", groupByJson},
+                                                        {"aggregated_over", "seed"},
+                                                        {"groups", out}}));
+}
+
+HttpResponse Api::listJobs(const HttpRequest& request) const {
+  if (auto bad = rejectUnknownParameters(request, {"state", "study", "limit"})) return *bad;
+  schema::JobFilter filter;
+  if (auto bad = parseLimit(request, filter.limit)) return *bad;
+  if (const auto it = request.query.find("state"); it != request.query.end()) {
+    JobState state{};
+    if (!schema::parseJobState(it->second, state)) {
+      return errorResponse(400, "invalid_parameter",
+                           "state must be queued, running, succeeded, failed or cancelled",
+                           "state");
+    }
+    filter.state = state;
+  }
+  if (const auto it = request.query.find("study"); it != request.query.end()) {
+    if (!m_store.study(it->second)) {
+      return errorResponse(404, "not_found", "no study " + it->second.substr(0, kIdLength * 2),
+                           "study");
+    }
+    filter.studyId = it->second;
+  }
+  json::array out;
+  for (const auto& job : m_store.jobs(filter)) out.push_back(jobJson(job, {}));
+  return jsonResponse(200, jsonText(json::object{{"jobs", out}}));
+}
+
+HttpResponse Api::getJob(const std::string& id) const {
+  const auto job = m_store.job(id);
+  if (!job) return jobNotFound(id);
+  return jsonResponse(200, jsonText(jobJson(*job, m_store.studiesOfJob(id))));
+}
+
+HttpResponse Api::cancelJob(const std::string& id) const {
+  switch (m_jobs.cancel(id)) {
+    case CancelOutcome::NotFound:
+      return jobNotFound(id);
+    case CancelOutcome::AlreadyFinished: {
+      const auto job = m_store.job(id);
+      return errorResponse(409, "job_finished",
+                           "job " + id + " has already ended (" +
+                               (job ? schema::jobStateName(job->state) : "?") + ")");
+    }
+    case CancelOutcome::Cancelled:
+      break;
+  }
+  HttpResponse response = getJob(id);
+  response.status = 202;
+  return response;
+}
+
+HttpResponse Api::jobResults(const std::string& id) const {
+  const auto job = m_store.job(id);
+  if (!job) return jobNotFound(id);
+  if (job->state != JobState::Succeeded) {
+    json::object body{{"error", json::object{{"code", "not_ready"},
+                                             {"message", "job " + id + " is " +
+                                                             schema::jobStateName(job->state) +
+                                                             ", results exist once it succeeds"}}},
+                      {"state", schema::jobStateName(job->state)}};
+    if (!job->error.empty()) body["job_error"] = parseStored(job->error);
+    return jsonResponse(409, jsonText(body));
+  }
+  const auto result = m_store.result(id);
+  if (!result) return errorResponse(404, "not_found", "job " + id + " has no stored result");
+  json::object stats;
+  for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
+  return jsonResponse(200, jsonText(json::object{{"job", id},
+                                                        {"state", result->state},
+                                                        {"params", parseStored(result->params)},
+                                                        {"packing", parseStored(result->packing)},
+                                                        {"run", parseStored(result->run)},
+                                                        {"statistics", stats}}));
+}
+
+HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id) const {
+  if (auto bad = rejectUnknownParameters(request, {"format"})) return *bad;
+  bool csv = false;
+  if (auto bad = parseFormat(request, csv)) return *bad;
+  const auto job = m_store.job(id);
+  if (!job) return jobNotFound(id);
+  if (job->state != JobState::Succeeded) {
+    return errorResponse(409, "not_ready",
+                         "job " + id + " is " + schema::jobStateName(job->state));
+  }
+  std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
+  HttpResponse response;
+  response.contentType = csv ? "text/csv" : "application/json";
+  response.stream = tableProducer<schema::ContactCursor, Contact>(
+      cursor, csv, header(kContactColumns, std::size(kContactColumns)),
+      "{\"job\":\"" + id + "\",\"contacts\":[", appendContact);
+  return response;
+}
+
+HttpResponse Api::jobParticles(const HttpRequest& request, const std::string& id) const {
+  if (auto bad = rejectUnknownParameters(request, {"format"})) return *bad;
+  bool csv = false;
+  if (auto bad = parseFormat(request, csv)) return *bad;
+  const auto job = m_store.job(id);
+  if (!job) return jobNotFound(id);
+  if (job->state != JobState::Succeeded) {
+    return errorResponse(409, "not_ready",
+                         "job " + id + " is " + schema::jobStateName(job->state));
+  }
+  std::shared_ptr<schema::ParticleCursor> cursor = m_store.particles(id);
+  HttpResponse response;
+  response.contentType = csv ? "text/csv" : "application/json";
+  response.stream = tableProducer<schema::ParticleCursor, Particle>(
+      cursor, csv, header(kParticleColumns, std::size(kParticleColumns)),
+      "{\"job\":\"" + id + "\",\"particles\":[", appendParticle);
+  return response;
+}
+
+HttpResponse Api::jobPlot(const std::string& id, const std::string& name) const {
+  if (!m_store.job(id)) return jobNotFound(id);
+  const bool valid = !name.empty() && name.size() <= kMaxPlotName &&
+                     std::all_of(name.begin(), name.end(), [](char c) {
+                       return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+                     });
+  const auto svg = valid ? m_store.plot(id, name) : std::nullopt;
+  if (!svg) {
+    return errorResponse(404, "not_found", "job " + id + " has no plot " + name.substr(0, kMaxPlotName));
+  }
+  HttpResponse response;
+  response.contentType = "image/svg+xml";
+  response.body = *svg;
+  return response;
+}
+
+HttpResponse Api::jobPlotList(const std::string& id) const {
+  if (!m_store.job(id)) return jobNotFound(id);
+  json::array names;
+  for (const auto& n : m_store.plotNames(id)) names.emplace_back(n);
+  return jsonResponse(200, jsonText(json::object{{"job", id}, {"plots", names}}));
+}
+
+HttpResponse Api::query(const HttpRequest& request) const {
+  if (auto bad = rejectUnknownParameters(request, {"sql"})) return *bad;
+  const auto it = request.query.find("sql");
+  if (it == request.query.end() || it->second.empty()) {
+    return errorResponse(400, "missing_parameter", "the sql parameter is required", "sql");
+  }
+  const auto outcome = m_store.readOnlyQuery(it->second, m_config.query);
+  if (!outcome.ok()) {
+    const int status = outcome.errorCode == "forbidden_sql" ? 403 : 400;
+    return errorResponse(status, outcome.errorCode, outcome.errorMessage, "sql");
+  }
+  json::array columns;
+  for (const auto& c : outcome.columns) columns.emplace_back(c);
+  std::string body = "{\"columns\":" + jsonText(columns) + ",\"rows\":" + outcome.rowsJson +
+                     ",\"row_count\":" + std::to_string(outcome.rowCount) +
+                     ",\"truncated\":" + (outcome.truncated ? "true" : "false") + "}";
+  return jsonResponse(200, std::move(body));
+}
+
+HttpResponse Api::health() const {
+  return jsonResponse(200,
+                      jsonText(json::object{
+                          {"status", "ok"},
+                          {"version", m_config.version},
+                          {"engine_version", m_config.planner.engineVersion},
+                          {"schema_version", m_store.schemaVersion()},
+                          {"workers_running", static_cast<std::int64_t>(m_jobs.runningCount())}}));
+}
+
+HttpResponse Api::metrics() const {
+  std::string text = m_metrics.render();
+  const auto counts = m_store.jobCounts();
+  text += "# HELP granular_jobs Jobs by state.\n# TYPE granular_jobs gauge\n";
+  for (const auto& [state, n] : counts) {
+    text += "granular_jobs{state=\"" + std::string(schema::jobStateName(state)) + "\"} " +
+            std::to_string(n) + "\n";
+  }
+  text += "# HELP granular_queue_depth Jobs waiting for a worker.\n"
+          "# TYPE granular_queue_depth gauge\ngranular_queue_depth " +
+          std::to_string(counts.at(JobState::Queued)) + "\n";
+  text += "# HELP granular_workers_running Worker processes running now.\n"
+          "# TYPE granular_workers_running gauge\ngranular_workers_running " +
+          std::to_string(m_jobs.runningCount()) + "\n";
+  HttpResponse response;
+  response.contentType = "text/plain; version=0.0.4";
+  response.body = std::move(text);
+  return response;
+}
+
+}  // namespace granular::server

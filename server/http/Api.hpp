@@ -1,0 +1,66 @@
+#pragma once
+/// The HTTP API of DESIGN §5 as a route table over typed handlers. No sockets here: `handle`
+/// is a function from request to response (plus the route name for metrics).
+
+#include <string>
+
+#include "HttpTypes.hpp"
+#include "Metrics.hpp"
+#include "Router.hpp"
+#include "granular/schema/Store.hpp"
+#include "jobs/JobManager.hpp"
+#include "jobs/StudyPlanner.hpp"
+
+namespace granular::server {
+
+/// Settings of the API.
+struct ApiConfig {
+  std::string token;  ///< bearer token; empty: no authentication
+  PlannerConfig planner;
+  schema::QueryLimits query;
+  std::string version;  ///< daemon version, reported by /healthz
+};
+
+/// The route table and its handlers.
+class Api {
+ public:
+  /// Rows of contacts or particles per streamed piece.
+  static constexpr int kRowsPerChunk = 2000;
+  /// Largest `limit` of a listing.
+  static constexpr int kMaxListLimit = 10000;
+
+  Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig config);
+
+  /// Authenticates, routes and handles one request; never throws (internal errors become 500).
+  HttpResponse handle(const HttpRequest& request, std::string& route) const;
+
+ private:
+  HttpResponse postStudy(const HttpRequest& request) const;
+  HttpResponse listStudies(const HttpRequest& request) const;
+  HttpResponse getStudy(const std::string& id) const;
+  HttpResponse studyResults(const std::string& id) const;
+  HttpResponse listJobs(const HttpRequest& request) const;
+  HttpResponse getJob(const std::string& id) const;
+  HttpResponse cancelJob(const std::string& id) const;
+  HttpResponse jobResults(const std::string& id) const;
+  HttpResponse jobContacts(const HttpRequest& request, const std::string& id) const;
+  HttpResponse jobParticles(const HttpRequest& request, const std::string& id) const;
+  HttpResponse jobPlot(const std::string& id, const std::string& name) const;
+  HttpResponse jobPlotList(const std::string& id) const;
+  HttpResponse query(const HttpRequest& request) const;
+  HttpResponse health() const;
+  HttpResponse metrics() const;
+
+  bool authorised(const HttpRequest& request) const;
+
+  schema::Store& m_store;
+  JobManager& m_jobs;
+  Metrics& m_metrics;
+  ApiConfig m_config;
+  Router m_router;
+};
+
+/// Compares two strings in time that depends only on their lengths, not their contents.
+bool constantTimeEquals(const std::string& a, const std::string& b);
+
+}  // namespace granular::server

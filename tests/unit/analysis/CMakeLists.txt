@@ -1,0 +1,20 @@
+# Unit tests of analysis/ on synthetic packings with known answers (issue [2] acceptance), and
+# analysis_bench: the 128 000-particle timing (a program, not a test; label bench if run by CTest).
+add_executable(analysis_unit_tests
+  ForceLawTest.cpp
+  NormalisationTest.cpp
+  PairStatisticsTest.cpp
+  AnglesTest.cpp
+  NetworksTest.cpp
+  AnalyseTest.cpp
+  AggregateTest.cpp
+  StatisticsJsonTest.cpp
+  PlotsTest.cpp)
+target_link_libraries(analysis_unit_tests PRIVATE granular_analysis granular_schema_json
+                      GTest::gtest_main)
+granular_warnings(analysis_unit_tests)
+gtest_discover_tests(analysis_unit_tests PROPERTIES LABELS unit)
+
+add_executable(analysis_bench AnalysisBench.cpp)
+target_link_libraries(analysis_bench PRIVATE granular_analysis granular_schema_json OpenMP::OpenMP_CXX)
+granular_warnings(analysis_bench)

@@ -1,0 +1,18 @@
+# Store unit tests: migrations from every earlier version, queue fairness, ingest, read-only SQL.
+add_executable(granular_store_tests StoreTest.cpp)
+target_link_libraries(granular_store_tests PRIVATE granular_store GTest::gtest_main)
+granular_warnings(granular_store_tests)
+gtest_discover_tests(granular_store_tests PROPERTIES LABELS unit)
+
+# Router, planner, aggregation and handlers of granulard, without sockets.
+add_executable(granular_server_unit_tests ServerUnitTest.cpp)
+target_link_libraries(granular_server_unit_tests PRIVATE granular_server GTest::gtest_main)
+granular_warnings(granular_server_unit_tests)
+gtest_discover_tests(granular_server_unit_tests PROPERTIES LABELS unit)
+
+# The 128 000-particle / 400 000-contact ingest (prints time and bytes per contact; label bench).
+add_executable(granular_store_ingest_bench IngestBench.cpp)
+target_link_libraries(granular_store_ingest_bench PRIVATE granular_server)
+granular_warnings(granular_store_ingest_bench)
+add_test(NAME bench.store_ingest COMMAND granular_store_ingest_bench)
+set_tests_properties(bench.store_ingest PROPERTIES LABELS bench TIMEOUT 300)

@@ -1,0 +1,215 @@
+/// Router, planner, aggregation and API handlers without sockets (CONVENTIONS "Tests").
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <boost/json.hpp>
+#include <filesystem>
+
+#include "executors/Executor.hpp"
+#include "granular/schema/ConfigError.hpp"
+#include "http/Api.hpp"
+#include "http/Router.hpp"
+#include "jobs/JobManager.hpp"
+#include "jobs/SeedAggregate.hpp"
+#include "jobs/Sha256.hpp"
+#include "jobs/StudyPlanner.hpp"
+
+namespace fs = std::filesystem;
+namespace json = boost::json;
+using namespace granular;
+using namespace granular::server;
+
+namespace {
+
+HttpRequest get(const std::string& path) {
+  HttpRequest r;
+  r.method = "GET";
+  r.path = path;
+  return r;
+}
+
+HttpResponse ok(const std::string& text) {
+  HttpResponse r;
+  r.body = text;
+  return r;
+}
+
+std::string errorField(const HttpResponse& r) {
+  const auto v = json::parse(r.body);
+  const auto* field = v.at("error").as_object().if_contains("field");
+  return field ? std::string(field->as_string()) : "";
+}
+
+}  // namespace
+
+TEST(Router, MatchesCapturesAndSuffixes) {
+  Router router;
+  router.add("GET", "/v1/jobs/{id}", [](const HttpRequest&, const PathParams& p) {
+    return ok("job " + p.at("id"));
+  });
+  router.add("GET", "/v1/jobs/{id}/plots/{name}.svg", [](const HttpRequest&, const PathParams& p) {
+    return ok(p.at("id") + "/" + p.at("name"));
+  });
+  router.add("POST", "/v1/jobs/{id}/cancel",
+             [](const HttpRequest&, const PathParams&) { return ok("cancel"); });
+  std::string route;
+  EXPECT_EQ(router.route(get("/v1/jobs/abc"), &route).body, "job abc");
+  EXPECT_EQ(route, "/v1/jobs/{id}");
+  EXPECT_EQ(router.route(get("/v1/jobs/abc/plots/pfn.svg")).body, "abc/pfn");
+  EXPECT_EQ(router.route(get("/v1/jobs/abc/plots/pfn.png")).status, 404);
+  EXPECT_EQ(router.route(get("/v1/jobs/abc/plots/.svg")).status, 404);
+  const auto notAllowed = router.route(get("/v1/jobs/abc/cancel"));
+  EXPECT_EQ(notAllowed.status, 405);
+  ASSERT_EQ(notAllowed.headers.size(), 1u);
+  EXPECT_EQ(notAllowed.headers[0].second, "POST");
+  EXPECT_EQ(router.route(get("/v1/nothing"), &route).status, 404);
+  EXPECT_EQ(route, "unmatched");
+  EXPECT_EQ(router.route(get("//v1//jobs/abc/")).body, "job abc");
+}
+
+TEST(Security, ConstantTimeEquals) {
+  EXPECT_TRUE(constantTimeEquals("token", "token"));
+  EXPECT_FALSE(constantTimeEquals("token", "tokem"));
+  EXPECT_FALSE(constantTimeEquals("token", "token2"));
+  EXPECT_FALSE(constantTimeEquals("", "x"));
+}
+
+TEST(Sha256, KnownVectors) {
+  EXPECT_EQ(sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256Hex(std::string(1000, 'a')).substr(0, 16), "41edece42d63e8d9");
+}
+
+TEST(StudyPlanner, ExpandsTheCartesianProduct) {
+  PlannerConfig config{"test-engine", 2};
+  const auto plan = planStudyText(
+      R"({"name":"s","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
+          "sweep":{"mu":[0,0.1,0.5],"seed":[1,2]}})",
+      config);
+  ASSERT_EQ(plan.jobs.size(), 6u);
+  EXPECT_EQ(plan.jobs[0].sweep, R"({"mu":0,"seed":1})");
+  EXPECT_EQ(plan.jobs[1].sweep, R"({"mu":0,"seed":2})");
+  EXPECT_EQ(plan.jobs[5].sweep, R"({"mu":0.5,"seed":2})");
+  EXPECT_NE(plan.jobs[0].params.find("\"threads\":2"), std::string::npos);
+  EXPECT_EQ(plan.jobs[0].id.size(), kIdLength);
+  EXPECT_EQ(plan.jobs[0].id, plan.jobs[0].hash.substr(0, kIdLength));
+}
+
+TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
+  PlannerConfig config{"v1", 1};
+  const auto a = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", config);
+  const auto b = planStudyText(R"({"base":{"mu":6.4E-1,"n":1e2,"box":[6.0,6]}})", config);
+  EXPECT_EQ(a.jobs[0].hash, b.jobs[0].hash);
+  EXPECT_EQ(a.study.id, b.study.id);
+  const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", {"v2", 1});
+  EXPECT_NE(a.jobs[0].hash, c.jobs[0].hash);
+  const auto d =
+      planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]},"analysis":{"fcut":3}})", config);
+  EXPECT_NE(a.jobs[0].hash, d.jobs[0].hash);
+}
+
+TEST(StudyPlanner, ErrorsNameTheField) {
+  PlannerConfig config{"v1", 1};
+  auto fieldOf = [&](const std::string& text) {
+    try {
+      planStudyText(text, config);
+    } catch (const schema::ConfigError& e) {
+      return e.field();
+    } catch (const JsonSyntaxError&) {
+      return std::string("<json>");
+    }
+    return std::string("<none>");
+  };
+  EXPECT_EQ(fieldOf(R"({"base":{"mu":-1}})"), "base.mu");
+  EXPECT_EQ(fieldOf(R"({"sweep":{"mu":[0.1,-1]}})"), "sweep.mu");
+  EXPECT_EQ(fieldOf(R"({"base":{"settle":{"max_time":0}}})"), "base.settle.max_time");
+  EXPECT_EQ(fieldOf(R"({"extra":1})"), "extra");
+  EXPECT_EQ(fieldOf(R"({"base":)"), "<json>");
+  EXPECT_EQ(fieldOf(R"({"base":{}})"), "<none>");
+}
+
+TEST(SeedAggregate, MeanAndStandardError) {
+  const json::value a = json::parse(R"({"x":1,"c":[1,2],"s":"same","b":true,"only":1})");
+  const json::value b = json::parse(R"({"x":3,"c":[3,6],"s":"same","b":false})");
+  const json::value out = aggregateSamples({&a, &b});
+  EXPECT_DOUBLE_EQ(out.at("x").at("mean").as_double(), 2.0);
+  EXPECT_DOUBLE_EQ(out.at("x").at("stderr").as_double(), 1.0);  // sd sqrt(2) / sqrt(2)
+  EXPECT_DOUBLE_EQ(out.at("c").at("mean").as_array()[1].as_double(), 4.0);
+  EXPECT_DOUBLE_EQ(out.at("c").at("stderr").as_array()[1].as_double(), 2.0);
+  EXPECT_EQ(out.at("s").as_string(), "same");
+  EXPECT_DOUBLE_EQ(out.at("b").at("mean").as_double(), 0.5);
+  EXPECT_FALSE(out.as_object().contains("only"));
+  const json::value single = aggregateSamples({&a});
+  EXPECT_TRUE(single.at("x").at("stderr").is_null());
+}
+
+TEST(Api, HandlersWithoutSockets) {
+  const fs::path dir = fs::temp_directory_path() / ("granular-api-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    schema::Store store((dir / "db.sqlite").string());
+    Metrics metrics;
+    LocalExecutor executor;
+    JobManagerConfig jobConfig;
+    jobConfig.dataDir = dir;
+    jobConfig.worker = "/nonexistent";
+    JobManager jobs(store, executor, metrics, jobConfig);  // not started: jobs stay queued
+    ApiConfig config;
+    config.planner.engineVersion = "test";
+    Api api(store, jobs, metrics, config);
+    std::string route;
+
+    HttpRequest post;
+    post.method = "POST";
+    post.path = "/v1/studies";
+    post.body = R"({"base":{"n":100,"box":[6,6]},"sweep":{"seed":[1,2]}})";
+    const auto created = api.handle(post, route);
+    ASSERT_EQ(created.status, 202) << created.body;
+    const auto body = json::parse(created.body);
+    EXPECT_EQ(body.at("new_jobs").as_int64(), 2);
+    const std::string jobId(body.at("jobs").as_array()[0].at("id").as_string());
+    EXPECT_EQ(api.handle(post, route).status, 200);
+
+    const auto job = api.handle(get("/v1/jobs/" + jobId), route);
+    EXPECT_EQ(job.status, 200);
+    EXPECT_EQ(json::parse(job.body).at("state").as_string(), "queued");
+    EXPECT_EQ(api.handle(get("/v1/jobs/" + jobId + "/results"), route).status, 409);
+
+    HttpRequest cancel;
+    cancel.method = "POST";
+    cancel.path = "/v1/jobs/" + jobId + "/cancel";
+    EXPECT_EQ(api.handle(cancel, route).status, 202);
+    EXPECT_EQ(api.handle(cancel, route).status, 409);
+
+    post.body = R"({"base":{"mu":-1}})";
+    const auto bad = api.handle(post, route);
+    EXPECT_EQ(bad.status, 400);
+    EXPECT_EQ(errorField(bad), "base.mu");
+
+    auto query = get("/v1/query");
+    query.query["sql"] = "DELETE FROM jobs";
+    EXPECT_EQ(api.handle(query, route).status, 403);
+    auto listing = get("/v1/jobs");
+    listing.query["state"] = "nope";
+    EXPECT_EQ(errorField(api.handle(listing, route)), "state");
+    const auto metricsText = api.handle(get("/metrics"), route).body;
+    EXPECT_NE(metricsText.find("granular_queue_depth 1"), std::string::npos) << metricsText;
+  }
+  {
+    schema::Store store((dir / "db2.sqlite").string());
+    Metrics metrics;
+    LocalExecutor executor;
+    JobManager jobs(store, executor, metrics, {});
+    ApiConfig config;
+    config.token = "secret";
+    Api api(store, jobs, metrics, config);
+    std::string route;
+    auto request = get("/healthz");
+    EXPECT_EQ(api.handle(request, route).status, 401);
+    request.authorization = "Bearer secret";
+    EXPECT_EQ(api.handle(request, route).status, 200);
+  }
+  fs::remove_all(dir);
+}
