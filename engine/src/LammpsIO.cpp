@@ -143,16 +143,26 @@ LammpsState readLammpsData(std::istream& in) {
   return state;
 }
 
-void writeLammpsAtomsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out) {
+namespace {
+
+/// The lines every dump frame starts with: timestep, count, box bounds.
+void writeDumpHeader(const schema::Packing& packing, std::int64_t step, const char* countItem,
+                     std::size_t count, std::ostream& out) {
   double xlo, xhi, ylo, yhi, zhi = 0.0;
   horizontalBox(packing, xlo, xhi, ylo, yhi);
   for (const auto& q : packing.particles) zhi = std::max(zhi, q.position[2] + q.radius);
   const bool periodic = packing.cell.scene != schema::SceneKind::Cylinder;
-  out << "ITEM: TIMESTEP\n" << step << "\nITEM: NUMBER OF ATOMS\n" << packing.particles.size()
+  out << "ITEM: TIMESTEP\n" << step << "\nITEM: " << countItem << '\n' << count
       << "\nITEM: BOX BOUNDS " << (periodic ? "pp pp fm" : "fm fm fm") << '\n'
       << num(xlo) << ' ' << num(xhi) << '\n' << num(ylo) << ' ' << num(yhi) << '\n'
-      << num(packing.cell.baseZ) << ' ' << num(zhi) << '\n'
-      << "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius\n";
+      << num(packing.cell.baseZ) << ' ' << num(zhi) << '\n';
+}
+
+}  // namespace
+
+void writeLammpsAtomsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out) {
+  writeDumpHeader(packing, step, "NUMBER OF ATOMS", packing.particles.size(), out);
+  out << "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius\n";
   for (const auto& q : packing.particles) {
     out << q.id + 1 << ' ' << (q.frozen ? 2 : 1);
     for (const auto* v : {&q.position, &q.velocity, &q.spin}) {
@@ -163,15 +173,8 @@ void writeLammpsAtomsDump(const schema::Packing& packing, std::int64_t step, std
 }
 
 void writeLammpsContactsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out) {
-  double xlo, xhi, ylo, yhi, zhi = 0.0;
-  horizontalBox(packing, xlo, xhi, ylo, yhi);
-  for (const auto& q : packing.particles) zhi = std::max(zhi, q.position[2] + q.radius);
-  const bool periodic = packing.cell.scene != schema::SceneKind::Cylinder;
-  out << "ITEM: TIMESTEP\n" << step << "\nITEM: NUMBER OF ENTRIES\n" << packing.contacts.size()
-      << "\nITEM: BOX BOUNDS " << (periodic ? "pp pp fm" : "fm fm fm") << '\n'
-      << num(xlo) << ' ' << num(xhi) << '\n' << num(ylo) << ' ' << num(yhi) << '\n'
-      << num(packing.cell.baseZ) << ' ' << num(zhi) << '\n'
-      << "ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap\n";
+  writeDumpHeader(packing, step, "NUMBER OF ENTRIES", packing.contacts.size(), out);
+  out << "ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap\n";
   for (const auto& c : packing.contacts) {
     out << c.i + 1 << ' ' << (c.j >= 0 ? c.j + 1 : 0) << ' ' << schema::contactKindName(c.kind);
     for (const auto* v : {&c.normalForce, &c.tangentialForce, &c.point}) {

@@ -1,0 +1,85 @@
+#pragma once
+/// The verbs of granctl (DESIGN §5), each a function from typed options to an exit code.
+/// They speak only HTTP (through HttpClient); errors are thrown as ClientError.
+
+#include <chrono>
+#include <optional>
+#include <string>
+
+#include "granular/client/HttpClient.hpp"
+
+namespace granular::client {
+
+/// `-o json`: the server's body bytes exactly; `-o table`: text for people.
+enum class OutputMode { Json, Table };
+
+/// What every verb needs.
+struct Context {
+  HttpClient& http;
+  std::optional<OutputMode> requested;  ///< from `-o`; unset: the verb's default
+  std::chrono::milliseconds pollInterval{1000};
+
+  /// The output mode: the one asked for, else `verbDefault`.
+  OutputMode mode(OutputMode verbDefault) const { return requested.value_or(verbDefault); }
+};
+
+/// Whether an ID names a job or a study (both are hex hashes; the server tells them apart).
+enum class IdKind { Job, Study };
+
+/// `granctl submit FILE|- [--wait]`.
+struct SubmitOptions {
+  std::string file;  ///< "-" for stdin
+  bool wait = false;
+};
+int submitCommand(Context& ctx, const SubmitOptions& options);
+
+/// `granctl status [ID] [--watch]`.
+struct StatusOptions {
+  std::string id;  ///< job or study; empty: all jobs
+  bool watch = false;
+};
+int statusCommand(Context& ctx, const StatusOptions& options);
+
+/// `granctl fetch results ID [--study|--job]`.
+struct FetchResultsOptions {
+  std::string id;
+  std::optional<IdKind> kind;  ///< unset: ask the server which it is
+};
+int fetchResultsCommand(Context& ctx, const FetchResultsOptions& options);
+
+/// `granctl fetch contacts|particles ID [--format csv|json] [-o FILE]`.
+struct FetchTableOptions {
+  std::string table;  ///< "contacts" or "particles"
+  std::string id;
+  std::string format = "csv";
+  std::string outFile;  ///< empty or "-": stdout
+};
+int fetchTableCommand(Context& ctx, const FetchTableOptions& options);
+
+/// `granctl fetch plot ID [NAME] [-o FILE.svg]`; without NAME, lists the plots.
+struct FetchPlotOptions {
+  std::string id;
+  std::string name;
+  std::string outFile;  ///< empty: NAME.svg; "-": stdout
+  std::optional<IdKind> kind;
+};
+int fetchPlotCommand(Context& ctx, const FetchPlotOptions& options);
+
+/// `granctl cancel ID` (a job, or every unfinished job of a study).
+int cancelCommand(Context& ctx, const std::string& id);
+
+/// `granctl query SQL`.
+int queryCommand(Context& ctx, const std::string& sql);
+
+/// `granctl studies [--limit N]`.
+int studiesCommand(Context& ctx, std::optional<int> limit);
+
+/// `granctl jobs [--state S] [--study ID] [--limit N]`.
+struct JobsOptions {
+  std::string state;
+  std::string study;
+  std::optional<int> limit;
+};
+int jobsCommand(Context& ctx, const JobsOptions& options);
+
+}  // namespace granular::client
