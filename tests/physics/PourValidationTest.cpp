@@ -1,6 +1,6 @@
 // Pours of the paper's protocol against the known packing fractions and coordination numbers
 // (issue [1] point 7). CTest label `validation`: each pour is N = 2000 on a 10x10 rough base.
-// GRANULAR_VALIDATION_THREADS sets the engine threads (default 2).
+// GRANULAR_VALIDATION_THREADS sets the engine threads (default 1).
 
 #include <gtest/gtest.h>
 
@@ -29,7 +29,7 @@ PourResult pour(double mu, double maxTime) {
   spec.seed = 1;
   spec.settle.maxTime = maxTime;
   const char* threads = std::getenv("GRANULAR_VALIDATION_THREADS");
-  spec.threads = threads ? std::atoi(threads) : 2;
+  spec.threads = threads ? std::atoi(threads) : 1;
   engine::Simulation sim = engine::Simulation::pour(spec);
   PourResult r;
   r.end = sim.run();
