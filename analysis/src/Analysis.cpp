@@ -377,8 +377,8 @@ schema::Statistics analyse(const Packing& packing, const AnalysisConfig& config,
       neighbours[fill[ends.j[k]]++] = ends.i[k];
     }
   }
-  // rattlers: mobile particles with fewer than rattlerMinContacts contacts, removed
-  // iteratively (their removal lowers their neighbours' counts)
+  // rattlers: mobile particles with fewer than rattlerMinContacts contacts; their removal
+  // lowers their neighbours' counts, which may make new rattlers (rattlerIterate)
   std::vector<std::size_t> remaining = degree;
   std::vector<char> rattler(particleCount, 0);
   std::vector<std::size_t> queue;
@@ -395,7 +395,7 @@ schema::Statistics analyse(const Packing& packing, const AnalysisConfig& config,
     for (std::size_t e = adjacencyStart[p]; e < adjacencyStart[p + 1]; ++e) {
       const std::size_t q = neighbours[e];
       if (packing.particles[q].frozen || rattler[q]) continue;
-      if (--remaining[q] < minContacts) {
+      if (--remaining[q] < minContacts && config.rattlerIterate) {
         rattler[q] = 1;
         queue.push_back(q);
       }

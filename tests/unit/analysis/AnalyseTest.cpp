@@ -72,8 +72,8 @@ TEST(Analyse, LatticeScalars) {
 
 TEST(Analyse, RattlersAreRemovedIteratively) {
   schema::Packing p = lattice();
-  // particle P in the middle of the bulk keeps 3 of its 6 contacts: it rattles, and its three
-  // remaining partners lose it, the three others lost it already
+  // threshold 4: particle P in the middle of the bulk keeps 3 of its 6 contacts: it rattles, its
+  // three remaining partners lose it, the three others lost it already
   const std::size_t target = latticeIndex(5, 5, 12);
   const auto id = static_cast<std::int64_t>(target);
   int removed = 0;
@@ -84,7 +84,9 @@ TEST(Analyse, RattlersAreRemovedIteratively) {
     }
     return false;
   });
-  const schema::Statistics s = analyse(p);
+  AnalysisConfig config;
+  config.rattlerMinContacts = 4;
+  const schema::Statistics s = analyse(p, config);
   const double bulk = static_cast<double>(s.packing.bulkParticles);
   EXPECT_DOUBLE_EQ(s.packing.zMean, 6.0 - 6.0 / bulk);
   EXPECT_DOUBLE_EQ(s.packing.zMeanNoRattlers, 6.0 - 6.0 / (bulk - 1.0));
@@ -104,8 +106,17 @@ TEST(Analyse, RattlerCascade) {
     if (touches(c, b) && removedB < 3) return ++removedB > 0;
     return false;
   });
-  const schema::Statistics s = analyse(p);
+  AnalysisConfig config;
+  config.rattlerMinContacts = 4;
+  const schema::Statistics s = analyse(p, config);
   EXPECT_DOUBLE_EQ(s.packing.rattlerFraction, 2.0 / s.packing.bulkParticles);
+  // with the default threshold of 3, B (3 contacts) holds: no rattler at all
+  EXPECT_DOUBLE_EQ(analyse(p).packing.rattlerFraction, 0.0);
+  // one pass: only B rattles; A keeps 3 counted contacts
+  AnalysisConfig onePass = config;
+  onePass.rattlerIterate = false;
+  const schema::Statistics o = analyse(p, onePass);
+  EXPECT_DOUBLE_EQ(o.packing.rattlerFraction, 1.0 / o.packing.bulkParticles);
 }
 
 TEST(Analyse, OnlyTheSelectedStatisticsAreComputed) {

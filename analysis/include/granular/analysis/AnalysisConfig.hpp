@@ -65,8 +65,15 @@ struct AnalysisConfig {
   double profileBinWidth = 0.2;
   /// Free surface: the highest z where phi(z) >= this fraction of the profile's median.
   double surfacePhiFraction = 0.5;
-  /// A mobile particle with fewer contacts than this is a rattler (removed iteratively).
-  int rattlerMinContacts = 4;
+  /// A mobile particle with fewer contacts than this is a rattler. Default 3: under gravity a
+  /// sphere is held by 3 contacts (d + 1 = 4 is the criterion of jammed packings without
+  /// gravity; iterated, it empties a real mu = 0.5 pour, where 17 % of the bulk particles
+  /// rest on exactly 3 contacts and none on fewer).
+  int rattlerMinContacts = 3;
+  /// Remove rattlers iteratively (a removal lowers the neighbours' counts and may make new
+  /// rattlers: the k-core of the contact graph); false: one pass, contacts with the rattlers
+  /// found in it are not counted, but no new rattlers are made.
+  bool rattlerIterate = true;
   /// A contact is at the Coulomb limit when |F_t| >= coulombTolerance mu |F_n|.
   double coulombTolerance = 0.99;
   /// Thickness of the force-network slice through the middle of the cell along y [d].
