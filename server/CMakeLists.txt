@@ -15,7 +15,8 @@ add_library(granular_server STATIC
   jobs/Log.cpp
   executors/LocalExecutor.cpp)
 target_include_directories(granular_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(granular_server PUBLIC granular_store granular_schema_json Boost::json Boost::url)
+target_link_libraries(granular_server PUBLIC granular_store granular_schema_json granular_analysis
+                      Boost::json Boost::url)
 find_package(Threads REQUIRED)
 target_link_libraries(granular_server PUBLIC Threads::Threads)
 if(TARGET granular_engine)

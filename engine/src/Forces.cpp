@@ -183,7 +183,9 @@ void computeForcesT(Simulation::State& s) {
   const Coefficients c = coefficientsOf(s.spec);
   const int threads = std::max(1, s.spec.threads);
   const std::size_t n = s.nTotal;
-  std::vector<Diagnostics> diag(static_cast<std::size_t>(threads));
+  // per-thread diagnostics; thread_local so that the step loop does not allocate
+  thread_local std::vector<Diagnostics> diag;
+  diag.assign(static_cast<std::size_t>(threads), Diagnostics{});
   if (static_cast<int>(s.threadForce.size()) != threads - 1 ||
       (threads > 1 && s.threadForce[0].size() != n)) {
     s.threadForce.assign(static_cast<std::size_t>(threads - 1), std::vector<V3>(n));

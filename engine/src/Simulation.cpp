@@ -137,7 +137,8 @@ void Simulation::State::initialIntegrate(double& maxDisplacement2) {
   if (threads == 1) {
     result = body(0, nMobile);
   } else {
-    std::vector<double> partial(static_cast<std::size_t>(threads), 0.0);
+    thread_local std::vector<double> partial;  // no allocation in the step loop
+    partial.assign(static_cast<std::size_t>(threads), 0.0);
 #pragma omp parallel num_threads(threads)
     {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());

@@ -1,11 +1,21 @@
 #include "Api.hpp"
 
 #include <boost/json.hpp>
+#include <algorithm>
+#include <atomic>
 #include <charconv>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
 #include <cmath>
 #include <set>
 
+#include "granular/analysis/Aggregate.hpp"
+#include "granular/analysis/Plots.hpp"
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/StatisticsJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "jobs/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
@@ -287,6 +297,10 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
   r.add("GET", "/v1/studies/{id}", [this](const R&, const P& p) { return getStudy(p.at("id")); });
   r.add("GET", "/v1/studies/{id}/results",
         [this](const R&, const P& p) { return studyResults(p.at("id")); });
+  r.add("GET", "/v1/studies/{id}/plots",
+        [this](const R&, const P& p) { return studyPlotList(p.at("id")); });
+  r.add("GET", "/v1/studies/{id}/plots/{name}.svg",
+        [this](const R&, const P& p) { return studyPlot(p.at("id"), p.at("name")); });
   r.add("GET", "/v1/jobs", [this](const R& q, const P&) { return listJobs(q); });
   r.add("GET", "/v1/jobs/{id}", [this](const R&, const P& p) { return getJob(p.at("id")); });
   r.add("POST", "/v1/jobs/{id}/cancel",
@@ -396,20 +410,10 @@ HttpResponse Api::getStudy(const std::string& id) const {
                                                         {"jobs", jobs}}));
 }
 
-HttpResponse Api::studyResults(const std::string& id) const {
-  const auto study = m_store.study(id);
-  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
-  struct Group {
-    json::value params;
-    json::array jobs;
-    json::array seeds;
-    std::vector<json::value> packings;
-    std::vector<json::value> statistics;
-    std::map<std::string, int> counts;
-  };
+std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
+                                              std::set<std::string>& groupBy) const {
   std::vector<std::string> order;
-  std::map<std::string, Group> groups;
-  std::set<std::string> groupBy;
+  std::map<std::string, StudyGroup> groups;
   for (const auto& member : m_store.studyMembers(id)) {
     const auto job = m_store.job(member.jobId);
     if (!job) continue;
@@ -422,7 +426,7 @@ HttpResponse Api::studyResults(const std::string& id) const {
       order.push_back(key);
       groups[key].params = params;
     }
-    Group& g = groups[key];
+    StudyGroup& g = groups[key];
     g.jobs.emplace_back(job->id);
     g.seeds.emplace_back(job->seed);
     ++g.counts[schema::jobStateName(job->state)];
@@ -434,9 +438,18 @@ HttpResponse Api::studyResults(const std::string& id) const {
     for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
     g.statistics.emplace_back(std::move(stats));
   }
+  std::vector<StudyGroup> out;
+  for (const auto& key : order) out.push_back(std::move(groups[key]));
+  return out;
+}
+
+HttpResponse Api::studyResults(const std::string& id) const {
+  const auto study = m_store.study(id);
+  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  std::set<std::string> groupBy;
+  std::vector<StudyGroup> groups = studyGroups(id, groupBy);
   json::array out;
-  for (const auto& key : order) {
-    Group& g = groups[key];
+  for (StudyGroup& g : groups) {
     std::vector<const json::value*> packings;
     std::vector<const json::value*> statistics;
     for (const auto& p : g.packings) packings.push_back(&p);
@@ -458,6 +471,71 @@ HttpResponse Api::studyResults(const std::string& id) const {
                                                         {"group_by", groupByJson},
                                                         {"aggregated_over", "seed"},
                                                         {"groups", out}}));
+}
+
+namespace {
+
+/// The pictures a study has (DESIGN §5); drawn on request from the stored job statistics.
+const std::vector<std::string> kStudyPlots = {"pfn_small_force"};
+
+}  // namespace
+
+HttpResponse Api::studyPlotList(const std::string& id) const {
+  if (!m_store.study(id)) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  json::array names;
+  for (const auto& n : kStudyPlots) names.emplace_back(n);
+  return jsonResponse(200, jsonText(json::object{{"study", id}, {"plots", names}}));
+}
+
+HttpResponse Api::studyPlot(const std::string& id, const std::string& name) const {
+  if (!m_store.study(id)) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  if (std::find(kStudyPlots.begin(), kStudyPlots.end(), name) == kStudyPlots.end()) {
+    return errorResponse(404, "not_found", "a study has no plot " + name.substr(0, kMaxPlotName));
+  }
+  std::set<std::string> groupBy;
+  std::vector<StudyGroup> groups = studyGroups(id, groupBy);
+  // one curve per value of the swept parameter: its value when the study sweeps one number,
+  // else the group's index (e.g. law = hooke | hertz)
+  const std::string parameter = groupBy.size() == 1 ? *groupBy.begin() : (groupBy.empty() ? "study" : "group");
+  std::vector<std::pair<double, std::vector<schema::Statistics>>> curves;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    std::vector<schema::Statistics> samples;
+    for (std::size_t k = 0; k < groups[g].statistics.size(); ++k) {
+      samples.push_back(schema::statisticsFromJson(json::object{
+          {"packing", groups[g].packings[k]}, {"statistics", groups[g].statistics[k]}}));
+    }
+    if (samples.empty()) continue;
+    double value = static_cast<double>(g);
+    if (groupBy.size() == 1 && groups[g].params.is_object()) {
+      const json::value* v = groups[g].params.get_object().if_contains(parameter);
+      if (v && v->is_number()) value = v->to_number<double>();
+    }
+    curves.emplace_back(value, std::move(samples));
+  }
+  if (curves.empty()) {
+    return errorResponse(409, "not_ready", "study " + id + " has no succeeded job yet");
+  }
+  static std::atomic<std::uint64_t> counter{0};
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+      ("granulard-study-plot-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  std::string svg;
+  try {
+    analysis::renderStudyPlots(analysis::sweep(parameter, curves), dir.string());
+    std::ifstream in(dir / (name + ".svg"), std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    svg = text.str();
+  } catch (const std::exception& e) {
+    std::filesystem::remove_all(dir);
+    logLine("study plot " + id + "/" + name + " failed: " + e.what());
+    return errorResponse(500, "internal", "the plot could not be drawn");
+  }
+  std::filesystem::remove_all(dir);
+  if (svg.empty()) return errorResponse(500, "internal", "the plot could not be drawn");
+  HttpResponse response;
+  response.contentType = "image/svg+xml";
+  response.body = std::move(svg);
+  return response;
 }
 
 HttpResponse Api::listJobs(const HttpRequest& request) const {
@@ -533,16 +611,22 @@ HttpResponse Api::jobResults(const std::string& id) const {
                                                         {"statistics", stats}}));
 }
 
-HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id) const {
-  if (auto bad = rejectUnknownParameters(request, {"format"})) return *bad;
-  bool csv = false;
-  if (auto bad = parseFormat(request, csv)) return *bad;
+std::optional<HttpResponse> Api::checkTableRequest(const HttpRequest& request,
+                                                   const std::string& id, bool& csv) const {
+  if (auto bad = rejectUnknownParameters(request, {"format"})) return bad;
+  if (auto bad = parseFormat(request, csv)) return bad;
   const auto job = m_store.job(id);
   if (!job) return jobNotFound(id);
   if (job->state != JobState::Succeeded) {
     return errorResponse(409, "not_ready",
                          "job " + id + " is " + schema::jobStateName(job->state));
   }
+  return std::nullopt;
+}
+
+HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id) const {
+  bool csv = false;
+  if (auto bad = checkTableRequest(request, id, csv)) return *bad;
   std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
   HttpResponse response;
   response.contentType = csv ? "text/csv" : "application/json";
@@ -553,15 +637,8 @@ HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id)
 }
 
 HttpResponse Api::jobParticles(const HttpRequest& request, const std::string& id) const {
-  if (auto bad = rejectUnknownParameters(request, {"format"})) return *bad;
   bool csv = false;
-  if (auto bad = parseFormat(request, csv)) return *bad;
-  const auto job = m_store.job(id);
-  if (!job) return jobNotFound(id);
-  if (job->state != JobState::Succeeded) {
-    return errorResponse(409, "not_ready",
-                         "job " + id + " is " + schema::jobStateName(job->state));
-  }
+  if (auto bad = checkTableRequest(request, id, csv)) return *bad;
   std::shared_ptr<schema::ParticleCursor> cursor = m_store.particles(id);
   HttpResponse response;
   response.contentType = csv ? "text/csv" : "application/json";

@@ -2,6 +2,11 @@
 /// The HTTP API of DESIGN §5 as a route table over typed handlers. No sockets here: `handle`
 /// is a function from request to response (plus the route name for metrics).
 
+#include <map>
+#include <set>
+#include <vector>
+#include <boost/json.hpp>
+#include <optional>
 #include <string>
 
 #include "HttpTypes.hpp"
@@ -43,6 +48,26 @@ class Api {
   HttpResponse getJob(const std::string& id) const;
   HttpResponse cancelJob(const std::string& id) const;
   HttpResponse jobResults(const std::string& id) const;
+  /// The jobs of a study grouped by their non-seed sweep values (in submission order), with
+  /// the stored packing and statistics blocks of the succeeded ones.
+  struct StudyGroup {
+    boost::json::value params;
+    boost::json::array jobs;
+    boost::json::array seeds;
+    std::vector<boost::json::value> packings;
+    std::vector<boost::json::value> statistics;
+    std::map<std::string, int> counts;
+  };
+  std::vector<StudyGroup> studyGroups(const std::string& id, std::set<std::string>& groupBy) const;
+  /// GET /v1/studies/{id}/plots and /v1/studies/{id}/plots/{name}.svg: pictures drawn from
+  /// the aggregate over seeds (pfn_small_force: P(f_n) at small f across the swept parameter).
+  HttpResponse studyPlotList(const std::string& id) const;
+  HttpResponse studyPlot(const std::string& id, const std::string& name) const;
+
+  /// The checks a table download shares: known parameters, the format, a succeeded job.
+  /// Returns the error response, or nothing (and sets csv) when the table can be streamed.
+  std::optional<HttpResponse> checkTableRequest(const HttpRequest& request, const std::string& id,
+                                                bool& csv) const;
   HttpResponse jobContacts(const HttpRequest& request, const std::string& id) const;
   HttpResponse jobParticles(const HttpRequest& request, const std::string& id) const;
   HttpResponse jobPlot(const std::string& id, const std::string& name) const;

@@ -146,13 +146,12 @@ class DaemonTestCase(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.daemon = Daemon()
+        # class cleanups run even when a subclass's setUpClass fails after this point, so a
+        # failed setup never leaves a daemon behind
+        cls.addClassCleanup(cls.daemon.stop)
         cls.url = cls.daemon.url
         cls.work = tempfile.mkdtemp(prefix="granctl-work-")
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.daemon.stop()
-        shutil.rmtree(cls.work, ignore_errors=True)
+        cls.addClassCleanup(shutil.rmtree, cls.work, True)
 
     @classmethod
     def env(cls):

@@ -208,6 +208,16 @@ def test_lifecycle(tmp):
             check(isinstance(pfn["p"]["mean"], list) and
                   len(pfn["p"]["mean"]) == len(pfn["p"]["stderr"]), "aggregate of pfn.p")
 
+        # the study picture: small-force P(f_n), one curve per mu
+        listed = d.json("GET", "/v1/studies/%s/plots" % created["id"])["plots"]
+        check(listed == ["pfn_small_force"], "study plots listed: %s" % listed)
+        status, headers, svg = d.request("GET", "/v1/studies/%s/plots/pfn_small_force.svg"
+                                         % created["id"])
+        check(status == 200 and headers.get("Content-Type") == "image/svg+xml" and
+              b"<svg" in svg[:2000], "pfn_small_force.svg not served: %d" % status)
+        status, _, _ = d.request("GET", "/v1/studies/%s/plots/nothing.svg" % created["id"])
+        check(status == 404, "an unknown study plot gave %d" % status)
+
         jobs_before = len(d.json("GET", "/v1/jobs")["jobs"])
         status, again = submit(d, study)
         check(status == 200 and again["new_jobs"] == 0 and not again["created"],
