@@ -183,9 +183,12 @@ void computeForcesT(Simulation::State& s) {
   const Coefficients c = coefficientsOf(s.spec);
   const int threads = std::max(1, s.spec.threads);
   const std::size_t n = s.nTotal;
-  // per-thread diagnostics; thread_local so that the step loop does not allocate
-  thread_local std::vector<Diagnostics> diag;
-  diag.assign(static_cast<std::size_t>(threads), Diagnostics{});
+  // per-thread diagnostics, kept in the calling thread's storage so that the step loop does
+  // not allocate; the lambdas below see them through this reference (a thread_local named
+  // inside an OpenMP region would be the worker thread's own, empty, instance)
+  thread_local std::vector<Diagnostics> diagStorage;
+  diagStorage.assign(static_cast<std::size_t>(threads), Diagnostics{});
+  std::vector<Diagnostics>& diag = diagStorage;
   if (static_cast<int>(s.threadForce.size()) != threads - 1 ||
       (threads > 1 && s.threadForce[0].size() != n)) {
     s.threadForce.assign(static_cast<std::size_t>(threads - 1), std::vector<V3>(n));

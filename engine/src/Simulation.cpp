@@ -137,8 +137,11 @@ void Simulation::State::initialIntegrate(double& maxDisplacement2) {
   if (threads == 1) {
     result = body(0, nMobile);
   } else {
-    thread_local std::vector<double> partial;  // no allocation in the step loop
-    partial.assign(static_cast<std::size_t>(threads), 0.0);
+    // no allocation in the step loop; named through a reference so that the OpenMP threads
+    // write the calling thread's vector, not their own thread_local instance
+    thread_local std::vector<double> partialStorage;
+    partialStorage.assign(static_cast<std::size_t>(threads), 0.0);
+    std::vector<double>& partial = partialStorage;
 #pragma omp parallel num_threads(threads)
     {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
