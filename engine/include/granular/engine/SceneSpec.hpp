@@ -29,7 +29,7 @@ struct SceneSpec {
   ContactLaw law = ContactLaw::Hooke;
   double mu = 0.5;
   double kn = 2e5;
-  double kt = 2e5 * 2.0 / 7.0;
+  double kt = 2.0 / 7.0 * 2e5;  ///< written as JobSpec resolves it, so both give the same bits
   double gammaN = 50.0;
   double gammaT = 0.0;
   double dt = 1e-4;

@@ -1,0 +1,8 @@
+# Benchmarks: never timed assertions in tests. granular-scene-bench makes the issue [5] scene
+# and times granular on it; side_by_side.py runs it against LAMMPS on the identical state.
+add_executable(granular-scene-bench SceneBench.cpp)
+target_link_libraries(granular-scene-bench PRIVATE granular_engine)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(granular-scene-bench PRIVATE CLI11::CLI11)
+endif()
+granular_warnings(granular-scene-bench)

@@ -1,0 +1,93 @@
+// granular-scene-bench: makes the benchmark scene and times granular on it, so that
+// tests/bench/side_by_side.py can run LAMMPS on the identical state (issue [5]).
+//   granular-scene-bench pour --n N --box L --mu MU --out FILE.data [--seed S] [--threads T]
+//       pours on a rough L x L base until settled (default criteria) and writes a LAMMPS
+//       data file (type 1 mobile, type 2 frozen)
+//   granular-scene-bench run FILE.data --box L --mu MU --steps K [--threads T] [--law hooke|hertz]
+//       reads the data file, runs K steps, prints one JSON line with particle_steps_per_s
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "granular/engine/LammpsIO.hpp"
+#include "granular/engine/Simulation.hpp"
+
+using namespace granular;
+
+namespace {
+
+engine::SceneSpec benchSpec(double box, double mu, int threads, const std::string& law) {
+  engine::SceneSpec spec;
+  spec.scene = schema::SceneKind::PeriodicRough;
+  spec.lx = spec.ly = box;
+  spec.mu = mu;
+  spec.threads = threads;
+  spec.law = law == "hertz" ? schema::ContactLaw::Hertz : schema::ContactLaw::Hooke;
+  spec.gammaT = spec.law == schema::ContactLaw::Hooke ? 0.0 : spec.gammaN;
+  return spec;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"granular-scene-bench: the benchmark scene, and granular's speed on it"};
+  app.require_subcommand(1);
+  std::int64_t n = 8000, steps = 10000;
+  double box = 20.0, mu = 0.5, maxTime = 200.0;
+  int threads = 1;
+  std::uint64_t seed = 1;
+  std::string out, data, law = "hooke";
+  auto* pour = app.add_subcommand("pour", "pour and settle the scene, write a LAMMPS data file");
+  pour->add_option("--n", n, "mobile particles");
+  pour->add_option("--box", box, "base side L [d]");
+  pour->add_option("--mu", mu, "friction");
+  pour->add_option("--seed", seed, "seed");
+  pour->add_option("--threads", threads, "engine threads");
+  pour->add_option("--max-time", maxTime, "time limit of the pour [tau]");
+  pour->add_option("--out", out, "data file to write")->required();
+  auto* run = app.add_subcommand("run", "time granular on a data file");
+  run->add_option("data", data, "LAMMPS data file")->required();
+  run->add_option("--box", box, "base side L [d]");
+  run->add_option("--mu", mu, "friction");
+  run->add_option("--steps", steps, "steps to time");
+  run->add_option("--threads", threads, "engine threads");
+  run->add_option("--law", law, "hooke | hertz");
+  CLI11_PARSE(app, argc, argv);
+
+  if (*pour) {
+    engine::SceneSpec spec = benchSpec(box, mu, threads, law);
+    spec.n = n;
+    spec.seed = seed;
+    spec.settle.maxTime = maxTime;
+    engine::Simulation sim = engine::Simulation::pour(spec);
+    const engine::RunEnd end = sim.run();
+    const schema::Packing packing = sim.packing();
+    double top = 0.0;
+    for (const auto& p : packing.particles) top = std::max(top, p.position[2]);
+    std::ofstream file(out);
+    engine::writeLammpsData(packing, file, 0.0, top + 10.0);
+    std::printf("{\"steps\":%lld,\"end\":\"%s\",\"particle_steps_per_s\":%.6g,\"contacts\":%zu}\n",
+                static_cast<long long>(sim.stepCount()), engine::runEndName(end),
+                sim.metrics().particleStepsPerSecond, packing.contacts.size());
+    return 0;
+  }
+  std::ifstream file(data);
+  if (!file) {
+    std::cerr << "granular-scene-bench: cannot read " << data << "\n";
+    return 2;
+  }
+  const engine::LammpsState state = engine::readLammpsData(file);
+  engine::Simulation sim(benchSpec(box, mu, threads, law), state.mobile, state.frozen);
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.step(steps);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("{\"particles\":%zu,\"steps\":%lld,\"threads\":%d,\"wall_s\":%.6f,"
+              "\"particle_steps_per_s\":%.6g,\"neighbour_builds\":%lld}\n",
+              sim.mobileCount(), static_cast<long long>(steps), threads, seconds,
+              static_cast<double>(sim.mobileCount()) * static_cast<double>(steps) / seconds,
+              static_cast<long long>(sim.metrics().neighbourBuilds));
+  return 0;
+}

@@ -1,0 +1,122 @@
+#!/usr/bin/env python3
+"""granular against LAMMPS on the identical scene, side by side (issue [5]).
+
+For each scene (a settled mu = 0.5 Hooke packing on a periodic rough base, made by
+granular-scene-bench pour and written as a LAMMPS data file), runs K steps in granular
+(T threads) and in LAMMPS (T MPI ranks, `processors * * 1`), alternating, REPEAT times each,
+and prints particle-steps per second (mobile particles x steps / wall seconds) as medians and
+the ratio. Usage:
+
+  tests/bench/side_by_side.py --bench build/tests/bench/granular-scene-bench \
+      [--scenes 2000:10,8000:20] [--steps 5000] [--repeat 3] [--threads 1,2] [--workdir DIR]
+"""
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+
+KN, GAMMA_N, MU, DT, SKIN = 2e5, 50.0, 0.5, 1e-4, 0.15
+
+
+def lammps_input(data, steps):
+    kt = KN * 2.0 / 7.0
+    return f"""units lj
+atom_style sphere
+boundary p p f
+processors * * 1
+comm_modify vel yes
+read_data {data}
+group mobile type 1
+group frozen type 2
+neighbor {SKIN} bin
+neigh_modify delay 0 every 1 check yes exclude type 2 2
+pair_style gran/hooke/history {KN} {kt} {GAMMA_N} 0.0 {MU} 1
+pair_coeff * *
+fix integrate mobile nve/sphere
+fix weight mobile gravity 1.0 vector 0 0 -1
+fix base frozen freeze
+fix floor all wall/gran hooke/history {KN} {kt} {GAMMA_N} 0.0 {MU} 1 zplane 0.0 NULL
+timestep {DT}
+thermo {steps}
+run {steps}
+"""
+
+
+def mobile_count(data):
+    n = 0
+    with open(data) as f:
+        section = None
+        for line in f:
+            s = line.split("#")[0].strip()
+            if not s:
+                continue
+            if s[0].isalpha():
+                section = s.split()[0]
+                continue
+            if section == "Atoms" and s.split()[1] == "1":
+                n += 1
+    return n
+
+
+def run_lammps(workdir, data, steps, ranks):
+    path = os.path.join(workdir, "in.bench")
+    with open(path, "w") as f:
+        f.write(lammps_input(data, steps))
+    log_path = os.path.join(workdir, "log.lammps")
+    cmd = ["lmp", "-in", path, "-log", log_path, "-screen", "none"]
+    if ranks > 1:
+        cmd = ["mpirun", "--allow-run-as-root", "-np", str(ranks)] + cmd
+    subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=True)
+    with open(os.path.join(workdir, "log.lammps")) as f:
+        log = f.read()
+    m = re.search(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps", log)
+    if not m:
+        raise RuntimeError("no loop time in the LAMMPS log:\n" + log[-2000:])
+    return float(m.group(1))
+
+
+def run_granular(bench, data, box, steps, threads):
+    out = subprocess.run([bench, "run", data, "--box", str(box), "--mu", str(MU), "--steps",
+                          str(steps), "--threads", str(threads)],
+                         capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])["wall_s"]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bench", required=True, help="path of granular-scene-bench")
+    p.add_argument("--scenes", default="2000:10,8000:20", help="N:L,... (N particles on L x L)")
+    p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--threads", default="1,2")
+    p.add_argument("--workdir", default="bench-work")
+    args = p.parse_args()
+    os.makedirs(args.workdir, exist_ok=True)
+    workdir = os.path.abspath(args.workdir)
+    print("%-8s %-6s %-8s %14s %14s %7s" % ("N", "base", "threads", "granular p-s/s", "LAMMPS p-s/s", "ratio"))
+    for scene in args.scenes.split(","):
+        n, box = scene.split(":")
+        data = os.path.join(workdir, "scene-%s.data" % n)
+        if not os.path.exists(data):
+            t0 = time.time()
+            subprocess.run([args.bench, "pour", "--n", n, "--box", box, "--mu", str(MU), "--threads", "2",
+                            "--out", data], check=True, stdout=subprocess.DEVNULL)
+            print("# poured N=%s in %.0f s" % (n, time.time() - t0), file=sys.stderr)
+        mobile = mobile_count(data)
+        for threads in [int(t) for t in args.threads.split(",")]:
+            ours, theirs = [], []
+            for _ in range(args.repeat):  # alternate, so that machine noise hits both
+                theirs.append(run_lammps(workdir, data, args.steps, threads))
+                ours.append(run_granular(args.bench, data, box, args.steps, threads))
+            g = mobile * args.steps / statistics.median(ours)
+            l = mobile * args.steps / statistics.median(theirs)
+            print("%-8d %-6s %-8d %14.3g %14.3g %7.2f" % (mobile, box + "x" + box, threads, g, l, g / l),
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()
