@@ -16,8 +16,8 @@
 namespace granular::engine {
 namespace {
 
-constexpr char kMagic[8] = {'G', 'R', 'N', 'C', 'K', 'P', 'T', '1'};
-constexpr std::uint32_t kVersion = 1;
+constexpr char kMagic[8] = {'G', 'R', 'N', 'C', 'K', 'P', 'T', '2'};
+constexpr std::uint32_t kVersion = 2;
 
 class Writer {
  public:
@@ -103,6 +103,7 @@ void fields(IO& io, S& s, R& rngState) {
   io.pod(s.spec.skin);
   io.pod(s.spec.overlapBound);
   io.pod(s.spec.checkInterval);
+  io.pod(s.spec.sortEvery);
   io.pod(s.nMobile);
   io.pod(s.nTotal);
   io.pod(s.roughBaseTop);
@@ -198,6 +199,8 @@ Simulation Simulation::restore(const std::string& path, const std::string& finge
   if (!r.atEnd()) throw std::runtime_error(path + " has trailing bytes");
   state->rng.setState(rngState);
   state->setupGeometry();
+  state->ensureThreadScratch();
+  state->computeTouchRanges();
   state->end = RunEnd::Running;
   return Simulation(std::move(state));
 }

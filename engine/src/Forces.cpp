@@ -26,7 +26,8 @@ Coefficients coefficientsOf(const SceneSpec& s) {
 /// contactDiameter: d of f(delta/d); effectiveMass m_eff; relativeVelocity v_i - v_j;
 /// rolledSpin r_i w_i + r_j w_j. With Advance the spring is integrated, projected into the
 /// tangent plane and truncated; without it (output) the spring is only read.
-/// Returns |F_t| / (mu |F_n|) after the cap (0 without friction).
+/// Returns |F_t| / (mu |F_n|) after the cap for a contact at the Coulomb limit, 0 otherwise
+/// (an uncapped contact is below 1 by construction, and skipping its ratio saves a division).
 template <class Law, bool Friction, bool Damped, bool Advance>
 inline double contactForce(const Coefficients& c, const V3& n, double overlap,
                            double contactDiameter, double effectiveMass,
@@ -51,12 +52,12 @@ inline double contactForce(const Coefficients& c, const V3& n, double overlap,
     }
     V3 ft = -(f * c.kt) * spring;
     if constexpr (Damped) ft -= (f * effectiveMass * c.gammaT) * vSurface;
-    const double ftMagnitude = std::sqrt(dot(ft, ft));
     const double cap = c.mu * std::fabs(normalMagnitude);
-    double ratio = cap > 0.0 ? ftMagnitude / cap : 0.0;
-    if (ftMagnitude > cap) {
+    const double ft2 = dot(ft, ft);
+    double ratio = 0.0;  // only contacts at the cap report their ratio (the others are < 1)
+    if (ft2 > cap * cap) {
       // Coulomb: rescale so that |F_t| = mu |F_n|, the damping part included
-      const double scale = cap / ftMagnitude;
+      const double scale = cap / std::sqrt(ft2);
       if constexpr (Advance) {
         const double springNorm2 = dot(spring, spring);
         if (springNorm2 != 0.0) {
@@ -76,16 +77,12 @@ inline double contactForce(const Coefficients& c, const V3& n, double overlap,
   }
 }
 
-/// Per-thread diagnostics of one force evaluation.
-struct Diagnostics {
-  double maxOverlap = 0.0;
-  std::int64_t i = -1, j = -1;
-  double maxCoulomb = 0.0;
-};
+using Diagnostics = Simulation::State::ForceDiagnostics;
 
 template <class Law, bool Friction, bool Damped, bool Advance>
 void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
-              std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& diag) {
+              std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& result) {
+  Diagnostics diag = result;  // a local copy, written back once: threads never share a line
   const V3* pos = s.pos.data();
   const V3* vel = s.vel.data();
   const V3* spin = s.spin.data();
@@ -137,6 +134,7 @@ void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin
     force[i] += fi;
     if constexpr (Friction) torque[i] += ti;
   }
+  result = diag;
 }
 
 /// Contacts of mobile particle i with the flat base and the cylinder wall (walls: m_eff = m).
@@ -175,101 +173,57 @@ inline void wallContacts(const Simulation::State& s, const Coefficients& c, std:
   }
 }
 
-/// All forces and torques of the current state. With Advance the springs are integrated
-/// (a time step); without, they are only read (the setup evaluation before the first step,
-/// as LAMMPS does it, so that a run started from a state matches LAMMPS from step 1).
+/// Phase 1 of a force evaluation, run by thread t of nt (or in turn by one thread): clears
+/// the thread's force buffer over the range its pairs touch (thread 0 clears the main arrays)
+/// and accumulates the pairs of its rows. With Advance the springs are integrated (a time
+/// step); without, they are only read (the setup evaluation before the first step, as LAMMPS
+/// does it, so that a run started from a state matches LAMMPS from step 1).
 template <class Law, bool Friction, bool Damped, bool Advance>
-void computeForcesT(Simulation::State& s) {
+void pairPhaseT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
-  const int threads = std::max(1, s.spec.threads);
-  const std::size_t n = s.nTotal;
-  // per-thread diagnostics, kept in the calling thread's storage so that the step loop does
-  // not allocate; the lambdas below see them through this reference (a thread_local named
-  // inside an OpenMP region would be the worker thread's own, empty, instance)
-  thread_local std::vector<Diagnostics> diagStorage;
-  diagStorage.assign(static_cast<std::size_t>(threads), Diagnostics{});
-  std::vector<Diagnostics>& diag = diagStorage;
-  if (static_cast<int>(s.threadForce.size()) != threads - 1 ||
-      (threads > 1 && s.threadForce[0].size() != n)) {
-    s.threadForce.assign(static_cast<std::size_t>(threads - 1), std::vector<V3>(n));
-    s.threadTorque.assign(static_cast<std::size_t>(threads - 1), std::vector<V3>(n));
-  }
-  auto body = [&](int t) {
-    V3* force = t == 0 ? s.force.data() : s.threadForce[static_cast<std::size_t>(t - 1)].data();
-    V3* torque = t == 0 ? s.torque.data() : s.threadTorque[static_cast<std::size_t>(t - 1)].data();
-    std::fill(force, force + n, V3{});
-    if constexpr (Friction) std::fill(torque, torque + n, V3{});
-  };
-  auto pairs = [&](int t) {
-    V3* force = t == 0 ? s.force.data() : s.threadForce[static_cast<std::size_t>(t - 1)].data();
-    V3* torque = t == 0 ? s.torque.data() : s.threadTorque[static_cast<std::size_t>(t - 1)].data();
-    pairRows<Law, Friction, Damped, Advance>(s, c, s.chunk[static_cast<std::size_t>(t)],
-                                    s.chunk[static_cast<std::size_t>(t) + 1], force, torque,
-                                    diag[static_cast<std::size_t>(t)]);
-  };
-  // reduce the thread buffers in thread order (deterministic), add walls and gravity
-  auto finish = [&](std::size_t lo, std::size_t hi, Diagnostics& d) {
-    for (std::size_t i = lo; i < hi; ++i) {
-      for (int t = 1; t < threads; ++t) {
-        s.force[i] += s.threadForce[static_cast<std::size_t>(t - 1)][i];
-        if constexpr (Friction) s.torque[i] += s.threadTorque[static_cast<std::size_t>(t - 1)][i];
-      }
-      if (i >= s.nMobile) continue;
-      wallContacts<Law, Friction, Damped, Advance>(
-          s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
-          [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
-              const V3& ft, double ratio) {
-            s.force[i] += fn + ft;
-            if constexpr (Friction) {
-              s.torque[i] -= s.radius[i] * cross(nrm, ft);
-              d.maxCoulomb = std::max(d.maxCoulomb, ratio);
-            }
-            if (overlap > d.maxOverlap) {
-              d.maxOverlap = overlap;
-              d.i = static_cast<std::int64_t>(i);
-              d.j = -1;
-            }
-          });
-      s.force[i].z -= s.mass[i] * s.spec.gravity;
+  const auto tt = static_cast<std::size_t>(t);
+  V3* force = t == 0 ? s.force.data() : s.threadForce[tt - 1].data();
+  V3* torque = t == 0 ? s.torque.data() : s.threadTorque[tt - 1].data();
+  const std::size_t lo = t == 0 ? 0 : static_cast<std::size_t>(s.touchLo[tt]);
+  const std::size_t hi = t == 0 ? s.nTotal : static_cast<std::size_t>(s.touchHi[tt]);
+  std::fill(force + lo, force + hi, V3{});
+  if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
+  pairRows<Law, Friction, Damped, Advance>(s, c, s.chunk[tt], s.chunk[tt + 1], force, torque,
+                                           s.threadDiagnostics[tt]);
+}
+
+/// Phase 2, after every thread finished phase 1: for the mobile particles of thread t, adds
+/// the other threads' buffers in thread order (deterministic), the wall contacts and gravity.
+template <class Law, bool Friction, bool Damped, bool Advance>
+void finishPhaseT(Simulation::State& s, int t) {
+  const Coefficients c = coefficientsOf(s.spec);
+  const int threads = static_cast<int>(s.chunk.size()) - 1;
+  Diagnostics& d = s.threadDiagnostics[static_cast<std::size_t>(t)];
+  const auto [lo, hi] = s.mobileRange(t);
+  for (std::size_t i = lo; i < hi; ++i) {
+    for (int u = 1; u < threads; ++u) {
+      const auto uu = static_cast<std::size_t>(u);
+      if (i < static_cast<std::size_t>(s.touchLo[uu]) || i >= static_cast<std::size_t>(s.touchHi[uu])) continue;
+      s.force[i] += s.threadForce[uu - 1][i];
+      if constexpr (Friction) s.torque[i] += s.threadTorque[uu - 1][i];
     }
-  };
-  if (threads == 1) {
-    body(0);
-    pairs(0);
-    finish(0, n, diag[0]);
-  } else {
-#pragma omp parallel num_threads(threads)
-    {
-      const int t = omp_get_thread_num();
-      body(t);
-#pragma omp barrier
-      pairs(t);
-#pragma omp barrier
-      const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads);
-      const std::size_t hi =
-          n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads);
-      Diagnostics local;
-      finish(lo, hi, local);
-      Diagnostics& mine = diag[static_cast<std::size_t>(t)];
-      if (local.maxOverlap > mine.maxOverlap) {
-        mine.maxOverlap = local.maxOverlap;
-        mine.i = local.i;
-        mine.j = local.j;
-      }
-      mine.maxCoulomb = std::max(mine.maxCoulomb, local.maxCoulomb);
-    }
+    wallContacts<Law, Friction, Damped, Advance>(
+        s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
+        [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
+            const V3& ft, double ratio) {
+          s.force[i] += fn + ft;
+          if constexpr (Friction) {
+            s.torque[i] -= s.radius[i] * cross(nrm, ft);
+            d.maxCoulomb = std::max(d.maxCoulomb, ratio);
+          }
+          if (overlap > d.maxOverlap) {
+            d.maxOverlap = overlap;
+            d.i = static_cast<std::int64_t>(i);
+            d.j = -1;
+          }
+        });
+    s.force[i].z -= s.mass[i] * s.spec.gravity;
   }
-  double stepMax = 0.0;
-  for (const Diagnostics& d : diag) {
-    stepMax = std::max(stepMax, d.maxOverlap);
-    if (d.maxOverlap > s.maxOverlap) {
-      s.maxOverlap = d.maxOverlap;
-      s.maxOverlapI = d.i >= 0 ? s.tag[static_cast<std::size_t>(d.i)] : -1;
-      s.maxOverlapJ = d.j >= 0 ? s.tag[static_cast<std::size_t>(d.j)] : -1;
-    }
-    s.maxCoulombRatio = std::max(s.maxCoulombRatio, d.maxCoulomb);
-  }
-  s.lastStepMaxOverlap = stepMax;
 }
 
 /// Wraps a point into the periodic cell.
@@ -351,8 +305,10 @@ void collectContactsT(const Simulation::State& s, std::vector<schema::Contact>& 
 
 template <class Law, bool Friction, bool Damped>
 void select(Simulation::State& s) {
-  s.computeForces = &computeForcesT<Law, Friction, Damped, true>;
-  s.computeSetupForces = &computeForcesT<Law, Friction, Damped, false>;
+  s.pairPhase = &pairPhaseT<Law, Friction, Damped, true>;
+  s.finishPhase = &finishPhaseT<Law, Friction, Damped, true>;
+  s.setupPairPhase = &pairPhaseT<Law, Friction, Damped, false>;
+  s.setupFinishPhase = &finishPhaseT<Law, Friction, Damped, false>;
   s.collectContacts = &collectContactsT<Law, Friction, Damped>;
 }
 

@@ -11,6 +11,25 @@
 
 namespace granular::engine {
 
+void Simulation::State::computeTouchRanges() {
+  // the index range each thread's pairs write to (its buffer is cleared and reduced there only)
+  const int threads = static_cast<int>(chunk.size()) - 1;
+  touchLo.assign(static_cast<std::size_t>(threads), 0);
+  touchHi.assign(static_cast<std::size_t>(threads), 0);
+  for (std::size_t t = 0; t < static_cast<std::size_t>(threads); ++t) {
+    std::int32_t first = std::numeric_limits<std::int32_t>::max(), last = -1;
+    for (std::int32_t i = chunk[t]; i < chunk[t + 1]; ++i) {
+      for (std::int32_t k = list.start[static_cast<std::size_t>(i)];
+           k < list.start[static_cast<std::size_t>(i) + 1]; ++k) {
+        first = std::min({first, i, list.j[static_cast<std::size_t>(k)]});
+        last = std::max({last, i, list.j[static_cast<std::size_t>(k)]});
+      }
+    }
+    touchLo[t] = last < 0 ? 0 : first;
+    touchHi[t] = last < 0 ? 0 : last + 1;
+  }
+}
+
 void Simulation::State::wrapPositions() {
   for (std::size_t i = 0; i < nTotal; ++i) {
     double* c[3] = {&pos[i].x, &pos[i].y, &pos[i].z};
@@ -119,6 +138,46 @@ void Simulation::State::buildNeighbours() {
     }
   }
 
+  // every sortEvery builds, renumber the mobile particles in cell order, so that neighbours
+  // are near in memory (frozen particles keep their place at the end)
+  if (spec.sortEvery > 0 && builds % spec.sortEvery == 0) {
+    std::vector<std::int32_t> newToOld;
+    newToOld.reserve(nTotal);
+    for (const std::int32_t k : cellParticles) {
+      if (static_cast<std::size_t>(k) < nMobile) newToOld.push_back(k);
+    }
+    for (std::size_t i = nMobile; i < nTotal; ++i) newToOld.push_back(static_cast<std::int32_t>(i));
+    std::vector<std::int32_t> oldToNew(nTotal);
+    for (std::size_t a = 0; a < nTotal; ++a) {
+      oldToNew[static_cast<std::size_t>(newToOld[a])] = static_cast<std::int32_t>(a);
+    }
+    auto permute = [&](auto& v) {
+      auto copy = v;
+      for (std::size_t a = 0; a < v.size(); ++a) v[a] = copy[static_cast<std::size_t>(newToOld[a])];
+    };
+    permute(pos), permute(vel), permute(spin), permute(force), permute(torque);
+    permute(radius), permute(mass), permute(invMass), permute(invInertia), permute(tag);
+    permute(baseSpring), permute(cylinderSpring), permute(settle.snapshot);
+    for (std::size_t a = 0; a < nTotal; ++a) index[static_cast<std::size_t>(tag[a])] = static_cast<std::int32_t>(a);
+    permute(cellOf);
+    for (std::int32_t& k : cellParticles) k = oldToNew[static_cast<std::size_t>(k)];
+    // the previous list in the new numbering, so that springs are found again below
+    if (!list.start.empty()) {
+      NeighbourList renumbered;
+      renumbered.start.assign(nTotal + 1, 0);
+      for (std::size_t a = 0; a < nTotal; ++a) {
+        const auto o = static_cast<std::size_t>(newToOld[a]);
+        for (std::int32_t k = list.start[o]; k < list.start[o + 1]; ++k) {
+          renumbered.j.push_back(oldToNew[static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)])]);
+          renumbered.shift.push_back(list.shift[static_cast<std::size_t>(k)]);
+          renumbered.spring.push_back(list.spring[static_cast<std::size_t>(k)]);
+        }
+        renumbered.start[a + 1] = static_cast<std::int32_t>(renumbered.j.size());
+      }
+      list = std::move(renumbered);
+    }
+  }
+
   // the half stencil: self + 13 neighbours with a positive lexicographic offset
   struct Offset {
     int x, y, z;
@@ -205,6 +264,8 @@ void Simulation::State::buildNeighbours() {
     chunk[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(row);
   }
   chunk[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(nTotal);
+  computeTouchRanges();
+  ensureThreadScratch();
 
   referencePos = pos;
   ++builds;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <sstream>
 
 #include "State.hpp"
@@ -96,7 +97,7 @@ Simulation::Simulation(const SceneSpec& spec, const std::vector<ParticleState>& 
   s.roughBaseTop = top;
   s.buildNeighbours();
   // initial forces without advancing springs (as a run's setup does)
-  s.computeSetupForces(s);
+  s.evaluateForces(false);
   s.maxOverlap = 0.0;
   s.maxCoulombRatio = 0.0;
   s.resetEnergyBound();
@@ -118,61 +119,59 @@ void Simulation::State::resetEnergyBound() {
                 1e-6 * static_cast<double>(std::max<std::size_t>(nMobile, 1));
 }
 
-void Simulation::State::initialIntegrate(double& maxDisplacement2) {
+double Simulation::State::kickDrift(std::size_t lo, std::size_t hi) {
   const double dt = spec.dt, half = 0.5 * spec.dt;
   const bool rotate = spec.mu > 0.0;
-  const int threads = std::max(1, spec.threads);
-  double result = 0.0;
-  auto body = [&](std::size_t lo, std::size_t hi) {
-    double m2 = 0.0;
-    for (std::size_t i = lo; i < hi; ++i) {
-      vel[i] += (half * invMass[i]) * force[i];
-      pos[i] += dt * vel[i];
-      if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
-      const V3 d = pos[i] - referencePos[i];
-      m2 = std::max(m2, dot(d, d));
-    }
-    return m2;
-  };
-  if (threads == 1) {
-    result = body(0, nMobile);
-  } else {
-    // no allocation in the step loop; named through a reference so that the OpenMP threads
-    // write the calling thread's vector, not their own thread_local instance
-    thread_local std::vector<double> partialStorage;
-    partialStorage.assign(static_cast<std::size_t>(threads), 0.0);
-    std::vector<double>& partial = partialStorage;
-#pragma omp parallel num_threads(threads)
-    {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const auto nt = static_cast<std::size_t>(threads);
-      partial[t] = body(nMobile * t / nt, nMobile * (t + 1) / nt);
-    }
-    result = *std::max_element(partial.begin(), partial.end());
+  double m2 = 0.0;
+  for (std::size_t i = lo; i < hi; ++i) {
+    vel[i] += (half * invMass[i]) * force[i];
+    pos[i] += dt * vel[i];
+    if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
+    const V3 d = pos[i] - referencePos[i];
+    m2 = std::max(m2, dot(d, d));
   }
-  maxDisplacement2 = result;
+  return m2;
 }
 
-void Simulation::State::finalIntegrate() {
+void Simulation::State::kick(std::size_t lo, std::size_t hi) {
   const double half = 0.5 * spec.dt;
   const bool rotate = spec.mu > 0.0;
-  const int threads = std::max(1, spec.threads);
-  auto body = [&](std::size_t lo, std::size_t hi) {
-    for (std::size_t i = lo; i < hi; ++i) {
-      vel[i] += (half * invMass[i]) * force[i];
-      if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
-    }
-  };
-  if (threads == 1) {
-    body(0, nMobile);
-  } else {
-#pragma omp parallel num_threads(threads)
-    {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const auto nt = static_cast<std::size_t>(threads);
-      body(nMobile * t / nt, nMobile * (t + 1) / nt);
-    }
+  for (std::size_t i = lo; i < hi; ++i) {
+    vel[i] += (half * invMass[i]) * force[i];
+    if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
   }
+}
+
+void Simulation::State::ensureThreadScratch() {
+  const auto nt = static_cast<std::size_t>(threadCount());
+  threadDiagnostics.resize(nt);
+  threadDisplacement.resize(nt);
+  if (threadForce.size() != nt - 1 || (nt > 1 && threadForce[0].size() != nTotal)) {
+    threadForce.assign(nt - 1, std::vector<V3>(nTotal));
+    threadTorque.assign(nt - 1, std::vector<V3>(nTotal));
+  }
+}
+
+void Simulation::State::evaluateForces(bool advance) {
+  const int nt = threadCount();
+  for (int t = 0; t < nt; ++t) (advance ? pairPhase : setupPairPhase)(*this, t);
+  for (int t = 0; t < nt; ++t) (advance ? finishPhase : setupFinishPhase)(*this, t);
+  mergeDiagnostics();
+}
+
+void Simulation::State::mergeDiagnostics() {
+  double stepMax = 0.0;
+  for (ForceDiagnostics& d : threadDiagnostics) {
+    stepMax = std::max(stepMax, d.maxOverlap);
+    if (d.maxOverlap > maxOverlap) {
+      maxOverlap = d.maxOverlap;
+      maxOverlapI = d.i >= 0 ? tag[static_cast<std::size_t>(d.i)] : -1;
+      maxOverlapJ = d.j >= 0 ? tag[static_cast<std::size_t>(d.j)] : -1;
+    }
+    maxCoulombRatio = std::max(maxCoulombRatio, d.maxCoulomb);
+    d = ForceDiagnostics{};
+  }
+  lastStepMaxOverlap = stepMax;
 }
 
 double Simulation::State::kineticEnergy() const {
@@ -290,22 +289,67 @@ void Simulation::State::updateSettle() {
   if (time >= rule.maxTime - 0.5 * spec.dt) end = RunEnd::TimeLimit;
 }
 
-void Simulation::State::advance() {
-  // velocity Verlet: half kick + drift, forces at the new positions, half kick
-  double maxDisplacement2 = 0.0;
-  initialIntegrate(maxDisplacement2);
-  if (maxDisplacement2 > 0.25 * spec.skin * spec.skin) buildNeighbours();  // moved > skin/2
-  computeForces(*this);
-  finalIntegrate();
+void Simulation::State::endStep(bool monitor) {
+  mergeDiagnostics();
   ++step;
   time = static_cast<double>(step) * spec.dt;
   if (step % spec.checkInterval == 0) checkInvariants();
+  if (monitor) updateSettle();
+}
+
+void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
+  // velocity Verlet: half kick + drift, forces at the new positions, half kick
+  const double trigger = 0.25 * spec.skin * spec.skin;  // some particle moved > skin/2
+  const int nt = threadCount();
+  if (nt == 1) {
+    for (std::int64_t k = 0; k < count && end == RunEnd::Running; ++k) {
+      if (kickDrift(0, nMobile) > trigger) buildNeighbours();
+      pairPhase(*this, 0);
+      finishPhase(*this, 0);
+      kick(0, nMobile);
+      endStep(monitor);
+    }
+    return;
+  }
+  // one parallel region for all the steps; the serial parts (list builds, bookkeeping) run
+  // in `single` blocks, and an exception there is carried out of the region
+  std::exception_ptr error;
+  bool stop = end != RunEnd::Running;
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_get_thread_num();
+    const auto [lo, hi] = mobileRange(t);
+    for (std::int64_t k = 0; k < count && !stop; ++k) {
+      threadDisplacement[static_cast<std::size_t>(t)] = kickDrift(lo, hi);
+#pragma omp barrier
+      const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
+      if (moved > trigger) {
+#pragma omp single
+        buildNeighbours();
+      }
+      pairPhase(*this, t);
+#pragma omp barrier
+      finishPhase(*this, t);
+      kick(lo, hi);
+#pragma omp barrier
+#pragma omp single
+      {
+        try {
+          endStep(monitor);
+        } catch (...) {
+          error = std::current_exception();
+        }
+        stop = error != nullptr || end != RunEnd::Running;
+      }
+    }
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 void Simulation::step(std::int64_t steps) {
   State& s = *m_state;
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::int64_t k = 0; k < steps; ++k) s.advance();
+  s.advanceSteps(steps, false);
   s.wallSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.timedSteps += steps;
 }
@@ -328,10 +372,7 @@ RunEnd Simulation::run(const RunCallbacks& callbacks, std::int64_t maxSteps) {
       next = std::min(next, (s.step / callbacks.checkpointEvery + 1) * callbacks.checkpointEvery);
     }
     if (maxSteps > 0) next = std::min(next, firstStep + maxSteps);
-    while (s.step < next && s.end == RunEnd::Running) {
-      s.advance();
-      s.updateSettle();
-    }
+    s.advanceSteps(next - s.step, true);
     const auto t1 = std::chrono::steady_clock::now();
     s.wallSeconds += std::chrono::duration<double>(t1 - t0).count();
     s.timedSteps += s.step - stepBefore;

@@ -1,9 +1,11 @@
 #pragma once
 // Internal state of a Simulation; shared by the engine's translation units only.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "granular/engine/Random.hpp"
@@ -104,11 +106,43 @@ struct Simulation::State {
   double wallSeconds = 0.0;
   std::int64_t timedSteps = 0;
 
-  using ForceFn = void (*)(State&);
+  /// What one thread saw in a force evaluation (merged by mergeDiagnostics).
+  struct alignas(64) ForceDiagnostics {  // one cache line each: no false sharing
+    double maxOverlap = 0.0;
+    std::int64_t i = -1, j = -1;  ///< indices of the largest overlap (j = -1: a wall)
+    double maxCoulomb = 0.0;
+  };
+  std::vector<ForceDiagnostics> threadDiagnostics;
+  std::vector<std::int32_t> touchLo, touchHi;  ///< per thread: indices its pairs write
+  std::vector<double> threadDisplacement;      ///< per thread: largest squared drift
+
+  /// The force kernels (chosen once per run by law, friction and damping): phase 1 (pairs
+  /// into the thread's buffer) and phase 2 (reduction, walls, gravity), each for thread t.
+  using PhaseFn = void (*)(State&, int t);
   using ContactFn = void (*)(const State&, std::vector<schema::Contact>&);
-  ForceFn computeForces = nullptr;       ///< a step's forces: springs advance
-  ForceFn computeSetupForces = nullptr;  ///< forces of the state as it is: springs only read
+  PhaseFn pairPhase = nullptr, finishPhase = nullptr;            ///< a step: springs advance
+  PhaseFn setupPairPhase = nullptr, setupFinishPhase = nullptr;  ///< springs only read
   ContactFn collectContacts = nullptr;
+
+  int threadCount() const { return std::max(1, spec.threads); }
+  /// The mobile particles integrated (and reduced) by thread t.
+  std::pair<std::size_t, std::size_t> mobileRange(int t) const {
+    const auto nt = static_cast<std::size_t>(threadCount());
+    const auto tt = static_cast<std::size_t>(t);
+    return {nMobile * tt / nt, nMobile * (tt + 1) / nt};
+  }
+  /// Sizes the per-thread scratch (outside the step loop).
+  void ensureThreadScratch();
+  /// touchLo/touchHi from the list and the thread chunks.
+  void computeTouchRanges();
+  /// A whole force evaluation by the calling thread, phases run for every t in turn
+  /// (the same arithmetic as the parallel step, so results do not depend on who runs it).
+  void evaluateForces(bool advance);
+  /// Folds the threads' diagnostics into maxOverlap, maxCoulombRatio, lastStepMaxOverlap.
+  void mergeDiagnostics();
+  /// Runs up to `count` steps (fewer if the run ends); with `monitor` the settle criteria are
+  /// checked after each step. Threads > 1: one parallel region for all the steps.
+  void advanceSteps(std::int64_t count, bool monitor);
 
   // helpers
   void selectKernels();
@@ -117,9 +151,13 @@ struct Simulation::State {
   void buildNeighbours();
   void wrapPositions();
   V3 minimumImage(V3 d) const;
-  void advance();
-  void initialIntegrate(double& maxDisplacement2);
-  void finalIntegrate();
+  /// Velocity Verlet, first half kick and drift of mobile particles [lo, hi); returns the
+  /// largest squared displacement since the last list build.
+  double kickDrift(std::size_t lo, std::size_t hi);
+  /// Second half kick of mobile particles [lo, hi).
+  void kick(std::size_t lo, std::size_t hi);
+  /// Step bookkeeping after the forces: counters, invariant checks, the settle monitor.
+  void endStep(bool monitor);
   double kineticEnergy() const;
   double elasticEnergy() const;
   double gravitationalEnergy() const;

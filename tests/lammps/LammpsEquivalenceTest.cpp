@@ -64,10 +64,10 @@ int comparisonSteps() {
   return v ? std::atoi(v) : 1000;
 }
 
-/// Steps of the pour before the comparison starts (GRANULAR_LAMMPS_SETTLE overrides).
-int settleSteps() {
+/// Time limit of the pour before the comparison starts [tau] (GRANULAR_LAMMPS_SETTLE overrides).
+double settleTime() {
   const char* v = std::getenv("GRANULAR_LAMMPS_SETTLE");
-  return v ? std::atoi(v) : 150000;
+  return v ? std::atof(v) : 40.0;
 }
 
 std::string lammpsInput(const SceneSpec& s, bool hasFrozen) {
@@ -145,9 +145,13 @@ TEST_P(LammpsEquivalence, SameContactsAndForcesAfter1000Steps) {
   const fs::path dir = fs::temp_directory_path() / ("granular-lammps-" + caseName(c) + "-" + std::to_string(::getpid()));
   fs::create_directories(dir);
 
-  // a dense, still-moving pile: the column has landed
-  Simulation pour = Simulation::pour(spec);
-  pour.step(settleSteps());
+  // a pile that has come nearly to rest (mean KE < 1e-7 m g d, or 40 tau): a still-moving
+  // pile amplifies the last-bit differences of summation order over 1000 steps
+  SceneSpec pourSpec = spec;
+  pourSpec.settle.keRatio = 1e-7;
+  pourSpec.settle.maxTime = settleTime();
+  Simulation pour = Simulation::pour(pourSpec);
+  pour.run();
   const schema::Packing start = pour.packing();
   double top = 0.0;
   for (const auto& p : start.particles) top = std::max(top, p.position[2]);

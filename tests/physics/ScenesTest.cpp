@@ -47,7 +47,7 @@ TEST(Scenes, FrozenBaseNeverMovesAndNobodyReachesThePlaneBelowIt) {
   Simulation sim = Simulation::pour(smallRough(0.5));
   ASSERT_GT(sim.frozenCount(), 20u);
   const schema::Packing before = sim.packing();
-  sim.step(30000);
+  sim.step(70000);  // the 14 d column has landed on the base
   const schema::Packing after = sim.packing();
   for (std::size_t k = sim.mobileCount(); k < before.particles.size(); ++k) {
     ASSERT_TRUE(after.particles[k].frozen);

@@ -115,8 +115,8 @@ class Simulation {
   V3 momentum() const;
   /// Largest overlap over the last step [d].
   double maxOverlap() const;
-  /// Largest ratio |F_t| / (mu |F_n|) over all contacts of the last force evaluation
-  /// (0 if mu = 0); the Coulomb cap keeps it <= 1 up to round-off.
+  /// Largest ratio |F_t| / (mu |F_n|) over the contacts that reached the Coulomb limit since
+  /// the start (0 if none, or mu = 0); the cap keeps it <= 1 up to round-off.
   double maxCoulombRatio() const;
   const SceneSpec& spec() const;
   RunMetrics metrics() const;
