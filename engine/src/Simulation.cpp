@@ -406,6 +406,9 @@ RunEnd Simulation::run(const RunCallbacks& callbacks, std::int64_t maxSteps) {
   return s.end;
 }
 
+void Simulation::rebuildNeighbours() { m_state->buildNeighbours(); }
+void Simulation::evaluateForces() { m_state->evaluateForces(false); }
+
 schema::Packing Simulation::packing() const {
   const State& s = *m_state;
   schema::Packing p;

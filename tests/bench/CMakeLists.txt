@@ -6,3 +6,8 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(granular-scene-bench PRIVATE CLI11::CLI11)
 endif()
 granular_warnings(granular-scene-bench)
+
+find_package(benchmark REQUIRED)
+add_executable(engine_bench EngineBench.cpp)
+target_link_libraries(engine_bench PRIVATE granular_engine benchmark::benchmark)
+granular_warnings(engine_bench)

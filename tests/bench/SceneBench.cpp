@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
   run->add_option("--steps", steps, "steps to time");
   run->add_option("--threads", threads, "engine threads");
   run->add_option("--law", law, "hooke | hertz");
+  double skin = 0.15;
+  run->add_option("--skin", skin, "Verlet skin [d]");
   CLI11_PARSE(app, argc, argv);
 
   if (*pour) {
@@ -80,7 +82,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const engine::LammpsState state = engine::readLammpsData(file);
-  engine::Simulation sim(benchSpec(box, mu, threads, law), state.mobile, state.frozen);
+  engine::SceneSpec spec = benchSpec(box, mu, threads, law);
+  spec.skin = skin;
+  engine::Simulation sim(spec, state.mobile, state.frozen);
   const auto t0 = std::chrono::steady_clock::now();
   sim.step(steps);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

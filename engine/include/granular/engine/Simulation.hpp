@@ -90,6 +90,12 @@ class Simulation {
   /// or `maxSteps` more steps (if > 0). Returns why it ended.
   RunEnd run(const RunCallbacks& callbacks = {}, std::int64_t maxSteps = 0);
 
+  /// Rebuilds the neighbour list now (springs carried over); for tools and benchmarks.
+  void rebuildNeighbours();
+  /// Recomputes the forces of the current state without advancing any spring (as before the
+  /// first step); for tools and benchmarks.
+  void evaluateForces();
+
   /// The packing now: particles ordered by id and every contact with forces evaluated from
   /// the current state without advancing any spring.
   schema::Packing packing() const;
