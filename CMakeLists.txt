@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(granular VERSION 0.1.0 LANGUAGES CXX)
+project(granular VERSION 0.2.0 LANGUAGES CXX)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -11,18 +11,25 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 include(cmake/GranularWarnings.cmake)
 
-# The engine's instruction set: x86-64-v3 (AVX2 + FMA, ~13 % faster force loop) when the build
-# machine runs it, else x86-64-v2. Override with -DGRANULAR_MARCH=... (e.g. native).
+# The engine's instruction set, the best the build machine runs: x86-64-v4 (AVX-512: 8-wide
+# contact law, 32 vector registers), x86-64-v3 (AVX2 + FMA), else x86-64-v2. The binaries then
+# run on machines with the same or a newer level. Override with -DGRANULAR_MARCH=... (e.g.
+# x86-64-v2 for a portable build, native for this CPU).
 if(NOT DEFINED GRANULAR_MARCH)
   include(CheckCXXSourceRuns)
+  check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx512f\") && __builtin_cpu_supports(\"avx512vl\") && __builtin_cpu_supports(\"avx512bw\") && __builtin_cpu_supports(\"avx512dq\") && __builtin_cpu_supports(\"avx512cd\") && __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1; }"
+                        GRANULAR_HOST_HAS_AVX512)
   check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1; }"
                         GRANULAR_HOST_HAS_AVX2_FMA)
-  if(GRANULAR_HOST_HAS_AVX2_FMA)
+  if(GRANULAR_HOST_HAS_AVX512)
+    set(GRANULAR_MARCH "x86-64-v4" CACHE STRING "-march of the engine")
+  elseif(GRANULAR_HOST_HAS_AVX2_FMA)
     set(GRANULAR_MARCH "x86-64-v3" CACHE STRING "-march of the engine")
   else()
     set(GRANULAR_MARCH "x86-64-v2" CACHE STRING "-march of the engine")
   endif()
 endif()
+message(STATUS "granular engine: -march=${GRANULAR_MARCH}")
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

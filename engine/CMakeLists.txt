@@ -9,6 +9,6 @@ add_library(granular_engine
   src/LammpsIO.cpp)
 target_include_directories(granular_engine PUBLIC include PRIVATE src)
 target_link_libraries(granular_engine PUBLIC granular_schema PRIVATE OpenMP::OpenMP_CXX Eigen3::Eigen)
-target_compile_options(granular_engine PRIVATE $<$<CONFIG:Release>:-O3 -march=${GRANULAR_MARCH}>)
+target_compile_options(granular_engine PRIVATE $<$<CONFIG:Release>:-O3 -march=${GRANULAR_MARCH}> -fno-math-errno -fno-trapping-math)
 target_compile_definitions(granular_engine PUBLIC GRANULAR_ENGINE_VERSION="${GRANULAR_ENGINE_VERSION}")
 granular_warnings(granular_engine)

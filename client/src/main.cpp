@@ -18,7 +18,7 @@ namespace {
 
 using namespace granular::client;
 
-constexpr const char* kVersion = "granctl 0.1.0";
+constexpr const char* kVersion = "granctl 0.2.0";
 constexpr const char* kVerbs = "submit, status, fetch, cancel, query, studies, jobs";
 
 /// The global options, shared by every verb.

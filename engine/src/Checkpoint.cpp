@@ -17,7 +17,7 @@ namespace granular::engine {
 namespace {
 
 constexpr char kMagic[8] = {'G', 'R', 'N', 'C', 'K', 'P', 'T', '2'};
-constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kVersion = 3;  // 3: the settle monitor's rattlers
 
 class Writer {
  public:
@@ -137,6 +137,7 @@ void fields(IO& io, S& s, R& rngState) {
   io.pod(s.settle.snapshotContacts);
   io.pod(s.settle.snapshotHash);
   io.pod(s.settle.windowMaxKe);
+  io.vec(s.settle.rattler);
   io.pod(s.energyBound);
   io.pod(s.maxOverlap);
   io.pod(s.maxOverlapI);

@@ -5,7 +5,9 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 #include "State.hpp"
 #include "granular/engine/ContactLaws.hpp"
@@ -79,60 +81,241 @@ inline double contactForce(const Coefficients& c, const V3& n, double overlap,
 
 using Diagnostics = Simulation::State::ForceDiagnostics;
 
+/// The pair loop works in batches of touching pairs, in three passes: (1) a branch-free sweep of
+/// the rows finds the touching pairs (the contact test of a settled packing is a coin toss for
+/// the branch predictor) and copies their inputs into columns; (2) the contact law runs over the
+/// columns in SIMD lanes, every branch a select; (3) the forces, torques and springs are written
+/// back in row order, so every force sum is added in the same order as a plain pair loop (the
+/// result does not depend on the batch size or the thread count).
+constexpr int kBatch = 64;  // a multiple of the widest SIMD width (8 doubles)
+
+struct alignas(64) PairBatch {
+  // inputs
+  alignas(64) double dx[kBatch], dy[kBatch], dz[kBatch], radsum[kBatch];
+  alignas(64) double vx[kBatch], vy[kBatch], vz[kBatch];  // v_i - v_j
+  alignas(64) double wx[kBatch], wy[kBatch], wz[kBatch];  // r_i w_i + r_j w_j
+  alignas(64) double meff[kBatch];  // holds 1/m_i + 1/m_j until pass 2 inverts it
+  alignas(64) double sx[kBatch], sy[kBatch], sz[kBatch];  // spring in, advanced spring out
+  // outputs: total force on i, the lever n x F_t, overlap, Coulomb ratio
+  alignas(64) double fx[kBatch], fy[kBatch], fz[kBatch];
+  alignas(64) double lx[kBatch], ly[kBatch], lz[kBatch];
+  alignas(64) double overlap[kBatch], ratio[kBatch];
+  std::int32_t row[kBatch], j[kBatch], k[kBatch];
+};
+
+/// Pass 2: the contact law (paper Eqs. 1-2, the order of contactForce) over lanes [0, count),
+/// count a multiple of 8 (padded), so no lane runs in a scalar remainder loop.
+template <class Law, bool Friction, bool Damped, bool Advance>
+void batchForces(PairBatch& b, const Coefficients& c, int count) {
+#pragma omp simd
+  for (int m = 0; m < count; ++m) {
+    const double r = std::sqrt(b.dx[m] * b.dx[m] + b.dy[m] * b.dy[m] + b.dz[m] * b.dz[m]);
+    const double overlap = b.radsum[m] - r;
+    const double inv = 1.0 / r;
+    const double nx = inv * b.dx[m], ny = inv * b.dy[m], nz = inv * b.dz[m];
+    const double f = Law::factor(overlap, b.radsum[m]);
+    const double meff = 1.0 / b.meff[m];
+    const double vx = b.vx[m], vy = b.vy[m], vz = b.vz[m];
+    const double vn = vx * nx + vy * ny + vz * nz;
+    const double normalMagnitude = f * (c.kn * overlap - meff * c.gammaN * vn);
+    double fx = normalMagnitude * nx, fy = normalMagnitude * ny, fz = normalMagnitude * nz;
+    b.overlap[m] = overlap;
+    if constexpr (Friction) {
+      const double wx = b.wx[m], wy = b.wy[m], wz = b.wz[m];
+      // v_surface = v_t - (r_i w_i + r_j w_j) x n
+      const double vsx = (vx - vn * nx) - (wy * nz - wz * ny);
+      const double vsy = (vy - vn * ny) - (wz * nx - wx * nz);
+      const double vsz = (vz - vn * nz) - (wx * ny - wy * nx);
+      double sx = b.sx[m], sy = b.sy[m], sz = b.sz[m];
+      if constexpr (Advance) {
+        sx += c.dt * vsx;
+        sy += c.dt * vsy;
+        sz += c.dt * vsz;
+        const double sn = sx * nx + sy * ny + sz * nz;
+        sx -= sn * nx;
+        sy -= sn * ny;
+        sz -= sn * nz;
+      }
+      const double fkt = f * c.kt;
+      double tx = -fkt * sx, ty = -fkt * sy, tz = -fkt * sz;
+      if constexpr (Damped) {
+        const double g = f * meff * c.gammaT;
+        tx -= g * vsx;
+        ty -= g * vsy;
+        tz -= g * vsz;
+      }
+      const double cap = c.mu * std::fabs(normalMagnitude);
+      const double ft2 = tx * tx + ty * ty + tz * tz;
+      const bool capped = ft2 > cap * cap;
+      // computed in every lane (0/0 in lanes that are not capped is selected away)
+      const double capScale = cap / std::sqrt(ft2);
+      const double scale = capped ? capScale : 1.0;
+      if constexpr (Advance) {
+        const bool rescale = capped & ((sx * sx + sy * sy + sz * sz) != 0.0);
+        if constexpr (Damped) {
+          const double h = meff * c.gammaT / c.kt;
+          const double hx = h * vsx, hy = h * vsy, hz = h * vsz;
+          const double cx = scale * (sx + hx) - hx, cy = scale * (sy + hy) - hy,
+                       cz = scale * (sz + hz) - hz;
+          sx = rescale ? cx : sx;
+          sy = rescale ? cy : sy;
+          sz = rescale ? cz : sz;
+        } else {
+          const double cx = scale * sx, cy = scale * sy, cz = scale * sz;
+          sx = rescale ? cx : sx;
+          sy = rescale ? cy : sy;
+          sz = rescale ? cz : sz;
+        }
+        b.sx[m] = sx;
+        b.sy[m] = sy;
+        b.sz[m] = sz;
+      }
+      tx *= scale;
+      ty *= scale;
+      tz *= scale;
+      const double capOrOne = cap > 0.0 ? cap : 1.0;
+      const double cappedRatio = std::sqrt(tx * tx + ty * ty + tz * tz) / capOrOne;
+      b.ratio[m] = (capped & (cap > 0.0)) ? cappedRatio : 0.0;
+      b.lx[m] = ny * tz - nz * ty;
+      b.ly[m] = nz * tx - nx * tz;
+      b.lz[m] = nx * ty - ny * tx;
+      fx += tx;
+      fy += ty;
+      fz += tz;
+    }
+    b.fx[m] = fx;
+    b.fy[m] = fy;
+    b.fz[m] = fz;
+  }
+}
+
+/// Running sums of the row being written back (a row may span batches).
+struct RowSums {
+  std::int32_t row = -1;
+  V3 f{}, t{};
+};
+
+/// Passes 1b-3 for the `count` touching pairs collected in `b`.
+template <class Law, bool Friction, bool Damped, bool Advance>
+[[gnu::noinline]] void flushBatch(Simulation::State& s, const Coefficients& c, PairBatch& b,
+                                  int count, V3* force, V3* torque, RowSums& rowSums,
+                                  Diagnostics& diagnostics) {
+  RowSums sums = rowSums;  // locals, kept in registers (not re-read through the references)
+  Diagnostics diag = diagnostics;
+  const V3* vel = s.vel.data();
+  const V3* spin = s.spin.data();
+  const double* radius = s.radius.data();
+  const double* invMass = s.invMass.data();
+  V3* spring = s.list.spring.data();
+  for (int m = 0; m < count; ++m) {  // 1b: gather the rest of the inputs
+    const std::int32_t i = b.row[m], j = b.j[m];
+    b.radsum[m] = radius[i] + radius[j];
+    const V3 v = vel[i] - vel[j];
+    b.vx[m] = v.x;
+    b.vy[m] = v.y;
+    b.vz[m] = v.z;
+    b.meff[m] = invMass[i] + invMass[j];  // inverted in the SIMD pass
+    if constexpr (Friction) {
+      const V3 w = radius[i] * spin[i] + radius[j] * spin[j];
+      b.wx[m] = w.x;
+      b.wy[m] = w.y;
+      b.wz[m] = w.z;
+      const V3 sp = spring[b.k[m]];
+      b.sx[m] = sp.x;
+      b.sy[m] = sp.y;
+      b.sz[m] = sp.z;
+    }
+  }
+  const int padded = (count + 7) & ~7;
+  for (int m = count; m < padded; ++m) {  // harmless lanes, never written back
+    b.dx[m] = 1.0;
+    b.dy[m] = b.dz[m] = 0.0;
+    b.radsum[m] = 1.5;
+    b.vx[m] = b.vy[m] = b.vz[m] = 0.0;
+    b.wx[m] = b.wy[m] = b.wz[m] = 0.0;
+    b.sx[m] = b.sy[m] = b.sz[m] = 0.0;
+    b.meff[m] = 1.0;
+  }
+  batchForces<Law, Friction, Damped, Advance>(b, c, padded);
+  for (int m = 0; m < count; ++m) {  // 3: write back in row order
+    const std::int32_t i = b.row[m], j = b.j[m];
+    if (i != sums.row) {
+      if (sums.row >= 0) {
+        force[sums.row] += sums.f;
+        if constexpr (Friction) torque[sums.row] += sums.t;
+      }
+      sums = RowSums{i, {}, {}};
+    }
+    const V3 total{b.fx[m], b.fy[m], b.fz[m]};
+    sums.f += total;
+    force[j] -= total;
+    if constexpr (Friction) {
+      const V3 lever{b.lx[m], b.ly[m], b.lz[m]};
+      sums.t -= radius[i] * lever;
+      torque[j] -= radius[j] * lever;
+      if constexpr (Advance) spring[b.k[m]] = {b.sx[m], b.sy[m], b.sz[m]};
+      diag.maxCoulomb = std::max(diag.maxCoulomb, b.ratio[m]);
+    }
+    if (b.overlap[m] > diag.maxOverlap) {
+      diag.maxOverlap = b.overlap[m];
+      diag.i = i;
+      diag.j = j;
+    }
+  }
+  rowSums = sums;
+  diagnostics = diag;
+}
+
 template <class Law, bool Friction, bool Damped, bool Advance>
 void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
               std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& result) {
   Diagnostics diag = result;  // a local copy, written back once: threads never share a line
   const V3* pos = s.pos.data();
-  const V3* vel = s.vel.data();
-  const V3* spin = s.spin.data();
   const double* radius = s.radius.data();
-  const double* invMass = s.invMass.data();
   const std::int32_t* start = s.list.start.data();
   const std::int32_t* nbr = s.list.j.data();
   const std::uint8_t* shift = s.list.shift.data();
   V3* spring = s.list.spring.data();
   const V3* shiftTable = s.shiftTable.data();
+  PairBatch b;
+  RowSums sums;
+  int m = 0;
   for (std::int32_t i = rowBegin; i < rowEnd; ++i) {
     const V3 xi = pos[i];
     const double ri = radius[i];
-    V3 fi{}, ti{};
     for (std::int32_t k = start[i]; k < start[i + 1]; ++k) {
+      // 1: every pair is written to slot m; only a touching pair advances m
       const std::int32_t j = nbr[k];
       const V3 d = xi - pos[j] + shiftTable[shift[k]];
       const double r2 = dot(d, d);
       const double radsum = ri + radius[j];
-      if (r2 >= radsum * radsum) {
-        if constexpr (Friction && Advance) spring[k] = {};
-        continue;
+      const bool touching = r2 < radsum * radsum;
+      b.dx[m] = d.x;
+      b.dy[m] = d.y;
+      b.dz[m] = d.z;
+      b.row[m] = i;
+      b.j[m] = j;
+      b.k[m] = k;
+      if constexpr (Friction && Advance) {
+        // a pair that stopped touching forgets its spring (pairs apart have zero springs, so
+        // this branch is rarely taken and well predicted, unlike the contact test itself)
+        const std::uint64_t keep = 0 - static_cast<std::uint64_t>(touching);  // all ones or 0
+        V3& sp = spring[k];
+        sp.x = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.x) & keep);
+        sp.y = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.y) & keep);
+        sp.z = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.z) & keep);
       }
-      // contact geometry, computed once
-      const double r = std::sqrt(r2);
-      const double overlap = radsum - r;
-      const V3 n = (1.0 / r) * d;
-      const double meff = 1.0 / (invMass[i] + invMass[j]);
-      V3 fn, ft;
-      V3 rolled{};
-      if constexpr (Friction) rolled = ri * spin[i] + radius[j] * spin[j];
-      const double ratio = contactForce<Law, Friction, Damped, Advance>(
-          c, n, overlap, radsum, meff, vel[i] - vel[j], rolled, spring[k], fn, ft);
-      const V3 total = fn + ft;
-      fi += total;
-      force[j] -= total;
-      if constexpr (Friction) {
-        const V3 lever = cross(n, ft);
-        ti -= ri * lever;
-        torque[j] -= radius[j] * lever;
-        diag.maxCoulomb = std::max(diag.maxCoulomb, ratio);
-      }
-      if (overlap > diag.maxOverlap) {
-        diag.maxOverlap = overlap;
-        diag.i = i;
-        diag.j = j;
+      m += touching ? 1 : 0;
+      if (m == kBatch) {
+        flushBatch<Law, Friction, Damped, Advance>(s, c, b, m, force, torque, sums, diag);
+        m = 0;
       }
     }
-    force[i] += fi;
-    if constexpr (Friction) torque[i] += ti;
+  }
+  flushBatch<Law, Friction, Damped, Advance>(s, c, b, m, force, torque, sums, diag);
+  if (sums.row >= 0) {
+    force[sums.row] += sums.f;
+    if constexpr (Friction) torque[sums.row] += sums.t;
   }
   result = diag;
 }

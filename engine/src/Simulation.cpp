@@ -183,6 +183,32 @@ double Simulation::State::kineticEnergy() const {
   return e;
 }
 
+double Simulation::State::settleKineticEnergy() const {
+  const bool known = settle.rattler.size() >= nMobile;
+  double all = 0.0, loadBearing = 0.0;
+  std::size_t rattlers = 0;
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    double e = 0.5 * mass[i] * dot(vel[i], vel[i]);
+    if (invInertia[i] > 0.0) e += 0.5 / invInertia[i] * dot(spin[i], spin[i]);
+    all += e;
+    if (known && settle.rattler[i]) {
+      ++rattlers;
+    } else {
+      loadBearing += e;
+    }
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(nMobile, 1));
+  const double weight = spec.gravity > 0.0 ? spec.gravity : 1.0;  // m g d with m = d = 1
+  all /= n * weight;
+  // leave the rattlers out only once the whole pile is nearly still and they are few (a
+  // falling column is all "rattlers", and must not be declared settled by its bottom layer)
+  if (rattlers == 0 || all >= spec.settle.structuralKeRatio ||
+      static_cast<double>(rattlers) > 0.2 * n || rattlers == nMobile) {
+    return all;
+  }
+  return loadBearing / ((n - static_cast<double>(rattlers)) * weight);
+}
+
 double Simulation::State::gravitationalEnergy() const {
   double e = 0.0;
   for (std::size_t i = 0; i < nMobile; ++i) e += mass[i] * spec.gravity * (pos[i].z - baseZ);
@@ -218,29 +244,75 @@ void Simulation::State::checkInvariants() {
   maxOverlap = 0.0;
 }
 
-void Simulation::State::contactSignature(std::int64_t& count, std::uint64_t& hash) const {
-  count = 0;
-  hash = 0;
+void Simulation::State::contactSignature(std::int64_t& count, std::uint64_t& hash,
+                                         std::vector<char>& rattler) const {
+  // the touching pairs once, then the rattlers: mobile particles with fewer than 3 contacts,
+  // removed until none is left (a caged particle rocking on its tangential springs, which
+  // gamma_t = 0 leaves undamped, never changes the load-bearing structure)
+  std::vector<std::pair<std::int32_t, std::int32_t>> touching;
   for (std::size_t i = 0; i < nTotal; ++i) {
     for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
       const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
       const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
       const double rs = radius[i] + radius[j];
       if (dot(d, d) >= rs * rs) continue;
-      ++count;
-      const auto a = static_cast<std::uint64_t>(std::min(tag[i], tag[j]));
-      const auto b = static_cast<std::uint64_t>(std::max(tag[i], tag[j]));
-      std::uint64_t h = a * 0x9e3779b97f4a7c15ULL ^ (b + 0x632be59bd9b4e019ULL + (a << 6));
-      h ^= h >> 31;
-      h *= 0xbf58476d1ce4e5b9ULL;
-      h ^= h >> 29;
-      hash ^= h;  // order-independent
+      touching.emplace_back(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j));
     }
   }
+  std::vector<int> contacts(nTotal, 0);
+  std::vector<char> wall(nMobile, 0);
+  for (const auto& [i, j] : touching) {
+    ++contacts[static_cast<std::size_t>(i)];
+    ++contacts[static_cast<std::size_t>(j)];
+  }
   for (std::size_t i = 0; i < nMobile; ++i) {
-    if (baseWall && pos[i].z - baseZ < radius[i]) {
+    const bool onBase = baseWall && pos[i].z - baseZ < radius[i];
+    const bool onCylinder =
+        cylinderWall && std::sqrt(pos[i].x * pos[i].x + pos[i].y * pos[i].y) + radius[i] > cylinderRadius;
+    wall[i] = static_cast<char>(onBase) | static_cast<char>(onCylinder ? 2 : 0);
+    contacts[i] += (onBase ? 1 : 0) + (onCylinder ? 1 : 0);
+  }
+  rattler.assign(nTotal, 0);
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (std::size_t i = 0; i < nMobile; ++i) {
+      if (!rattler[i] && contacts[i] < 3) {
+        rattler[i] = 1;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+    std::fill(contacts.begin(), contacts.end(), 0);
+    for (const auto& [i, j] : touching) {
+      if (rattler[static_cast<std::size_t>(i)] || rattler[static_cast<std::size_t>(j)]) continue;
+      ++contacts[static_cast<std::size_t>(i)];
+      ++contacts[static_cast<std::size_t>(j)];
+    }
+    for (std::size_t i = 0; i < nMobile; ++i) contacts[i] += (wall[i] & 1) + ((wall[i] >> 1) & 1);
+  }
+  count = 0;
+  hash = 0;
+  for (const auto& [ii, jj] : touching) {
+    const auto i = static_cast<std::size_t>(ii), j = static_cast<std::size_t>(jj);
+    if (rattler[i] || rattler[j]) continue;
+    ++count;
+    const auto a = static_cast<std::uint64_t>(std::min(tag[i], tag[j]));
+    const auto b = static_cast<std::uint64_t>(std::max(tag[i], tag[j]));
+    std::uint64_t h = a * 0x9e3779b97f4a7c15ULL ^ (b + 0x632be59bd9b4e019ULL + (a << 6));
+    h ^= h >> 31;
+    h *= 0xbf58476d1ce4e5b9ULL;
+    h ^= h >> 29;
+    hash ^= h;  // order-independent
+  }
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    if (rattler[i]) continue;
+    if (wall[i] & 1) {
       ++count;
       hash ^= 0xa0761d6478bd642fULL * static_cast<std::uint64_t>(tag[i] + 1);
+    }
+    if (wall[i] & 2) {
+      ++count;
+      hash ^= 0xe7037ed1a0b428dbULL * static_cast<std::uint64_t>(tag[i] + 1);
     }
   }
 }
@@ -248,10 +320,8 @@ void Simulation::State::contactSignature(std::int64_t& count, std::uint64_t& has
 void Simulation::State::updateSettle() {
   const SettleSpec& rule = spec.settle;
   const std::int64_t keEvery = std::clamp<std::int64_t>(rule.holdSteps / 10, 1, 100);
-  const double perParticle = 1.0 / static_cast<double>(std::max<std::size_t>(nMobile, 1));
-  const double weight = spec.gravity > 0.0 ? spec.gravity : 1.0;  // m g d with m = d = 1
   if (step % keEvery == 0) {
-    const double ke = kineticEnergy() * perParticle / weight;
+    const double ke = settleKineticEnergy();
     settle.windowMaxKe = std::max(settle.windowMaxKe, ke);
     if (ke < rule.keRatio) {
       if (settle.keBelowSince < 0) settle.keBelowSince = step;
@@ -266,10 +336,12 @@ void Simulation::State::updateSettle() {
   if (step % rule.windowSteps == 0) {
     std::int64_t count = 0;
     std::uint64_t hash = 0;
-    contactSignature(count, hash);
+    std::vector<char> rattler;
+    contactSignature(count, hash, rattler);
     if (settle.snapshotStep >= 0) {
-      double maxDisp2 = 0.0;
+      double maxDisp2 = 0.0;  // of the load-bearing particles (rattlers may rock in place)
       for (std::size_t i = 0; i < nMobile; ++i) {
+        if (rattler[i]) continue;
         const V3 d = minimumImage(pos[i] - settle.snapshot[i]);
         maxDisp2 = std::max(maxDisp2, dot(d, d));
       }
@@ -280,6 +352,7 @@ void Simulation::State::updateSettle() {
         return;
       }
     }
+    settle.rattler = std::move(rattler);
     settle.snapshot.assign(pos.begin(), pos.begin() + static_cast<std::ptrdiff_t>(nMobile));
     settle.snapshotStep = step;
     settle.snapshotContacts = count;

@@ -52,6 +52,9 @@ struct SettleMonitor {
   std::int64_t snapshotContacts = 0;
   std::uint64_t snapshotHash = 0;
   double windowMaxKe = 0.0;             ///< largest KE per particle seen in the window
+  /// Mobile particles that were rattlers at the last structural check (empty before it): the
+  /// kinetic criterion averages over the others.
+  std::vector<char> rattler;
 };
 
 struct Simulation::State {
@@ -159,11 +162,18 @@ struct Simulation::State {
   /// Step bookkeeping after the forces: counters, invariant checks, the settle monitor.
   void endStep(bool monitor);
   double kineticEnergy() const;
+  /// Mean kinetic energy per mobile particle [m g d] for the settle criteria: once the pile is
+  /// nearly still (below structural_ke_ratio) and at most 20 % of it are rattlers, the rattlers
+  /// of the last structural check are left out (a caged particle may rock for ever).
+  double settleKineticEnergy() const;
   double elasticEnergy() const;
   double gravitationalEnergy() const;
   void checkInvariants();
   void updateSettle();
-  void contactSignature(std::int64_t& count, std::uint64_t& hash) const;
+  /// The structural settle signature: count and order-independent hash of the contacts among
+  /// load-bearing particles; `rattler` marks the mobile particles left out (< 3 contacts,
+  /// iterated).
+  void contactSignature(std::int64_t& count, std::uint64_t& hash, std::vector<char>& rattler) const;
   void resetEnergyBound();
 };
 

@@ -5,10 +5,13 @@ For each scene (a settled mu = 0.5 Hooke packing on a periodic rough base, made 
 granular-scene-bench pour and written as a LAMMPS data file), runs K steps in granular
 (T threads) and in LAMMPS (T MPI ranks, `processors * * 1`), alternating, REPEAT times each,
 and prints particle-steps per second (mobile particles x steps / wall seconds) as medians and
-the ratio. Usage:
+the ratio. The Verlet skin is a speed setting, not physics: with --skins 0.05,0.15,0.3 both
+engines run at each skin (the same skin side by side), and a last table compares each engine at
+its own fastest skin. Usage:
 
   tests/bench/side_by_side.py --bench build/tests/bench/granular-scene-bench \
-      [--scenes 2000:10,8000:20] [--steps 5000] [--repeat 3] [--threads 1,2] [--workdir DIR]
+      [--scenes 2000:10,8000:20] [--steps 5000] [--repeat 3] [--threads 1,2] [--skins 0.15]
+      [--workdir DIR]
 """
 import argparse
 import json
@@ -19,10 +22,10 @@ import subprocess
 import sys
 import time
 
-KN, GAMMA_N, MU, DT, SKIN = 2e5, 50.0, 0.5, 1e-4, 0.15
+KN, GAMMA_N, MU, DT = 2e5, 50.0, 0.5, 1e-4
 
 
-def lammps_input(data, steps):
+def lammps_input(data, steps, skin):
     kt = KN * 2.0 / 7.0
     return f"""units lj
 atom_style sphere
@@ -32,7 +35,7 @@ comm_modify vel yes
 read_data {data}
 group mobile type 1
 group frozen type 2
-neighbor {SKIN} bin
+neighbor {skin} bin
 neigh_modify delay 0 every 1 check yes exclude type 2 2
 pair_style gran/hooke/history {KN} {kt} {GAMMA_N} 0.0 {MU} 1
 pair_coeff * *
@@ -62,10 +65,10 @@ def mobile_count(data):
     return n
 
 
-def run_lammps(workdir, data, steps, ranks):
+def run_lammps(workdir, data, steps, ranks, skin):
     path = os.path.join(workdir, "in.bench")
     with open(path, "w") as f:
-        f.write(lammps_input(data, steps))
+        f.write(lammps_input(data, steps, skin))
     log_path = os.path.join(workdir, "log.lammps")
     cmd = ["lmp", "-in", path, "-log", log_path, "-screen", "none"]
     if ranks > 1:
@@ -79,9 +82,9 @@ def run_lammps(workdir, data, steps, ranks):
     return float(m.group(1))
 
 
-def run_granular(bench, data, box, steps, threads):
+def run_granular(bench, data, box, steps, threads, skin):
     out = subprocess.run([bench, "run", data, "--box", str(box), "--mu", str(MU), "--steps",
-                          str(steps), "--threads", str(threads)],
+                          str(steps), "--threads", str(threads), "--skin", str(skin)],
                          capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])["wall_s"]
 
@@ -93,11 +96,15 @@ def main():
     p.add_argument("--steps", type=int, default=5000)
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--threads", default="1,2")
+    p.add_argument("--skins", default="0.15", help="Verlet skins [d], both engines at each")
     p.add_argument("--workdir", default="bench-work")
     args = p.parse_args()
     os.makedirs(args.workdir, exist_ok=True)
     workdir = os.path.abspath(args.workdir)
-    print("%-8s %-6s %-8s %14s %14s %7s" % ("N", "base", "threads", "granular p-s/s", "LAMMPS p-s/s", "ratio"))
+    skins = [float(x) for x in args.skins.split(",")]
+    print("%-8s %-6s %-8s %-6s %14s %14s %7s" % ("N", "base", "threads", "skin", "granular p-s/s",
+                                               "LAMMPS p-s/s", "ratio"))
+    best = {}
     for scene in args.scenes.split(","):
         n, box = scene.split(":")
         data = os.path.join(workdir, "scene-%s.data" % n)
@@ -108,14 +115,25 @@ def main():
             print("# poured N=%s in %.0f s" % (n, time.time() - t0), file=sys.stderr)
         mobile = mobile_count(data)
         for threads in [int(t) for t in args.threads.split(",")]:
-            ours, theirs = [], []
-            for _ in range(args.repeat):  # alternate, so that machine noise hits both
-                theirs.append(run_lammps(workdir, data, args.steps, threads))
-                ours.append(run_granular(args.bench, data, box, args.steps, threads))
-            g = mobile * args.steps / statistics.median(ours)
-            l = mobile * args.steps / statistics.median(theirs)
-            print("%-8d %-6s %-8d %14.3g %14.3g %7.2f" % (mobile, box + "x" + box, threads, g, l, g / l),
-                  flush=True)
+            for skin in skins:
+                ours, theirs = [], []
+                for _ in range(args.repeat):  # alternate, so that machine noise hits both
+                    theirs.append(run_lammps(workdir, data, args.steps, threads, skin))
+                    ours.append(run_granular(args.bench, data, box, args.steps, threads, skin))
+                g = mobile * args.steps / statistics.median(ours)
+                l = mobile * args.steps / statistics.median(theirs)
+                print("%-8d %-6s %-8d %-6g %14.3g %14.3g %7.2f" % (mobile, box + "x" + box, threads, skin,
+                                                                  g, l, g / l), flush=True)
+                key = (mobile, box, threads)
+                bg, sg, bl, sl = best.get(key, (0.0, None, 0.0, None))
+                best[key] = (max(bg, g), skin if g > bg else sg, max(bl, l), skin if l > bl else sl)
+    if len(skins) > 1:
+        print("\neach at its fastest skin:")
+        print("%-8s %-6s %-8s %20s %20s %7s" % ("N", "base", "threads", "granular p-s/s (skin)",
+                                               "LAMMPS p-s/s (skin)", "ratio"))
+        for (mobile, box, threads), (g, sg, l, sl) in best.items():
+            print("%-8d %-6s %-8d %13.3g (%4g) %13.3g (%4g) %7.2f" % (mobile, box + "x" + box, threads,
+                                                                    g, sg, l, sl, g / l))
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ struct PourResult {
   double rate = 0.0;
 };
 
-PourResult pour(double mu, double maxTime) {
+PourResult pour(double mu, double maxTime, double keRatio = engine::SettleSpec{}.keRatio) {
   engine::SceneSpec spec;
   spec.scene = schema::SceneKind::PeriodicRough;
   spec.lx = spec.ly = 10.0;
@@ -28,6 +28,7 @@ PourResult pour(double mu, double maxTime) {
   spec.mu = mu;
   spec.seed = 1;
   spec.settle.maxTime = maxTime;
+  spec.settle.keRatio = keRatio;
   const char* threads = std::getenv("GRANULAR_VALIDATION_THREADS");
   spec.threads = threads ? std::atoi(threads) : 1;
   engine::Simulation sim = engine::Simulation::pour(spec);
@@ -38,14 +39,17 @@ PourResult pour(double mu, double maxTime) {
   r.z = stats.packing.zMean;
   r.steps = sim.stepCount();
   r.rate = sim.metrics().particleStepsPerSecond;
-  std::printf("mu %.1f: phi_bulk %.4f, z_mean %.3f, %lld steps (%s), %.3g particle-steps/s on %d threads\n",
-              mu, r.phi, r.z, static_cast<long long>(r.steps), engine::runEndName(r.end), r.rate,
+  std::printf("mu %.1f, ke_ratio %.0e: phi_bulk %.4f, z_mean %.3f, %lld steps (%s), %.3g particle-steps/s on %d threads\n",
+              mu, keRatio, r.phi, r.z, static_cast<long long>(r.steps), engine::runEndName(r.end), r.rate,
               spec.threads);
   return r;
 }
 
 TEST(PourValidation, FrictionalPileMatchesTheKnownPackingFractionAndCoordination) {
-  const PourResult r = pour(0.5, 60.0);
+  // ke_ratio 1e-7 (the issue allows a looser threshold in CI): at the default 1e-8 this pile
+  // may take longer than 60 tau, its whole height still breathing at ~1e-4 d/tau (mean KE
+  // ~1e-8 m g d) long after its structure is fixed, and the suite has to stay short
+  const PourResult r = pour(0.5, 60.0, 1e-7);
   EXPECT_TRUE(r.end == engine::RunEnd::SettledKinetic || r.end == engine::RunEnd::SettledStructural)
       << engine::runEndName(r.end);
   EXPECT_GE(r.phi, 0.58);

@@ -24,9 +24,11 @@ struct SettleSpec {
   double keRatio = 1e-8;
   /// ... held for this many consecutive steps.
   std::int64_t holdSteps = 1000;
-  /// Structural criterion: over a window of `windowSteps`, no mobile particle moved more
-  /// than `maxDisplacement` d, the contact network did not change, and the mean kinetic
-  /// energy per particle stayed below `structuralKeRatio` m g d.
+  /// Structural criterion: over a window of `windowSteps`, no load-bearing mobile particle
+  /// moved more than `maxDisplacement` d, the contact network among them did not change, and
+  /// the mean kinetic energy per particle stayed below `structuralKeRatio` m g d. Rattlers
+  /// (fewer than 3 contacts, iterated) are left out: a caged particle can rock on its
+  /// tangential springs (undamped when gamma_t = 0) forever without changing the structure.
   std::int64_t windowSteps = 20000;
   double maxDisplacement = 1e-4;
   double structuralKeRatio = 1e-5;
