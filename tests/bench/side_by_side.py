@@ -10,7 +10,7 @@ engines run at each skin (the same skin side by side), and a last table compares
 its own fastest skin. Usage:
 
   tests/bench/side_by_side.py --bench build/tests/bench/granular-scene-bench \
-      [--scenes 2000:10,8000:20] [--steps 5000] [--repeat 3] [--threads 1,2] [--skins 0.15]
+      [--scenes 2000:10,8000:20,32000:40@8000:20,128000:80@8000:20] [--steps 5000] [--repeat 3] [--threads 1,2] [--skins 0.15]
       [--workdir DIR]
 """
 import argparse
@@ -47,6 +47,52 @@ timestep {DT}
 thermo {steps}
 run {steps}
 """
+
+
+def tile_data(source, target, times):
+    """Writes `target`: the periodic packing of `source` repeated times x times in x and y
+    (atom ids renumbered, types, diameters, densities, velocities and spins kept). A settled
+    periodic packing tiled is still a settled packing: the 32 000 and 128 000 scenes of the
+    scaling table come from the poured 8000 one this way (history-free, as any data file)."""
+    with open(source) as f:
+        lines = f.read().splitlines()
+    box = {}
+    atoms, velocities, section = [], [], None
+    for line in lines:
+        s = line.split("#")[0].strip()
+        if not s:
+            continue
+        parts = s.split()
+        if len(parts) == 4 and parts[2] in ("xlo", "ylo", "zlo"):
+            box[parts[2][0]] = (float(parts[0]), float(parts[1]))
+            continue
+        if s[0].isalpha():
+            section = parts[0]
+            continue
+        if section == "Atoms":
+            atoms.append(parts)
+        elif section == "Velocities":
+            velocities.append(parts)
+    lx = box["x"][1] - box["x"][0]
+    ly = box["y"][1] - box["y"][0]
+    by_id = {v[0]: v[1:] for v in velocities}
+    out_atoms, out_vel = [], []
+    next_id = 1
+    for a in range(times):
+        for b in range(times):
+            for at in atoms:
+                x = float(at[4]) + a * lx
+                y = float(at[5]) + b * ly
+                out_atoms.append("%d %s %s %s %.17g %.17g %s" % (next_id, at[1], at[2], at[3], x, y, at[6]))
+                out_vel.append("%d %s" % (next_id, " ".join(by_id.get(at[0], ["0"] * 6))))
+                next_id += 1
+    with open(target, "w") as f:
+        f.write("granular packing tiled %dx%d from %s\n\n" % (times, times, os.path.basename(source)))
+        f.write("%d atoms\n2 atom types\n\n" % len(out_atoms))
+        f.write("%.17g %.17g xlo xhi\n" % (box["x"][0], box["x"][0] + times * lx))
+        f.write("%.17g %.17g ylo yhi\n" % (box["y"][0], box["y"][0] + times * ly))
+        f.write("%.17g %.17g zlo zhi\n\n" % box["z"])
+        f.write("Atoms # sphere\n\n" + "\n".join(out_atoms) + "\n\nVelocities\n\n" + "\n".join(out_vel) + "\n")
 
 
 def mobile_count(data):
@@ -92,7 +138,8 @@ def run_granular(bench, data, box, steps, threads, skin):
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bench", required=True, help="path of granular-scene-bench")
-    p.add_argument("--scenes", default="2000:10,8000:20", help="N:L,... (N particles on L x L)")
+    p.add_argument("--scenes", default="2000:10,8000:20",
+                   help="N:L,... (N particles on L x L, poured); N:L@M:l tiles the M-particle scene")
     p.add_argument("--steps", type=int, default=5000)
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--threads", default="1,2")
@@ -108,6 +155,18 @@ def main():
     for scene in args.scenes.split(","):
         n, box = scene.split(":")
         data = os.path.join(workdir, "scene-%s.data" % n)
+        if not os.path.exists(data) and "@" in box:
+            # N:L@M:l tiles the poured M-particle scene on l x l (L/l) x (L/l) times
+            box, source = box.split("@")
+            m, small = source.split(":")
+            times = int(round(float(box) / float(small)))
+            src = os.path.join(workdir, "scene-%s.data" % m)
+            if not os.path.exists(src):
+                subprocess.run([args.bench, "pour", "--n", m, "--box", small, "--mu", str(MU), "--threads",
+                                "2", "--out", src], check=True, stdout=subprocess.DEVNULL)
+            tile_data(src, data, times)
+        elif "@" in box:
+            box = box.split("@")[0]
         if not os.path.exists(data):
             t0 = time.time()
             subprocess.run([args.bench, "pour", "--n", n, "--box", box, "--mu", str(MU), "--threads", "2",
