@@ -22,6 +22,21 @@ bool parseContactLaw(const std::string& name, ContactLaw& out) {
   return true;
 }
 
+const char* engineKindName(EngineKind engine) {
+  return engine == EngineKind::Granular ? "granular" : "lammps";
+}
+
+bool parseEngineKind(const std::string& name, EngineKind& out) {
+  if (name == "granular") {
+    out = EngineKind::Granular;
+  } else if (name == "lammps") {
+    out = EngineKind::Lammps;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 JobSpec JobSpec::resolved() const {
   JobSpec r = *this;
   if (r.kt < 0.0) r.kt = 2.0 / 7.0 * r.kn;

@@ -145,6 +145,12 @@ const std::map<std::string, FieldSetter>& setters() {
        }},
       {"fill",
        [](JobSpec& s, const std::string& f, const json::value& v) { s.fill = toDouble(f, v); }},
+      {"engine",
+       [](JobSpec& s, const std::string& f, const json::value& v) {
+         if (!parseEngineKind(toString(f, v), s.engine)) {
+           throw ConfigError(f, "engine must be granular or lammps");
+         }
+       }},
       {"settle",
        [](JobSpec& s, const std::string&, const json::value& v) { parseSettle(s.settle, v); }},
   };
@@ -211,6 +217,9 @@ std::string canonicalJson(const JobSpec& s) {
     num("diameter", s.diameter);
   }
   num("dt", s.dt);
+  // the default engine is left out, so that jobs stored before the field existed keep their
+  // identity; any other engine is part of it
+  if (s.engine != EngineKind::Granular) str("engine", engineKindName(s.engine));
   num("fill", s.fill);
   num("gamma_n", s.gammaN);
   num("gamma_t", s.gammaT);

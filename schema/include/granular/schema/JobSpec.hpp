@@ -17,6 +17,15 @@ enum class ContactLaw { Hooke, Hertz };
 const char* contactLawName(ContactLaw law);
 bool parseContactLaw(const std::string& name, ContactLaw& out);
 
+/// Which engine makes the packing: ours (threads), or LAMMPS run with MPI (issue [7]) for
+/// packings too large for one node. Both start from the same poured column and give the same
+/// `Packing`, so every statistic works unchanged.
+enum class EngineKind { Granular, Lammps };
+
+/// "granular" | "lammps".
+const char* engineKindName(EngineKind engine);
+bool parseEngineKind(const std::string& name, EngineKind& out);
+
 /// When a pour counts as settled (DESIGN §2). Whichever criterion holds first ends the run;
 /// the result records which one it was.
 struct SettleSpec {
@@ -49,7 +58,9 @@ struct JobSpec {
   double gammaT = -1.0;                 ///< < 0: 0 (Hooke) or gamma_n (Hertz)
   double dt = 1e-4;                     ///< [tau]
   std::uint64_t seed = 1;
+  /// Cores of the job: engine threads for "granular", MPI ranks for "lammps".
   int threads = 1;
+  EngineKind engine = EngineKind::Granular;
   double fill = 0.3;                    ///< initial volume fraction of the dilute column
   SettleSpec settle;
 

@@ -19,7 +19,8 @@ JobSpec jobSpecFromJsonText(const std::string& text);
 
 /// The canonical parameters of a resolved spec: every field, keys sorted, numbers in their
 /// shortest round-trip form (0.64, not 6.4E-1), no spaces. Equal specs give equal strings;
-/// the job identity hashes this string and the engine version.
+/// the job identity hashes this string and the engine version. `engine` is written only when
+/// it is not the default "granular" (identities of jobs made before the field are unchanged).
 std::string canonicalJson(const JobSpec& resolved);
 
 /// The canonical parameters as a JSON value (for the `params` block of results).
