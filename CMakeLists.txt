@@ -39,6 +39,7 @@ enable_testing()
 
 add_subdirectory(schema)
 add_subdirectory(engine)
+add_subdirectory(backends/lammps)
 add_subdirectory(analysis)
 add_subdirectory(server)
 add_subdirectory(client)

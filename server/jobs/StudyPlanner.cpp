@@ -10,6 +10,7 @@
 
 #if GRANULAR_HAVE_ENGINE
 #include "granular/engine/SceneSpec.hpp"
+#include "granular/lammps/LammpsModel.hpp"
 #endif
 
 namespace granular::server {
@@ -150,7 +151,10 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     try {
       job = schema::jobSpecFromJson(fields);
 #if GRANULAR_HAVE_ENGINE
-      engine::validateScene(engine::sceneSpecFromJob(job));
+      const engine::SceneSpec scene = engine::sceneSpecFromJob(job);
+      engine::validateScene(scene);
+      // a scene LAMMPS cannot model identically is a 400 now, not a failed job later
+      if (job.engine == schema::EngineKind::Lammps) lammps::checkLammpsCanModel(scene);
 #endif
     } catch (const ConfigError& e) {
       const std::string key = topKey(e.field());

@@ -5,8 +5,8 @@ target_link_libraries(granular_jobio PUBLIC granular_schema_json granular_analys
 granular_warnings(granular_jobio)
 
 add_executable(granular-worker WorkerMain.cpp)
-target_link_libraries(granular-worker PRIVATE granular_jobio granular_engine granular_analysis
-                      granular_schema_json)
+target_link_libraries(granular-worker PRIVATE granular_jobio granular_engine granular_lammps
+                      granular_analysis granular_schema_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(granular-worker PRIVATE CLI11::CLI11)
 endif()

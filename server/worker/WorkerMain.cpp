@@ -1,7 +1,9 @@
 // granular-worker: runs one job (DESIGN §5 "Worker").
 //   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS]
 // Exit codes: 0 done, 1 run failed (diagnostic on stderr and in result.json), 2 bad spec or
-// usage, 3 interrupted by SIGTERM/SIGINT after writing a checkpoint (resumable).
+// usage (a scene LAMMPS cannot model included), 3 interrupted by SIGTERM/SIGINT after writing a
+// checkpoint (resumable; a LAMMPS job restarts from the beginning).
+// "engine": "lammps" runs the same pour on LAMMPS with MPI (backends/lammps) in DIR/lammps.
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -18,6 +20,8 @@
 #include "granular/analysis/Plots.hpp"
 #include "granular/engine/Errors.hpp"
 #include "granular/engine/Simulation.hpp"
+#include "granular/lammps/LammpsBackend.hpp"
+#include "granular/lammps/LammpsModel.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/StatisticsJson.hpp"
@@ -60,6 +64,7 @@ json::object runBlock(const engine::RunMetrics& m) {
           {"particle_steps_per_s", m.particleStepsPerSecond},
           {"threads", m.threads},
           {"engine_version", GRANULAR_ENGINE_VERSION},
+          {"engine", "granular"},
           {"neighbour_builds", m.neighbourBuilds}};
 }
 
@@ -78,6 +83,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     }
     scene = engine::sceneSpecFromJob(job);
     engine::validateScene(scene);
+    if (job.engine == schema::EngineKind::Lammps) lammps::checkLammpsCanModel(scene);
   } catch (const schema::ConfigError& e) {
     return badSpec(e);
   }
@@ -107,7 +113,75 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     return kExitFailed;
   };
 
+  // results: tables, statistics, pictures; result.json last
+  auto writeResults = [&](const schema::Packing& packing, engine::RunEnd end, double time,
+                          std::size_t frozen, json::object run, std::int64_t steps) {
+    emit({{"event", "analysing"}, {"contacts", packing.contacts.size()}});
+    const schema::Statistics stats = analysis::analyse(packing, config);
+    server::writeParticlesCsv(packing, (fs::path(outDir) / "particles.csv").string());
+    server::writeContactsCsv(packing, (fs::path(outDir) / "contacts.csv").string());
+    analysis::renderPlots(packing, stats, (fs::path(outDir) / "plots").string(), config);
+
+    json::object packingBlock = schema::toJson(stats.packing);
+    packingBlock["settled"] = end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural;
+    packingBlock["settle_criterion"] = engine::runEndName(end);
+    packingBlock["time"] = time;
+    packingBlock["frozen"] = frozen;
+    json::object result{{"state", "succeeded"},
+                        {"params", params},
+                        {"packing", packingBlock},
+                        {"run", std::move(run)},
+                        {"statistics", schema::statisticsBlockToJson(stats)}};
+    server::writeFileAtomically((fs::path(outDir) / "result.json").string(), json::serialize(result));
+    fs::remove(checkpointPath);
+    emit({{"event", "done"}, {"state", "succeeded"}, {"step", steps}});
+    return 0;
+  };
+  const std::int64_t progressEvery = std::max<std::int64_t>(
+      100, std::min<std::int64_t>(10000, 2'000'000 / std::max<std::int64_t>(job.n, 1)));
+  auto emitProgress = [](const engine::Progress& p) {
+    emit({{"event", "progress"},
+          {"step", p.step},
+          {"steps_max", p.stepsMax},
+          {"time", p.time},
+          {"ke", p.kineticPerParticle},
+          {"particle_steps_per_s", p.particleStepsPerSecond},
+          {"fraction", std::min(1.0, static_cast<double>(p.step) / static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
+  };
+
   try {
+    if (job.engine == schema::EngineKind::Lammps) {
+      // issue [7]: the same pour on LAMMPS (MPI ranks = threads) in DIR/lammps; no checkpoint
+      const std::int64_t stepsMax = static_cast<std::int64_t>(std::ceil(job.settle.maxTime / job.dt));
+      emit({{"event", "started"}, {"step", 0}, {"steps_max", stepsMax}, {"particles", job.n},
+            {"engine", "lammps"}});
+      lammps::LammpsCallbacks callbacks;
+      callbacks.progressEvery = progressEvery;
+      callbacks.cancelled = [] { return g_signal.load() != 0; };
+      callbacks.progress = emitProgress;
+      const lammps::LammpsRun run =
+          lammps::runLammpsPour(scene, (fs::path(outDir) / "lammps").string(), callbacks);
+      if (run.end == engine::RunEnd::Cancelled) {
+        emit({{"event", "interrupted"}, {"step", 0}});
+        std::cerr << "granular-worker: interrupted by signal " << g_signal.load()
+                  << "; LAMMPS stopped (a LAMMPS job restarts from the beginning)\n";
+        return kExitInterrupted;
+      }
+      json::object runBlockJson{
+          {"steps", run.steps},
+          {"wall_s", run.wallSeconds},
+          {"particle_steps_per_s", run.wallSeconds > 0.0 ? static_cast<double>(job.n) *
+                                                               static_cast<double>(run.steps) / run.wallSeconds
+                                                         : 0.0},
+          {"threads", run.ranks},
+          {"engine_version", GRANULAR_ENGINE_VERSION},
+          {"engine", "lammps"},
+          {"mpi_ranks", run.ranks},
+          {"lammps_version", run.lammpsVersion},
+          {"command", run.command}};
+      return writeResults(run.packing, run.end, run.time, run.frozen, std::move(runBlockJson), run.steps);
+    }
+
     std::optional<engine::Simulation> sim;
     if (fs::exists(checkpointPath)) {
       try {
@@ -124,16 +198,10 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
           {"particles", job.n}});
     auto lastCheckpoint = std::chrono::steady_clock::now();
     engine::RunCallbacks callbacks;
-    callbacks.progressEvery = std::max<std::int64_t>(100, std::min<std::int64_t>(10000, 2'000'000 / std::max<std::int64_t>(job.n, 1)));
+    callbacks.progressEvery = progressEvery;
     callbacks.cancelled = [] { return g_signal.load() != 0; };
     callbacks.progress = [&](const engine::Progress& p) {
-      emit({{"event", "progress"},
-            {"step", p.step},
-            {"steps_max", p.stepsMax},
-            {"time", p.time},
-            {"ke", p.kineticPerParticle},
-            {"particle_steps_per_s", p.particleStepsPerSecond},
-            {"fraction", std::min(1.0, static_cast<double>(p.step) / static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
+      emitProgress(p);
       const auto now = std::chrono::steady_clock::now();
       if (checkpointSeconds > 0 &&
           std::chrono::duration<double>(now - lastCheckpoint).count() >= checkpointSeconds) {
@@ -151,32 +219,13 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
                 << sim->stepCount() << "; checkpoint written\n";
       return kExitInterrupted;
     }
-
-    // results: tables, statistics, pictures; result.json last
-    const schema::Packing packing = sim->packing();
     const engine::RunMetrics metrics = sim->metrics();
-    emit({{"event", "analysing"}, {"contacts", packing.contacts.size()}});
-    const schema::Statistics stats = analysis::analyse(packing, config);
-    server::writeParticlesCsv(packing, (fs::path(outDir) / "particles.csv").string());
-    server::writeContactsCsv(packing, (fs::path(outDir) / "contacts.csv").string());
-    analysis::renderPlots(packing, stats, (fs::path(outDir) / "plots").string(), config);
-
-    json::object packingBlock = schema::toJson(stats.packing);
-    packingBlock["settled"] = end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural;
-    packingBlock["settle_criterion"] = engine::runEndName(end);
-    packingBlock["time"] = metrics.time;
-    packingBlock["frozen"] = sim->frozenCount();
-    json::object result{{"state", "succeeded"},
-                        {"params", params},
-                        {"packing", packingBlock},
-                        {"run", runBlock(metrics)},
-                        {"statistics", schema::statisticsBlockToJson(stats)}};
-    server::writeFileAtomically((fs::path(outDir) / "result.json").string(), json::serialize(result));
-    fs::remove(checkpointPath);
-    emit({{"event", "done"}, {"state", "succeeded"}, {"step", metrics.steps}});
-    return 0;
+    return writeResults(sim->packing(), end, metrics.time, sim->frozenCount(), runBlock(metrics),
+                        metrics.steps);
   } catch (const engine::SimulationError& e) {
     return fail("simulation_error", e.what(), e.step(), e.particle());
+  } catch (const lammps::LammpsError& e) {
+    return fail(e.code(), e.what(), -1, -1);
   } catch (const schema::ConfigError& e) {
     return badSpec(e);
   } catch (const std::exception& e) {
