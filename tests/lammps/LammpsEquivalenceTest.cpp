@@ -3,11 +3,9 @@
 // fix wall/gran, fix freeze) and in granular give the same contacts and forces.
 // Skipped when no `lmp` is on PATH (CI installs LAMMPS: deploy/install-deps.sh).
 //
-// Parameter mapping (facts of the LAMMPS manual): LAMMPS Hertz scales the whole contact by
-// sqrt(delta R_i R_j / (R_i + R_j)) = sqrt(delta)/2 between unit spheres and by
-// sqrt(delta R) = sqrt(delta/2) at a wall, where ours is sqrt(delta/d): so every Hertz
-// coefficient is doubled for pairs and multiplied by sqrt(2) for walls. gamma_t is passed
-// explicitly (NULL would mean gamma_n/2); LAMMPS uses m_eff = m with walls and frozen atoms.
+// The parameter mapping is the LAMMPS backend's (lammps::lammpsModelCommands, documented in
+// backends/lammps/include/granular/lammps/LammpsModel.hpp), so this test also checks the
+// physics of every "engine": "lammps" job.
 
 #include <gtest/gtest.h>
 
@@ -20,6 +18,7 @@
 
 #include "granular/engine/LammpsIO.hpp"
 #include "granular/engine/Simulation.hpp"
+#include "granular/lammps/LammpsModel.hpp"
 
 namespace granular::test {
 namespace {
@@ -71,24 +70,12 @@ double settleTime() {
 }
 
 std::string lammpsInput(const SceneSpec& s, bool hasFrozen) {
-  const bool hertz = s.law == schema::ContactLaw::Hertz;
-  const double pair = hertz ? 2.0 : 1.0, wall = hertz ? std::sqrt(2.0) : 1.0;
-  const char* style = hertz ? "hertz/history" : "hooke/history";
   std::ostringstream in;
-  in.precision(17);
   in << "units lj\natom_style sphere\nboundary p p f\ncomm_modify vel yes\n"
      << "read_data state.data\n"
      << "group mobile type 1\n" << (hasFrozen ? "group frozen type 2\n" : "")
-     << "neighbor " << s.skin << " bin\nneigh_modify delay 0 every 1 check yes\n"
-     << (hasFrozen ? "neigh_modify exclude type 2 2\n" : "")
-     << "pair_style gran/" << style << ' ' << pair * s.kn << ' ' << pair * s.kt << ' '
-     << pair * s.gammaN << ' ' << pair * s.gammaT << ' ' << s.mu << " 1\npair_coeff * *\n"
-     << "fix integrate mobile nve/sphere\n"
-     << "fix weight mobile gravity " << s.gravity << " vector 0 0 -1\n"
-     << (hasFrozen ? "fix base frozen freeze\n" : "")
-     << "fix floor all wall/gran " << style << ' ' << wall * s.kn << ' ' << wall * s.kt << ' '
-     << wall * s.gammaN << ' ' << wall * s.gammaT << ' ' << s.mu << " 1 zplane 0.0 NULL\n"
-     << "timestep " << s.dt << '\n'
+     // the physics mapping of the LAMMPS backend (backends/lammps): what this test checks
+     << lammps::lammpsModelCommands(s, hasFrozen, false)
      << "dump atoms all custom " << comparisonSteps() << " atoms.dump id fx fy fz\n"
      << "dump_modify atoms format float %.17g sort id\n"
      << "run " << comparisonSteps() << "\n"

@@ -127,6 +127,26 @@ TEST(StudyPlanner, ErrorsNameTheField) {
   EXPECT_EQ(fieldOf(R"({"extra":1})"), "extra");
   EXPECT_EQ(fieldOf(R"({"base":)"), "<json>");
   EXPECT_EQ(fieldOf(R"({"base":{}})"), "<none>");
+  EXPECT_EQ(fieldOf(R"({"base":{"engine":"gromacs"}})"), "base.engine");
+  // a scene LAMMPS cannot model identically is refused at submission
+  EXPECT_EQ(fieldOf(R"({"base":{"engine":"lammps","scene":"cylinder","law":"hertz"}})"),
+            "base.engine");
+  EXPECT_EQ(fieldOf(R"({"base":{"engine":"lammps","scene":"cylinder"}})"), "<none>");
+}
+
+TEST(StudyPlanner, EngineIsPartOfTheIdentityButItsDefaultIsNot) {
+  PlannerConfig config{"v1", 1};
+  const auto plain = planStudyText(R"({"base":{"n":100,"box":[6,6]}})", config);
+  const auto granular = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"granular"}})", config);
+  const auto lammps = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"lammps"}})", config);
+  EXPECT_EQ(plain.jobs[0].hash, granular.jobs[0].hash);  // jobs made before the field keep theirs
+  EXPECT_EQ(plain.jobs[0].params.find("engine"), std::string::npos);
+  EXPECT_NE(plain.jobs[0].hash, lammps.jobs[0].hash);
+  EXPECT_NE(lammps.jobs[0].params.find(R"("engine":"lammps")"), std::string::npos);
+  const auto sweep =
+      planStudyText(R"({"base":{"n":100,"box":[6,6]},"sweep":{"engine":["granular","lammps"]}})", config);
+  ASSERT_EQ(sweep.jobs.size(), 2u);
+  EXPECT_NE(sweep.jobs[0].hash, sweep.jobs[1].hash);
 }
 
 TEST(SeedAggregate, MeanAndStandardError) {
