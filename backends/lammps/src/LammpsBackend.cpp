@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -209,6 +210,15 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
     throw LammpsError("lammps_output", "LAMMPS returned " + std::to_string(result.packing.mobileCount()) +
                                            " mobile particles, expected " +
                                            std::to_string(options.mobileCount));
+  }
+  // the packing is in memory (and goes to particles.csv / contacts.csv): the large state and
+  // contact files go, the deck and the log stay (GRANULAR_LAMMPS_KEEP=1 keeps everything)
+  const char* keep = std::getenv("GRANULAR_LAMMPS_KEEP");
+  if (keep == nullptr || std::string(keep) != "1") {
+    for (const char* bulky : {DeckFiles::kInitial, DeckFiles::kFinal, DeckFiles::kPairs, DeckFiles::kWalls}) {
+      std::error_code ignored;
+      fs::remove(dir / bulky, ignored);
+    }
   }
   return result;
 }

@@ -52,6 +52,8 @@ struct LammpsRun {
 };
 
 /// Pours `spec` with LAMMPS on `spec.threads` MPI ranks in `directory` (created if needed).
+/// On success the data and dump files are removed (the deck and log.lammps stay) unless the
+/// environment has GRANULAR_LAMMPS_KEEP=1.
 /// Throws schema::ConfigError for a scene LAMMPS cannot model (checkLammpsCanModel) or a bad
 /// spec, engine::SimulationError when a guard fires (energy blow-up or NaN, overlap beyond the
 /// bound), LammpsError for everything else that goes wrong.
