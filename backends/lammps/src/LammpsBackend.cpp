@@ -99,7 +99,10 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
                         "GRANULAR_SRUN to the program, or put it on PATH)");
     }
   }
-  for (const std::string& word : command) result.command += (result.command.empty() ? "" : " ") + word;
+  for (const std::string& word : command) {
+    if (!result.command.empty()) result.command += ' ';
+    result.command += word;
+  }
 
   // the identical initial column: our pour (validates the spec and the time step)
   const engine::Simulation pour = engine::Simulation::pour(spec);
@@ -131,6 +134,7 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
   LogFollower log(dir / DeckFiles::kLog);
   std::map<std::string, std::string> end, failure;
   std::string version;
+  bool written = false;
   auto lastReport = std::chrono::steady_clock::now();
   std::int64_t lastStep = 0;
   auto poll = [&] {
@@ -155,11 +159,10 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
         callbacks.progress(progress);
       } else if (line.rfind("GRANULAR_FAIL", 0) == 0) {
         failure = fieldsOf(line);
-        failure["line"] = line;
       } else if (line.rfind("GRANULAR_END", 0) == 0) {
         end = fieldsOf(line);
       } else if (line.rfind("GRANULAR_WRITTEN", 0) == 0) {
-        end["written"] = "1";
+        written = true;
       }
     });
   };
@@ -194,7 +197,7 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
         << ": " << lammpsErrorLine(dir) << " (see " << (dir / DeckFiles::kLog).string() << ")";
     throw LammpsError("lammps_error", msg.str());
   }
-  if (end.count("written") == 0 || end.count("criterion") == 0) {
+  if (!written || end.count("criterion") == 0) {
     throw LammpsError("lammps_output", "LAMMPS ended without writing the final state (see " +
                                            (dir / DeckFiles::kLog).string() + ")");
   }
