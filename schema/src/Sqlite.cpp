@@ -39,6 +39,14 @@ void Statement::bind(int index, const std::optional<double>& value) {
   }
 }
 
+void Statement::bind(int index, const std::optional<std::int64_t>& value) {
+  if (value) {
+    bind(index, *value);
+  } else {
+    bindNull(index);
+  }
+}
+
 bool Statement::step() {
   const int rc = sqlite3_step(m_stmt);
   if (rc == SQLITE_ROW) return true;

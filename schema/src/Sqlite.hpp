@@ -33,6 +33,8 @@ class Statement {
   void bindNull(int index);
   /// Binds `value` or NULL.
   void bind(int index, const std::optional<double>& value);
+  /// Binds `value` or NULL.
+  void bind(int index, const std::optional<std::int64_t>& value);
 
   /// Steps once: true while a row is available, false when done. Throws on any error.
   bool step();

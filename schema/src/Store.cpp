@@ -28,7 +28,7 @@ constexpr const char* kStateNames[] = {"queued", "running", "succeeded", "failed
 #define GRANULAR_JOB_COLUMNS                                                                  \
   "key, id, hash, params, analysis, engine_version, seed, state, attempts, step, steps_max, " \
   "progress, kinetic_energy, particle_steps_per_s, created_at, started_at, finished_at, "     \
-  "error, executor, worker_pid"
+  "error, executor, worker_pid, executor_request, slurm_job_id"
 
 JobRecord readJob(const Statement& s) {
   JobRecord r;
@@ -52,6 +52,8 @@ JobRecord readJob(const Statement& s) {
   r.error = s.columnText(17);
   r.executor = s.columnText(18);
   if (!s.isNull(19)) r.workerPid = s.columnInt(19);
+  r.executorRequest = s.columnText(20);
+  if (!s.isNull(21)) r.slurmJobId = s.columnInt(21);
   return r;
 }
 
@@ -217,8 +219,9 @@ StudyInsertOutcome Store::insertStudy(const StudyRecord& study, const std::vecto
   for (const NewJob& job : jobs) {
     {
       auto s = db.prepare(
-          "INSERT INTO jobs (id, hash, params, analysis, engine_version, seed, created_at) "
-          "VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT (hash) DO NOTHING");
+          "INSERT INTO jobs (id, hash, params, analysis, engine_version, seed, created_at, "
+          "executor_request) VALUES (?, ?, ?, ?, ?, ?, ?, NULLIF(?, '')) "
+          "ON CONFLICT (hash) DO NOTHING");
       s->bind(1, job.id);
       s->bind(2, job.hash);
       s->bind(3, job.params);
@@ -226,6 +229,7 @@ StudyInsertOutcome Store::insertStudy(const StudyRecord& study, const std::vecto
       s->bind(5, job.engineVersion);
       s->bind(6, job.seed);
       s->bind(7, now());
+      s->bind(8, job.executorRequest);
       s->run();
       if (sqlite3_changes(db.handle()) > 0) {
         ++outcome.newJobs;
@@ -236,9 +240,10 @@ StudyInsertOutcome Store::insertStudy(const StudyRecord& study, const std::vecto
     {
       auto s = db.prepare(
           "UPDATE jobs SET state = 'queued', attempts = 0, error = NULL, step = 0, progress = 0, "
-          "finished_at = NULL, started_at = NULL WHERE hash = ? AND state IN ('failed', "
-          "'cancelled')");
-      s->bind(1, job.hash);
+          "finished_at = NULL, started_at = NULL, executor_request = NULLIF(?, ''), "
+          "slurm_job_id = NULL WHERE hash = ? AND state IN ('failed', 'cancelled')");
+      s->bind(1, job.executorRequest);
+      s->bind(2, job.hash);
       s->run();
       outcome.requeuedJobs += sqlite3_changes(db.handle());
     }
@@ -336,34 +341,62 @@ std::map<JobState, std::int64_t> Store::jobCounts() {
   return out;
 }
 
-std::optional<JobRecord> Store::nextQueued() {
+std::optional<JobRecord> Store::nextQueued() { return nextQueued({}, {}); }
+
+std::optional<JobRecord> Store::nextQueued(const std::vector<std::string>& executors,
+                                           const std::string& defaultExecutor) {
+  std::optional<std::string> filter;  // NULL: every executor
+  std::string list = "[";
+  for (const std::string& name : executors) {
+    if (list.size() > 1) list += ',';
+    list += '"';
+    for (char c : name) {
+      if (c == '"' || c == '\\') list += '\\';
+      list += c;
+    }
+    list += '"';
+  }
+  list += ']';
+  if (!executors.empty()) filter = list;
   std::lock_guard lock(m_impl->writeMutex);
   Database& db = *m_impl->writer;
+  // ?1: the executors with room (a JSON array; NULL for all), ?2: the executor of jobs that
+  // asked for none
   auto s = db.prepare(
-      "WITH members AS (SELECT sj.study, sj.position, sj.job, j.state, j.started_at "
+      "WITH members AS (SELECT sj.study, sj.position, sj.job, j.state, j.started_at, "
+      "COALESCE(json_extract(j.executor_request, '$.kind'), ?2) AS executor "
       "FROM study_jobs sj JOIN jobs j ON j.key = sj.job), "
       "waiting AS (SELECT study, MIN(position) AS position FROM members "
-      "WHERE state = 'queued' GROUP BY study), "
+      "WHERE state = 'queued' AND (?1 IS NULL OR executor IN (SELECT value FROM json_each(?1))) "
+      "GROUP BY study), "
       "load AS (SELECT study, SUM(state = 'running') AS running, MAX(started_at) AS last_start "
       "FROM members GROUP BY study), "
       "pick AS (SELECT w.study, w.position FROM waiting w JOIN load l ON l.study = w.study "
       "ORDER BY l.running, l.last_start IS NOT NULL, l.last_start, w.study LIMIT 1) "
       "SELECT " GRANULAR_JOB_COLUMNS " FROM jobs WHERE key = (SELECT sj.job FROM study_jobs sj "
       "JOIN pick p ON sj.study = p.study AND sj.position = p.position)");
+  if (filter) {
+    s->bind(1, *filter);
+  } else {
+    s->bindNull(1);
+  }
+  s->bind(2, defaultExecutor);
   if (!s->step()) return std::nullopt;
   return readJob(*s);
 }
 
-bool Store::markRunning(const std::string& id, const std::string& executor, std::int64_t pid) {
+bool Store::markRunning(const std::string& id, const std::string& executor,
+                        std::optional<std::int64_t> pid, std::optional<std::int64_t> slurmJobId) {
   std::lock_guard lock(m_impl->writeMutex);
   Database& db = *m_impl->writer;
   auto s = db.prepare(
-      "UPDATE jobs SET state = 'running', executor = ?, worker_pid = ?, "
+      "UPDATE jobs SET state = 'running', executor = ?, worker_pid = ?, slurm_job_id = ?, "
       "started_at = COALESCE(started_at, ?) WHERE id = ? AND state IN ('queued', 'running')");
   s->bind(1, executor);
   s->bind(2, pid);
-  s->bind(3, now());
-  s->bind(4, id);
+  s->bind(3, slurmJobId);
+  s->bind(4, now());
+  s->bind(5, id);
   s->run();
   return sqlite3_changes(db.handle()) > 0;
 }
@@ -387,8 +420,8 @@ void Store::requeue(const std::string& id, bool countAttempt) {
   std::lock_guard lock(m_impl->writeMutex);
   Database& db = *m_impl->writer;
   auto s = db.prepare(
-      "UPDATE jobs SET state = 'queued', worker_pid = NULL, attempts = attempts + ? "
-      "WHERE id = ? AND state = 'running'");
+      "UPDATE jobs SET state = 'queued', worker_pid = NULL, slurm_job_id = NULL, "
+      "attempts = attempts + ? WHERE id = ? AND state = 'running'");
   s->bind(1, countAttempt ? 1 : 0);
   s->bind(2, id);
   s->run();

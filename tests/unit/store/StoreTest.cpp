@@ -143,6 +143,33 @@ TEST(StoreQueue, RoundRobinAcrossStudies) {
   EXPECT_EQ(order, (std::vector<std::string>{"b1", "s1", "b2", "s2", "b3"}));
 }
 
+TEST(StoreQueue, PicksOnlyJobsOfExecutorsWithRoom) {
+  TempDir dir;
+  Store store(dir.file("db.sqlite"));
+  NewJob onSlurm = makeJob("s1", 1);
+  onSlurm.executorRequest = R"({"kind":"slurm","partition":"debug"})";
+  store.insertStudy(makeStudy("a"), {makeJob("l1", 2), onSlurm, makeJob("l2", 3)});
+  EXPECT_EQ(store.job("s1")->executorRequest, R"({"kind":"slurm","partition":"debug"})");
+  EXPECT_TRUE(store.job("l1")->executorRequest.empty());
+  // only Slurm has room: the one Slurm job, though it is not first in sweep order
+  auto next = store.nextQueued({"slurm"}, "local");
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->id, "s1");
+  ASSERT_TRUE(store.markRunning("s1", "slurm", std::nullopt, 1234));
+  EXPECT_FALSE(store.nextQueued({"slurm"}, "local"));
+  // jobs without a request follow the daemon's default
+  next = store.nextQueued({"slurm"}, "slurm");
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->id, "l1");
+  EXPECT_EQ(store.nextQueued({"local"}, "local")->id, "l1");
+  const auto running = store.job("s1");
+  EXPECT_EQ(running->executor, "slurm");
+  EXPECT_EQ(*running->slurmJobId, 1234);
+  EXPECT_FALSE(running->workerPid);
+  store.requeue("s1", false);  // a requeued job forgets its Slurm job
+  EXPECT_FALSE(store.job("s1")->slurmJobId);
+}
+
 TEST(StoreJobs, LifecycleTransitions) {
   TempDir dir;
   Store store(dir.file("db.sqlite"));

@@ -62,8 +62,11 @@ struct JobRecord {
   std::optional<double> startedAt;
   std::optional<double> finishedAt;
   std::string error;         ///< JSON object, empty when none
-  std::string executor;      ///< "local", ...
-  std::optional<std::int64_t> workerPid;
+  std::string executor;      ///< the executor that runs (or ran) it: "local", "slurm"
+  std::optional<std::int64_t> workerPid;  ///< local workers only
+  /// The study's "executor" block as canonical JSON; empty: the daemon's default executor.
+  std::string executorRequest;
+  std::optional<std::int64_t> slurmJobId;  ///< the Slurm job of its current or last run
 };
 
 /// One row of `studies`.
@@ -91,6 +94,9 @@ struct NewJob {
   std::string engineVersion;
   std::int64_t seed = 0;
   std::string sweep;  ///< swept values of this job within its study (JSON object)
+  /// The study's "executor" block (canonical JSON), empty for the daemon's default. A job that
+  /// already exists keeps its request unless it is queued again (failed or cancelled before).
+  std::string executorRequest;
 };
 
 /// What insertStudy did.
@@ -238,8 +244,15 @@ class Store {
   /// The next queued job, fair across studies: from the study with the fewest running jobs,
   /// then the one served longest ago, then the oldest; within it, the first in sweep order.
   std::optional<JobRecord> nextQueued();
-  /// queued → running; false when the job was not queued any more.
-  bool markRunning(const std::string& id, const std::string& executor, std::int64_t pid);
+  /// The same, among the jobs whose executor (the `kind` of their request, or
+  /// `defaultExecutor` when they made none) is one of `executors` (all when it is empty).
+  std::optional<JobRecord> nextQueued(const std::vector<std::string>& executors,
+                                      const std::string& defaultExecutor);
+  /// queued → running (or running → running with a new pid or Slurm job id); false when the
+  /// job was neither queued nor running any more.
+  bool markRunning(const std::string& id, const std::string& executor,
+                   std::optional<std::int64_t> pid,
+                   std::optional<std::int64_t> slurmJobId = std::nullopt);
   void updateProgress(const std::string& id, const JobProgress& progress);
   /// running → queued (shutdown, or a crash to retry: `countAttempt`).
   void requeue(const std::string& id, bool countAttempt);
