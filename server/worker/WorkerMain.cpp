@@ -2,6 +2,9 @@
 //   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS]
 // Exit codes: 0 done, 1 run failed (diagnostic on stderr and in result.json), 2 bad spec or
 // usage, 3 interrupted by SIGTERM/SIGINT after writing a checkpoint (resumable).
+// Besides its JSON lines on stdout, the worker keeps DIR/status.json up to date (see
+// writeStatus): the daemon's source of truth when the worker ran where it could not watch it
+// (Slurm) and the scheduler has forgotten the job.
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -11,7 +14,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
+
+#include <unistd.h>
 
 #include "JobFiles.hpp"
 #include "granular/analysis/Analysis.hpp"
@@ -38,6 +44,40 @@ constexpr int kExitInterrupted = 3;
 void emit(const json::object& event) {
   std::cout << json::serialize(event) << '\n' << std::flush;
 }
+
+/// Least interval between two writes of status.json while the run progresses [s].
+constexpr double kStatusEverySeconds = 2.0;
+
+/// Writes DIR/status.json atomically: {"state": "running" | "succeeded" | "failed" |
+/// "bad_spec" | "interrupted", "exit_code" (once ended), "step", "steps_max", "fraction",
+/// "host", "pid", "updated_at" (Unix seconds)}. Errors are ignored: the status file is advisory
+/// next to result.json, which stays the only proof of a finished job.
+void writeStatus(const std::string& outDir, const std::string& state, std::int64_t step,
+                 std::int64_t stepsMax, std::optional<int> exitCode) {
+  if (outDir.empty()) return;
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  json::object status{
+      {"state", state},
+      {"step", step},
+      {"steps_max", stepsMax},
+      {"fraction", stepsMax > 0 ? std::min(1.0, static_cast<double>(step) / static_cast<double>(stepsMax)) : 0.0},
+      {"host", host},
+      {"pid", static_cast<std::int64_t>(::getpid())},
+      {"updated_at", std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count()}};
+  if (exitCode) status["exit_code"] = *exitCode;
+  try {
+    std::error_code ec;
+    fs::create_directories(outDir, ec);
+    server::writeFileAtomically((fs::path(outDir) / "status.json").string(),
+                                json::serialize(status) + "\n");
+  } catch (const std::exception&) {
+  }
+}
+
+/// Step counts of the run, for the final status.
+std::int64_t g_lastStep = 0;
+std::int64_t g_stepsMax = 0;
 
 std::string readFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -122,7 +162,11 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     const std::int64_t stepsMax = static_cast<std::int64_t>(std::ceil(job.settle.maxTime / job.dt));
     emit({{"event", "started"}, {"step", sim->stepCount()}, {"steps_max", stepsMax},
           {"particles", job.n}});
+    g_lastStep = sim->stepCount();
+    g_stepsMax = stepsMax;
+    writeStatus(outDir, "running", g_lastStep, stepsMax, std::nullopt);
     auto lastCheckpoint = std::chrono::steady_clock::now();
+    auto lastStatus = lastCheckpoint;
     engine::RunCallbacks callbacks;
     callbacks.progressEvery = std::max<std::int64_t>(100, std::min<std::int64_t>(10000, 2'000'000 / std::max<std::int64_t>(job.n, 1)));
     callbacks.cancelled = [] { return g_signal.load() != 0; };
@@ -135,6 +179,11 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
             {"particle_steps_per_s", p.particleStepsPerSecond},
             {"fraction", std::min(1.0, static_cast<double>(p.step) / static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
       const auto now = std::chrono::steady_clock::now();
+      g_lastStep = p.step;
+      if (std::chrono::duration<double>(now - lastStatus).count() >= kStatusEverySeconds) {
+        writeStatus(outDir, "running", p.step, p.stepsMax, std::nullopt);
+        lastStatus = now;
+      }
       if (checkpointSeconds > 0 &&
           std::chrono::duration<double>(now - lastCheckpoint).count() >= checkpointSeconds) {
         sim->checkpoint(checkpointPath, fingerprint);
@@ -143,6 +192,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
       }
     };
     const engine::RunEnd end = sim->run(callbacks);
+    g_lastStep = sim->stepCount();
     if (end == engine::RunEnd::Cancelled) {
       sim->checkpoint(checkpointPath, fingerprint);
       emit({{"event", "checkpoint"}, {"step", sim->stepCount()}});
@@ -205,5 +255,12 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadSpec;
   }
-  return runJob(spec, out, analysisFile, checkpointSeconds);
+  const int code = runJob(spec, out, analysisFile, checkpointSeconds);
+  const char* state = code == 0                  ? "succeeded"
+                      : code == kExitFailed      ? "failed"
+                      : code == kExitBadSpec     ? "bad_spec"
+                      : code == kExitInterrupted ? "interrupted"
+                                                 : "failed";
+  writeStatus(out, state, g_lastStep, g_stepsMax, code);
+  return code;
 }
