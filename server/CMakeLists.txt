@@ -13,7 +13,9 @@ add_library(granular_server STATIC
   jobs/ResultIngestor.cpp
   jobs/JobManager.cpp
   jobs/Log.cpp
-  executors/LocalExecutor.cpp)
+  executors/LocalExecutor.cpp
+  executors/Command.cpp
+  executors/SlurmExecutor.cpp)
 target_include_directories(granular_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granular_server PUBLIC granular_store granular_schema_json granular_analysis
                       Boost::json Boost::url)

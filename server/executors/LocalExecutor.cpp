@@ -19,10 +19,18 @@ extern char** environ;
 namespace granular::server {
 
 std::string ExitStatus::describe() const {
-  if (exited) return "exit code " + std::to_string(code);
-  const char* name = sigabbrev_np(signal);
-  return "killed by signal " + std::to_string(signal) +
-         (name != nullptr ? std::string(" (SIG") + name + ")" : std::string());
+  std::string text;
+  if (detached) {
+    text = "left running without the daemon";
+  } else if (exited) {
+    text = "exit code " + std::to_string(code);
+  } else if (signal != 0) {
+    const char* name = sigabbrev_np(signal);
+    text = "killed by signal " + std::to_string(signal) +
+           (name != nullptr ? std::string(" (SIG") + name + ")" : std::string());
+  }
+  if (reason.empty()) return text.empty() ? "ended for an unknown reason" : text;
+  return text.empty() ? reason : text + "; " + reason;
 }
 
 namespace {
@@ -92,13 +100,17 @@ class LocalExecution : public Execution {
     return m_status;
   }
 
-  void signal(int signalNumber) override {
+  void cancel() override { signal(SIGKILL); }
+  void release() override { signal(SIGTERM); }
+  void abandon() override { signal(SIGKILL); }
+
+ private:
+  void signal(int signalNumber) {
     // m_reaped is read without the lock on purpose: wait() may be blocked holding it; a pid is
     // not reused before it is reaped, so signalling an unreaped child is always safe.
     if (!m_reaped) ::kill(m_pid, signalNumber);
   }
 
- private:
   pid_t m_pid;
   int m_fd;
   std::string m_buffer;
@@ -123,7 +135,8 @@ void writeNumber(int fd, long value) {
 
 }  // namespace
 
-std::unique_ptr<Execution> LocalExecutor::start(const LaunchSpec& spec, std::error_code& error) {
+std::unique_ptr<Execution> LocalExecutor::start(const LaunchSpec& spec, std::error_code& error,
+                                                std::string& /*message*/) {
   // everything the child needs is prepared before fork: after it only syscalls run
   std::vector<std::string> argvStorage;
   argvStorage.push_back(spec.program.string());

@@ -95,6 +95,37 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
       ->capture_default_str();
   app.add_flag("--keep-files", config.keepFiles,
                "keep the CSV tables and checkpoint of a job after ingesting them");
+  std::string slurmConf;
+  std::string slurmJobRoot;
+  app.add_option("--executor", config.executor, "executor of studies that name none")
+      ->check(CLI::IsMember({"local", "slurm"}))
+      ->capture_default_str();
+  app.add_option("--slurm-sbatch", config.slurmSbatch, "sbatch executable")->capture_default_str();
+  app.add_option("--slurm-squeue", config.slurmSqueue, "squeue executable")->capture_default_str();
+  app.add_option("--slurm-scancel", config.slurmScancel, "scancel executable")
+      ->capture_default_str();
+  app.add_option("--slurm-conf", slurmConf, "SLURM_CONF for the Slurm commands (default: inherit)");
+  app.add_option("--slurm-job-root", slurmJobRoot,
+                 "job directories of Slurm jobs, on storage every node sees (default: DATA/jobs)");
+  app.add_option("--slurm-partition", config.slurmPartition,
+                 "partition of jobs whose study names none (default: the cluster's)");
+  app.add_option("--slurm-time-limit", config.slurmTimeLimit,
+                 "time limit of jobs whose study names none, e.g. 2:00:00 (default: the cluster's)");
+  app.add_option("--slurm-cpus-per-job", config.slurmCpusPerJob,
+                 "cores per Slurm job (default 0: the job's engine threads)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  app.add_option("--slurm-poll-interval", config.slurmPollInterval,
+                 "seconds between two squeue --json calls")
+      ->check(CLI::Range(0.2, 3600.0))
+      ->capture_default_str();
+  app.add_option("--slurm-max-jobs", config.slurmMaxJobs, "jobs handed to Slurm at once")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--slurm-sbatch-arg", config.slurmSbatchArgs,
+                 "extra sbatch argument (repeatable), e.g. --slurm-sbatch-arg=--account=physics");
+  app.add_option("--slurm-tag", config.slurmTag,
+                 "tag in the comment of this daemon's Slurm jobs (default: from --data-dir)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -107,6 +138,8 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
     return std::nullopt;
   }
   config.dataDir = dataDir;
+  config.slurmConf = slurmConf;
+  config.slurmJobRoot = slurmJobRoot;
   config.worker = worker.empty() ? defaultWorker() : fs::path(worker);
   if (!tokenFile.empty()) {
     config.tokenFile = tokenFile;

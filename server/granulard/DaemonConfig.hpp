@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace granular::server {
 
@@ -25,6 +26,22 @@ struct DaemonConfig {
   double queryTimeoutSeconds = 2.0;
   int queryMaxRows = 10000;
   bool keepFiles = false;
+
+  /// The executor of studies that name none: "local" or "slurm".
+  std::string executor = "local";
+  /// Slurm (the executor is offered when sbatch is found, and required by --executor slurm).
+  std::string slurmSbatch = "sbatch";
+  std::string slurmSqueue = "squeue";
+  std::string slurmScancel = "scancel";
+  std::filesystem::path slurmConf;     ///< SLURM_CONF for the Slurm commands; empty: inherit
+  std::filesystem::path slurmJobRoot;  ///< shared job directories; empty: DATA/jobs
+  std::string slurmPartition;
+  std::string slurmTimeLimit;
+  int slurmCpusPerJob = 0;             ///< 0: the job's engine threads
+  double slurmPollInterval = 5.0;      ///< seconds between two squeue calls
+  int slurmMaxJobs = 200;              ///< jobs handed to Slurm at once
+  std::vector<std::string> slurmSbatchArgs;
+  std::string slurmTag;                ///< comment tag of this daemon's jobs; empty: from DATA
 };
 
 /// Parses the command line (and a --config file, TOML/INI with the flags' long names as keys).

@@ -5,16 +5,21 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <vector>
 #include <filesystem>
 #include <iostream>
 
 #include "DaemonConfig.hpp"
 #include "executors/Executor.hpp"
+#include "executors/SlurmExecutor.hpp"
 #include "granular/schema/Store.hpp"
 #include "http/Api.hpp"
 #include "http/HttpServer.hpp"
 #include "jobs/JobManager.hpp"
 #include "jobs/Log.hpp"
+#include "jobs/Sha256.hpp"
 
 #ifndef GRANULAR_ENGINE_VERSION
 #define GRANULAR_ENGINE_VERSION "unknown"
@@ -25,6 +30,25 @@
 
 namespace fs = std::filesystem;
 using namespace granular::server;
+
+namespace {
+
+/// True when `program` is an executable path, or a name found in PATH.
+bool findExecutable(const std::string& program) {
+  if (program.find('/') != std::string::npos) return ::access(program.c_str(), X_OK) == 0;
+  const char* path = std::getenv("PATH");
+  std::string dirs = path != nullptr ? path : "/usr/bin:/bin";
+  std::size_t start = 0;
+  while (start <= dirs.size()) {
+    const std::size_t colon = std::min(dirs.find(':', start), dirs.size());
+    const std::string dir = dirs.substr(start, colon - start);
+    if (!dir.empty() && ::access((fs::path(dir) / program).c_str(), X_OK) == 0) return true;
+    start = colon + 1;
+  }
+  return false;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   int exitCode = 0;
@@ -37,6 +61,22 @@ int main(int argc, char** argv) {
   }
   if (::access(config->worker.c_str(), X_OK) != 0) {
     std::cerr << "granulard: the worker " << config->worker << " is not executable\n";
+    return 2;
+  }
+  const bool haveSlurm = findExecutable(config->slurmSbatch);
+  if (config->executor == "slurm" && !haveSlurm) {
+    std::cerr << "granulard: --executor slurm, but " << config->slurmSbatch
+              << " is not an executable (install slurm-client or set --slurm-sbatch)\n";
+    return 2;
+  }
+  if (!config->slurmTimeLimit.empty() && !isValidSlurmTimeLimit(config->slurmTimeLimit)) {
+    std::cerr << "granulard: --slurm-time-limit " << config->slurmTimeLimit
+              << " is not a Slurm time (minutes, HH:MM:SS, D-HH:MM:SS)\n";
+    return 2;
+  }
+  if (!config->slurmPartition.empty() && !isValidSlurmPartition(config->slurmPartition)) {
+    std::cerr << "granulard: --slurm-partition " << config->slurmPartition
+              << " is not a partition name\n";
     return 2;
   }
   ::signal(SIGPIPE, SIG_IGN);
@@ -53,12 +93,43 @@ int main(int argc, char** argv) {
     jobConfig.maxAttempts = config->maxAttempts;
     jobConfig.checkpointEverySeconds = config->checkpointEverySeconds;
     jobConfig.keepBulkFiles = config->keepFiles;
+    jobConfig.defaultExecutor = config->executor;
+    std::unique_ptr<SlurmExecutor> slurm;  // declared before the manager, which uses it
     JobManager jobs(store, executor, metrics, jobConfig);
+
+    std::vector<std::string> executors = {"local"};
+    if (haveSlurm) {
+      SlurmSettings settings;
+      settings.sbatch = config->slurmSbatch;
+      settings.squeue = config->slurmSqueue;
+      settings.scancel = config->slurmScancel;
+      settings.slurmConf = config->slurmConf.empty() ? fs::path() : fs::absolute(config->slurmConf);
+      settings.pollSeconds = config->slurmPollInterval;
+      settings.extraSbatchArguments = config->slurmSbatchArgs;
+      settings.tag = !config->slurmTag.empty()
+                         ? config->slurmTag
+                         : sha256Hex(fs::weakly_canonical(jobConfig.dataDir).string()).substr(0, 12);
+      slurm = std::make_unique<SlurmExecutor>(settings);
+      ExecutorSlot slot;
+      slot.executor = slurm.get();
+      slot.jobRoot = config->slurmJobRoot.empty() ? jobConfig.dataDir / "jobs"
+                                                  : fs::absolute(config->slurmJobRoot);
+      fs::create_directories(slot.jobRoot);
+      slot.maxConcurrent = config->slurmMaxJobs;
+      slot.defaults.partition = config->slurmPartition;
+      slot.defaults.timeLimit = config->slurmTimeLimit;
+      slot.defaults.cpus = config->slurmCpusPerJob;
+      jobs.addExecutor(slot);
+      executors.push_back("slurm");
+      logLine("Slurm executor: " + settings.sbatch + ", jobs in " + slot.jobRoot.string() +
+              ", tag " + settings.tag + (config->executor == "slurm" ? " (the default)" : ""));
+    }
 
     ApiConfig apiConfig;
     apiConfig.token = config->token;
     apiConfig.planner.engineVersion = GRANULAR_ENGINE_VERSION;
     apiConfig.planner.defaultThreads = config->threads;
+    apiConfig.planner.executors = executors;
     apiConfig.query.maxSeconds = config->queryTimeoutSeconds;
     apiConfig.query.maxRows = config->queryMaxRows;
     apiConfig.version = GRANULAR_VERSION;

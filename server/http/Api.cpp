@@ -71,6 +71,9 @@ json::object jobJson(const JobRecord& j, const std::vector<std::string>& studies
       {"engine_version", j.engineVersion},
       {"executor", j.executor.empty() ? json::value(nullptr) : json::value(j.executor)},
       {"worker_pid", j.workerPid ? json::value(*j.workerPid) : json::value(nullptr)},
+      {"executor_request", j.executorRequest.empty() ? json::value(nullptr)
+                                                     : parseStored(j.executorRequest)},
+      {"slurm_job_id", j.slurmJobId ? json::value(*j.slurmJobId) : json::value(nullptr)},
       {"hash", j.hash},
       {"studies", studyIds}};
 }

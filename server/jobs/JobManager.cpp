@@ -70,16 +70,129 @@ std::string fileTail(const fs::path& path, std::size_t maxBytes) {
 
 JobManager::JobManager(schema::Store& store, Executor& executor, Metrics& metrics,
                        JobManagerConfig config)
-    : m_store(store), m_executor(executor), m_metrics(metrics), m_config(std::move(config)) {}
+    : m_store(store), m_metrics(metrics), m_config(std::move(config)) {
+  auto slot = std::make_unique<ExecutorSlot>();
+  slot->executor = &executor;
+  slot->jobRoot = m_config.dataDir / "jobs";
+  slot->maxConcurrent = m_config.maxConcurrent;
+  m_slots.push_back(std::move(slot));
+  m_defaultExecutor =
+      m_config.defaultExecutor.empty() ? executor.name() : m_config.defaultExecutor;
+}
 
 JobManager::~JobManager() { shutdown(); }
 
+void JobManager::addExecutor(const ExecutorSlot& slot) {
+  m_slots.push_back(std::make_unique<ExecutorSlot>(slot));
+}
+
+const ExecutorSlot* JobManager::slotFor(const JobRecord& job) const {
+  std::string kind = m_defaultExecutor;
+  if (!job.executorRequest.empty()) {
+    boost::system::error_code ec;
+    const json::value request = json::parse(job.executorRequest, ec);
+    if (!ec && request.is_object()) {
+      if (const json::value* k = request.get_object().if_contains("kind"); k && k->is_string()) {
+        kind = std::string(k->get_string());
+      }
+    }
+  }
+  for (const auto& slot : m_slots) {
+    if (slot->executor->name() == kind) return slot.get();
+  }
+  return nullptr;
+}
+
+LaunchSpec JobManager::launchSpec(const JobRecord& job, const ExecutorSlot& slot) const {
+  const fs::path dir = slot.jobRoot / job.id;
+  LaunchSpec launch;
+  launch.jobId = job.id;
+  launch.jobDirectory = dir;
+  launch.program = m_config.worker;
+  launch.arguments = {"run", (dir / "spec.json").string(), "--out", dir.string(),
+                      "--checkpoint-every", schema::formatNumber(m_config.checkpointEverySeconds)};
+  if (job.analysis != "{}") {
+    launch.arguments.push_back("--analysis");
+    launch.arguments.push_back((dir / "analysis.json").string());
+  }
+  launch.logFile = dir / "worker.log";
+  launch.lockFile = dir / "lock";
+  // resources: the slot's defaults, then the study's executor block; cpus default to threads
+  launch.resources = slot.defaults;
+  boost::system::error_code ec;
+  const json::value params = json::parse(job.params, ec);
+  if (!ec && params.is_object()) {
+    if (const auto threads = optionalNumber(params.get_object(), "threads")) {
+      if (launch.resources.cpus <= 0) launch.resources.cpus = static_cast<int>(*threads);
+    }
+  }
+  if (!job.executorRequest.empty()) {
+    const json::value request = json::parse(job.executorRequest, ec);
+    if (!ec && request.is_object()) {
+      const json::object& o = request.get_object();
+      if (const json::value* v = o.if_contains("partition"); v && v->is_string()) {
+        launch.resources.partition = std::string(v->get_string());
+      }
+      if (const json::value* v = o.if_contains("time_limit"); v && v->is_string()) {
+        launch.resources.timeLimit = std::string(v->get_string());
+      }
+      if (const auto cpus = optionalNumber(o, "cpus_per_job")) {
+        launch.resources.cpus = static_cast<int>(*cpus);
+      }
+    }
+  }
+  launch.resources.cpus = std::max(1, launch.resources.cpus);
+  return launch;
+}
+
 void JobManager::start() {
   for (const JobRecord& job : m_store.runningJobs()) {
+    const ExecutorSlot* slot = nullptr;
+    for (const auto& s : m_slots) {
+      if (s->executor->name() == job.executor && s->executor->survivesDaemon()) slot = s.get();
+    }
+    if (slot != nullptr) {
+      // a Slurm job goes on without the daemon: follow it again instead of starting it anew
+      auto active = std::make_shared<Active>();
+      active->jobId = job.id;
+      active->slot = slot;
+      active->adopt = true;
+      std::lock_guard lock(m_mutex);
+      m_active[job.id] = active;
+      active->thread = std::thread(&JobManager::runJob, this, active, job);
+      continue;
+    }
     logLine("job " + job.id + " was running when the daemon stopped; it resumes from its checkpoint");
     m_store.requeue(job.id, false);
   }
   m_scheduler = std::thread(&JobManager::schedulerLoop, this);
+  m_poller = std::thread(&JobManager::pollLoop, this);
+}
+
+void JobManager::pollLoop() {
+  auto next = Clock::now();
+  for (;;) {
+    double interval = 0.0;
+    for (const auto& slot : m_slots) {
+      const double i = slot->executor->pollIntervalSeconds();
+      if (i > 0 && (interval == 0.0 || i < interval)) interval = i;
+    }
+    if (interval == 0.0) return;  // no executor wants polling
+    {
+      std::unique_lock lock(m_mutex);
+      if (m_changed.wait_until(lock, next, [&] { return m_stopping; })) return;
+    }
+    for (const auto& slot : m_slots) {
+      if (slot->executor->pollIntervalSeconds() <= 0) continue;
+      try {
+        slot->executor->poll();
+      } catch (const std::exception& e) {
+        logLine(slot->executor->name() + " poll: " + e.what());
+      }
+    }
+    next = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                              std::chrono::duration<double>(interval));
+  }
 }
 
 void JobManager::wake() {
@@ -120,12 +233,31 @@ void JobManager::schedulerLoop() {
     reapFinished();
     std::unique_lock lock(m_mutex);
     if (m_stopping) return;
-    if (m_active.size() < static_cast<std::size_t>(m_config.maxConcurrent)) {
+    std::vector<std::string> withRoom;
+    for (const auto& slot : m_slots) {
+      std::size_t running = 0;
+      for (const auto& [id, active] : m_active) running += active->slot == slot.get() ? 1 : 0;
+      if (running < static_cast<std::size_t>(slot->maxConcurrent)) {
+        withRoom.push_back(slot->executor->name());
+      }
+    }
+    if (!withRoom.empty()) {
       lock.unlock();
       std::optional<JobRecord> next;
+      const ExecutorSlot* slot = nullptr;
       try {
-        next = m_store.nextQueued();
-        if (next && !m_store.markRunning(next->id, m_executor.name(), 0)) next.reset();
+        next = m_store.nextQueued(withRoom, m_defaultExecutor);
+        if (next) slot = slotFor(*next);
+        if (next && slot == nullptr) {
+          m_store.markFailed(next->id,
+                             errorJson("executor_unavailable",
+                                       "this daemon has no executor " + next->executorRequest),
+                             false);
+          next.reset();
+        }
+        if (next && !m_store.markRunning(next->id, slot->executor->name(), std::nullopt)) {
+          next.reset();
+        }
       } catch (const std::exception& e) {
         logLine(std::string("scheduler: ") + e.what());
         next.reset();
@@ -147,6 +279,7 @@ void JobManager::schedulerLoop() {
         }
         auto active = std::make_shared<Active>();
         active->jobId = next->id;
+        active->slot = slot;
         m_active[next->id] = active;
         active->thread = std::thread(&JobManager::runJob, this, active, *next);
         continue;
@@ -184,87 +317,101 @@ bool JobManager::waitForLock(const fs::path& lockFile) {
 }
 
 void JobManager::runJob(std::shared_ptr<Active> active, JobRecord job) {
-  const fs::path dir = m_config.dataDir / "jobs" / job.id;
+  const ExecutorSlot& slot = *active->slot;
+  Executor& executor = *slot.executor;
+  const fs::path dir = slot.jobRoot / job.id;
   try {
-    fs::create_directories(dir);
-    if (!waitForLock(dir / "lock")) {
-      m_store.markFailed(job.id,
-                         errorJson("worker_stuck", "a previous worker of this job does not exit"),
-                         false);
-    } else if (fs::exists(dir / "result.json")) {
-      ingest(job, dir);  // the worker finished while no daemon was watching
-    } else {
-      writeAtomically(dir / "spec.json", job.params + "\n");
-      writeAtomically(dir / "analysis.json", job.analysis + "\n");
-      LaunchSpec launch;
-      launch.program = m_config.worker;
-      launch.arguments = {"run", (dir / "spec.json").string(), "--out", dir.string(),
-                          "--checkpoint-every", schema::formatNumber(m_config.checkpointEverySeconds)};
-      if (job.analysis != "{}") {
-        launch.arguments.push_back("--analysis");
-        launch.arguments.push_back((dir / "analysis.json").string());
-      }
-      launch.logFile = dir / "worker.log";
-      launch.lockFile = dir / "lock";
-      std::error_code ec;
+    const LaunchSpec launch = launchSpec(job, slot);
+    if (active->adopt) {
+      AdoptHint hint;
+      hint.slurmJobId = job.slurmJobId;
+      std::unique_ptr<Execution> adopted = executor.adopt(launch, hint);
       Execution* execution = nullptr;
       {
         std::lock_guard lock(m_mutex);
-        if (m_stopping || active->cancelled) {
-          ec = std::make_error_code(std::errc::operation_canceled);
-        } else {
-          active->execution = m_executor.start(launch, ec);
-          execution = active->execution.get();
-        }
+        active->execution = std::move(adopted);
+        execution = active->execution.get();
+        if (m_stopping && execution != nullptr) execution->release();
       }
       if (execution == nullptr) {
-        bool stopping = false;
+        logLine("job " + job.id + " was running on " + executor.name() +
+                " when the daemon stopped and is not there any more; it starts again");
+        m_store.requeue(job.id, false);
+      } else {
+        m_store.markRunning(job.id, executor.name(),
+                            execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
+                            execution->slurmJobId());
+        follow(*active, job, dir, *execution);
+      }
+    } else {
+      fs::create_directories(dir);
+      // a local worker of a previous daemon may still hold the lock; a Slurm job's worker is
+      // not ours to kill (the batch script's flock refuses a second worker instead)
+      if (!executor.survivesDaemon() && !waitForLock(dir / "lock")) {
+        m_store.markFailed(job.id,
+                           errorJson("worker_stuck", "a previous worker of this job does not exit"),
+                           false);
+      } else if (fs::exists(dir / "result.json")) {
+        ingest(job, dir);  // the worker finished while no daemon was watching
+      } else {
+        writeAtomically(dir / "spec.json", job.params + "\n");
+        writeAtomically(dir / "analysis.json", job.analysis + "\n");
+        std::error_code ec;
+        std::string message;
+        Execution* execution = nullptr;
         {
           std::lock_guard lock(m_mutex);
-          stopping = m_stopping;
-        }
-        if (stopping) {
-          m_store.requeue(job.id, false);
-        } else if (!active->cancelled) {
-          m_store.markFailed(job.id,
-                             errorJson("worker_start_failed",
-                                       "could not start " + m_config.worker.string() + ": " +
-                                           ec.message()),
-                             false);
-        }
-      } else {
-        m_metrics.workerStarted();
-        if (!m_store.markRunning(job.id, m_executor.name(), execution->pid())) {
-          execution->signal(SIGKILL);  // cancelled between scheduling and start
-        }
-        logLine("job " + job.id + " started, worker pid " + std::to_string(execution->pid()));
-        std::string line;
-        JobProgress progress;
-        auto lastWrite = Clock::now() - std::chrono::hours(1);
-        while (execution->readLine(line)) {
-          boost::system::error_code parseError;
-          const json::value event = json::parse(line, parseError);
-          if (parseError || !event.is_object()) continue;
-          const json::object& o = event.get_object();
-          const json::value* kind = o.if_contains("event");
-          if (kind == nullptr || !kind->is_string()) continue;
-          bool flush = kind->get_string() == "checkpoint";
-          if (kind->get_string() == "progress") {
-            progress.step = static_cast<std::int64_t>(optionalNumber(o, "step").value_or(0));
-            progress.stepsMax =
-                static_cast<std::int64_t>(optionalNumber(o, "steps_max").value_or(0));
-            progress.fraction = optionalNumber(o, "fraction").value_or(0.0);
-            progress.kineticEnergy = optionalNumber(o, "ke");
-            progress.particleStepsPerSecond = optionalNumber(o, "particle_steps_per_s");
-            flush = seconds(Clock::now() - lastWrite) >= m_config.progressWriteSeconds;
-          }
-          if (flush) {
-            m_store.updateProgress(job.id, progress);
-            lastWrite = Clock::now();
+          if (m_stopping || active->cancelled) {
+            ec = std::make_error_code(std::errc::operation_canceled);
           }
         }
-        const ExitStatus status = execution->wait();
-        finishRun(*active, job, dir, status);
+        if (!ec) {
+          // outside the lock: sbatch may take a while
+          std::unique_ptr<Execution> started = executor.start(launch, ec, message);
+          std::lock_guard lock(m_mutex);
+          active->execution = std::move(started);
+          execution = active->execution.get();
+          // shutdown() released the executions it saw; this one started just after
+          if (m_stopping && execution != nullptr) execution->release();
+        }
+        if (execution == nullptr) {
+          bool stopping = false;
+          {
+            std::lock_guard lock(m_mutex);
+            stopping = m_stopping;
+          }
+          if (stopping) {
+            m_store.requeue(job.id, false);
+          } else if (!active->cancelled) {
+            const std::string what = message.empty() ? ec.message() : message;
+            logLine("job " + job.id + ": could not start on " + executor.name() + ": " + what);
+            m_store.markFailed(job.id,
+                               errorJson("worker_start_failed",
+                                         "could not start " + m_config.worker.string() + " on " +
+                                             executor.name() + ": " + what),
+                               false);
+          }
+        } else {
+          m_metrics.workerStarted();
+          bool cancelledMeanwhile = false;
+          {
+            std::lock_guard lock(m_mutex);
+            cancelledMeanwhile = active->cancelled;
+          }
+          if (!m_store.markRunning(job.id, executor.name(),
+                                   execution->pid() > 0 ? std::optional(execution->pid())
+                                                        : std::nullopt,
+                                   execution->slurmJobId()) ||
+              cancelledMeanwhile) {
+            execution->cancel();  // cancelled between scheduling and start
+          }
+          logLine("job " + job.id + " started on " + executor.name() +
+                  (execution->pid() > 0 ? ", worker pid " + std::to_string(execution->pid())
+                                        : std::string()) +
+                  (execution->slurmJobId() ? ", Slurm job " + std::to_string(*execution->slurmJobId())
+                                           : std::string()));
+          follow(*active, job, dir, *execution);
+        }
       }
     }
   } catch (const std::exception& e) {
@@ -282,6 +429,37 @@ void JobManager::runJob(std::shared_ptr<Active> active, JobRecord job) {
   m_changed.notify_all();
 }
 
+void JobManager::follow(Active& active, const JobRecord& job, const fs::path& dir,
+                        Execution& execution) {
+  std::string line;
+  JobProgress progress;
+  auto lastWrite = Clock::now() - std::chrono::hours(1);
+  while (execution.readLine(line)) {
+    boost::system::error_code parseError;
+    const json::value event = json::parse(line, parseError);
+    if (parseError || !event.is_object()) continue;
+    const json::object& o = event.get_object();
+    const json::value* kind = o.if_contains("event");
+    if (kind == nullptr || !kind->is_string()) continue;
+    bool flush = kind->get_string() == "checkpoint";
+    if (kind->get_string() == "progress") {
+      progress.step = static_cast<std::int64_t>(optionalNumber(o, "step").value_or(0));
+      progress.stepsMax = static_cast<std::int64_t>(optionalNumber(o, "steps_max").value_or(0));
+      progress.fraction = optionalNumber(o, "fraction").value_or(0.0);
+      progress.kineticEnergy = optionalNumber(o, "ke");
+      progress.particleStepsPerSecond = optionalNumber(o, "particle_steps_per_s");
+      flush = seconds(Clock::now() - lastWrite) >= m_config.progressWriteSeconds;
+    }
+    if (flush && progress.stepsMax > 0) {
+      m_store.updateProgress(job.id, progress);
+      lastWrite = Clock::now();
+    }
+  }
+  if (progress.stepsMax > 0) m_store.updateProgress(job.id, progress);
+  const ExitStatus status = execution.wait();
+  finishRun(active, job, dir, status);
+}
+
 void JobManager::finishRun(Active& active, const JobRecord& job, const fs::path& dir,
                            const ExitStatus& status) {
   bool cancelled = false;
@@ -290,6 +468,10 @@ void JobManager::finishRun(Active& active, const JobRecord& job, const fs::path&
     std::lock_guard lock(m_mutex);
     cancelled = active.cancelled;
     stopping = m_stopping;
+  }
+  if (status.detached) {
+    logLine("job " + job.id + " goes on without the daemon; the next one adopts it");
+    return;  // stays running, with its Slurm job id
   }
   logLine("job " + job.id + " worker ended: " + status.describe());
   if (cancelled) {
@@ -377,12 +559,21 @@ CancelOutcome JobManager::cancel(const std::string& jobId) {
   const auto job = m_store.job(jobId);
   if (!job) return CancelOutcome::NotFound;
   if (schema::isTerminal(job->state)) return CancelOutcome::AlreadyFinished;
-  std::lock_guard lock(m_mutex);
-  const auto it = m_active.find(jobId);
-  if (it != m_active.end() && !it->second->finished) {
-    it->second->cancelled = true;
-    m_store.markCancelled(jobId);
-    if (it->second->execution) it->second->execution->signal(SIGKILL);
+  std::shared_ptr<Active> running;
+  Execution* execution = nullptr;
+  {
+    std::lock_guard lock(m_mutex);
+    const auto it = m_active.find(jobId);
+    if (it != m_active.end() && !it->second->finished) {
+      running = it->second;
+      running->cancelled = true;
+      m_store.markCancelled(jobId);
+      execution = running->execution.get();
+    }
+  }
+  if (running) {
+    // outside the lock (scancel may take a while); `running` keeps the execution alive
+    if (execution != nullptr) execution->cancel();
     logLine("job " + jobId + " cancelled");
     return CancelOutcome::Cancelled;
   }
@@ -395,11 +586,12 @@ void JobManager::shutdown() {
     if (m_stopping) return;
     m_stopping = true;
     for (auto& [id, active] : m_active) {
-      if (active->execution) active->execution->signal(SIGTERM);
+      if (active->execution) active->execution->release();
     }
   }
   m_changed.notify_all();
   if (m_scheduler.joinable()) m_scheduler.join();
+  if (m_poller.joinable()) m_poller.join();
   {
     std::unique_lock lock(m_mutex);
     const bool allDone = m_changed.wait_for(
@@ -411,7 +603,7 @@ void JobManager::shutdown() {
         });
     if (!allDone) {
       for (auto& [id, active] : m_active) {
-        if (!active->finished && active->execution) active->execution->signal(SIGKILL);
+        if (!active->finished && active->execution) active->execution->abandon();
       }
     }
   }

@@ -1,7 +1,8 @@
 #pragma once
 /// The job queue and its runners: picks queued jobs fairly (Store::nextQueued), runs each in its
-/// own worker process in DATA/jobs/<id>/, follows its progress lines, ingests its result,
-/// retries crashed workers, cancels on request and checkpoints everything on shutdown.
+/// own worker process (through the executor the job asks for: local or Slurm) in its job
+/// directory, follows its progress lines, ingests its result, retries crashed workers, cancels
+/// on request, checkpoints local workers on shutdown and adopts Slurm jobs after a restart.
 
 #include <atomic>
 #include <condition_variable>
@@ -30,6 +31,18 @@ struct JobManagerConfig {
   double shutdownGraceSeconds = 30.0;       ///< SIGTERMed workers get this long to checkpoint
   double orphanWaitSeconds = 20.0;          ///< a previous daemon's worker gets this to exit
   bool keepBulkFiles = false;               ///< keep the CSVs and checkpoint after ingest
+  /// The executor of jobs whose study names none; empty: the constructor's executor.
+  std::string defaultExecutor;
+};
+
+/// Where an executor's jobs live and how many it runs at once.
+struct ExecutorSlot {
+  Executor* executor = nullptr;
+  std::filesystem::path jobRoot;  ///< job directories are jobRoot/<id>/
+  int maxConcurrent = 1;
+  /// Defaults of the jobs' resource requests (the study's "executor" block overrides them);
+  /// cpus 0: the job's engine threads.
+  ResourceRequest defaults{.partition = {}, .timeLimit = {}, .cpus = 0};
 };
 
 /// Outcome of a cancel request.
@@ -38,19 +51,23 @@ enum class CancelOutcome { Cancelled, NotFound, AlreadyFinished };
 /// Runs the queue. Thread-safe.
 class JobManager {
  public:
+  /// `executor` runs at most config.maxConcurrent jobs in config.dataDir/jobs.
   JobManager(schema::Store& store, Executor& executor, Metrics& metrics, JobManagerConfig config);
   ~JobManager();
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
 
-  /// Requeues jobs a previous daemon left running (they resume from their checkpoints) and
-  /// starts the scheduler.
+  /// Adds another executor (before start()); jobs whose study names it run there.
+  void addExecutor(const ExecutorSlot& slot);
+  /// Adopts the jobs a previous daemon left running on an executor that outlives it (Slurm),
+  /// requeues the others (they resume from their checkpoints) and starts the scheduler.
   void start();
   /// Wakes the scheduler (new jobs were queued).
   void wake();
-  /// Cancels a queued or running job; a running worker is killed (SIGKILL) at once.
+  /// Cancels a queued or running job; a running worker is killed (SIGKILL, scancel) at once.
   CancelOutcome cancel(const std::string& jobId);
-  /// Graceful stop: no new workers; running ones get SIGTERM, checkpoint and go back to queued.
+  /// Graceful stop: no new workers; running local ones get SIGTERM, checkpoint and go back to
+  /// queued; Slurm jobs go on running and stay `running`, for the next daemon to adopt.
   void shutdown();
   /// Workers running now.
   std::size_t runningCount() const;
@@ -58,14 +75,21 @@ class JobManager {
  private:
   struct Active {
     std::string jobId;
+    const ExecutorSlot* slot = nullptr;
     std::unique_ptr<Execution> execution;  ///< null until started
+    bool adopt = false;                    ///< follow the previous daemon's worker
     bool cancelled = false;
     bool finished = false;
     std::thread thread;
   };
 
   void schedulerLoop();
+  void pollLoop();
+  const ExecutorSlot* slotFor(const schema::JobRecord& job) const;
+  LaunchSpec launchSpec(const schema::JobRecord& job, const ExecutorSlot& slot) const;
   void runJob(std::shared_ptr<Active> active, schema::JobRecord job);
+  void follow(Active& active, const schema::JobRecord& job, const std::filesystem::path& dir,
+              Execution& execution);
   void finishRun(Active& active, const schema::JobRecord& job, const std::filesystem::path& dir,
                  const ExitStatus& status);
   void handleCrash(const schema::JobRecord& job, const std::string& reason,
@@ -75,9 +99,10 @@ class JobManager {
   void reapFinished();
 
   schema::Store& m_store;
-  Executor& m_executor;
   Metrics& m_metrics;
   JobManagerConfig m_config;
+  std::vector<std::unique_ptr<ExecutorSlot>> m_slots;  ///< the first one is the constructor's
+  std::string m_defaultExecutor;
 
   mutable std::mutex m_mutex;
   std::condition_variable m_changed;
@@ -85,6 +110,7 @@ class JobManager {
   bool m_stopping = false;
   bool m_wake = false;
   std::thread m_scheduler;
+  std::thread m_poller;
 };
 
 /// Tail of a text file (for error reports), at most `maxBytes`.

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "Sha256.hpp"
+#include "executors/SlurmExecutor.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 
@@ -91,6 +92,75 @@ std::string jobHash(const std::string& canonicalParams, const std::string& engin
                    canonicalAnalysis);
 }
 
+std::string executorRequestFromJson(const json::value& value,
+                                    const std::vector<std::string>& available) {
+  const std::vector<std::string> names =
+      available.empty() ? std::vector<std::string>{"local"} : available;
+  auto checkKind = [&](const std::string& kind, const std::string& field) {
+    if (kind != "local" && kind != "slurm") {
+      throw ConfigError(field, field + " = \"" + kind + "\" must be \"local\" or \"slurm\"");
+    }
+    if (std::find(names.begin(), names.end(), kind) == names.end()) {
+      throw ConfigError(field, field + " = \"" + kind +
+                                   "\": this daemon has no " + kind +
+                                   " executor (see granulard --slurm-* options)");
+    }
+  };
+  json::object request;
+  if (value.is_string()) {
+    const std::string kind(value.get_string());
+    checkKind(kind, "executor");
+    request["kind"] = kind;
+    return canonicalValue(request);
+  }
+  if (!value.is_object()) {
+    throw ConfigError("executor", "executor must be \"local\", \"slurm\" or an object");
+  }
+  const json::object& o = value.get_object();
+  const json::value* kindValue = o.if_contains("kind");
+  if (kindValue == nullptr || !kindValue->is_string()) {
+    throw ConfigError("executor.kind", "executor.kind must be \"local\" or \"slurm\"");
+  }
+  const std::string kind(kindValue->get_string());
+  checkKind(kind, "executor.kind");
+  request["kind"] = kind;
+  for (const auto& [keyView, v] : o) {
+    const std::string key(keyView);
+    const std::string field = "executor." + key;
+    if (key == "kind") continue;
+    if (key != "partition" && key != "time_limit" && key != "cpus_per_job") {
+      throw ConfigError(field, "unknown field " + field);
+    }
+    if (kind != "slurm") throw ConfigError(field, field + " applies to kind \"slurm\" only");
+    if (key == "partition") {
+      if (!v.is_string() || !isValidSlurmPartition(std::string(v.get_string()))) {
+        throw ConfigError(field, field + " must be a Slurm partition name (letters, digits, "
+                                         "'_', '-', '.'; several separated by commas)");
+      }
+      request[key] = v;
+    } else if (key == "time_limit") {
+      std::string text;
+      if (v.is_int64() && v.get_int64() > 0) {
+        text = std::to_string(v.get_int64());  // minutes, as sbatch --time reads a number
+      } else if (v.is_string()) {
+        text = std::string(v.get_string());
+      }
+      if (text.empty() || !isValidSlurmTimeLimit(text)) {
+        throw ConfigError(field, field + " must be minutes (a positive integer) or a Slurm time "
+                                         "(\"MM:SS\", \"HH:MM:SS\", \"D-HH\", \"D-HH:MM:SS\")");
+      }
+      request[key] = text;
+    } else {
+      if (!v.is_int64() || v.get_int64() < 1 || v.get_int64() > ExecutorLimits::kMaxCpusPerJob) {
+        throw ConfigError(field, field + " must be an integer from 1 to " +
+                                     std::to_string(ExecutorLimits::kMaxCpusPerJob));
+      }
+      request[key] = v;
+    }
+  }
+  return canonicalValue(request);
+}
+
 StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
   const json::object& root = spec.get_object();
@@ -98,6 +168,7 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   json::object base;
   json::object sweep;
   json::object analysis;
+  std::string executorRequest;
   for (const auto& [key, value] : root) {
     if (key == "name") {
       if (!value.is_string()) throw ConfigError("name", "name must be a string");
@@ -112,6 +183,8 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
       sweep = requireObject(value, "sweep");
     } else if (key == "analysis") {
       analysis = requireObject(value, "analysis");
+    } else if (key == "executor") {
+      executorRequest = executorRequestFromJson(value, config.executors);
     } else {
       throw ConfigError(std::string(key), "unknown field " + std::string(key));
     }
@@ -172,6 +245,7 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
     record.id = record.hash.substr(0, kIdLength);
     record.sweep = canonicalValue(swept);
+    record.executorRequest = executorRequest;
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
     // next combination: the last sweep key varies fastest

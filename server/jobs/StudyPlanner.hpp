@@ -29,7 +29,20 @@ struct StudyLimits {
 struct PlannerConfig {
   std::string engineVersion;
   int defaultThreads = 1;  ///< engine threads of jobs whose spec does not say
+  /// Executors a study may name in its "executor" block; empty: "local" only.
+  std::vector<std::string> executors;
 };
+
+/// Limits of a study's "executor" block.
+struct ExecutorLimits {
+  static constexpr int kMaxCpusPerJob = 1024;
+};
+
+/// Parses a study's "executor" block: "local" | "slurm", or {"kind": "slurm", "partition":
+/// "debug", "time_limit": "00:30:00" (or minutes as a number), "cpus_per_job": 2}. Returns its
+/// canonical JSON. Throws schema::ConfigError naming "executor.<key>".
+std::string executorRequestFromJson(const boost::json::value& value,
+                                    const std::vector<std::string>& available);
 
 /// A study ready to insert.
 struct StudyPlan {
@@ -39,7 +52,9 @@ struct StudyPlan {
 };
 
 /// Plans a study from its JSON spec. Throws schema::ConfigError naming the field as a dotted
-/// path from the study's root ("base.mu", "sweep.seed", "analysis", "name").
+/// path from the study's root ("base.mu", "sweep.seed", "analysis", "name", "executor.kind").
+/// The executor block does not enter a job's identity: the same job gives the same contacts
+/// wherever it runs.
 StudyPlan planStudy(const boost::json::value& spec, const PlannerConfig& config);
 
 /// Parses the request body first; a syntax error throws JsonSyntaxError.

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "executors/Executor.hpp"
+#include "executors/SlurmExecutor.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "http/Api.hpp"
 #include "http/Router.hpp"
@@ -212,4 +213,114 @@ TEST(Api, HandlersWithoutSockets) {
     EXPECT_EQ(api.handle(request, route).status, 200);
   }
   fs::remove_all(dir);
+}
+
+TEST(Slurm, ParsesSqueueJsonOfSeveralSlurmVersions) {
+  // 22.05 (openapi v0.0.38): state a string, exit code a number
+  const auto old = parseSqueueJson(
+      R"({"meta":{},"errors":[],"jobs":[{"job_id":7,"name":"granular-ab","comment":"granular:t:ab",)"
+      R"("job_state":"RUNNING","exit_code":0},{"job_id":8,"name":"x","job_state":"CANCELLED",)"
+      R"("exit_code":15}]})");
+  ASSERT_EQ(old.size(), 2u);
+  EXPECT_EQ(old[0].jobId, 7);
+  EXPECT_EQ(old[0].comment, "granular:t:ab");
+  EXPECT_EQ(old[0].state, "RUNNING");
+  EXPECT_EQ(old[1].state, "CANCELLED");
+  EXPECT_EQ(*old[1].exitCode, 15);
+  EXPECT_TRUE(old[1].comment.empty());
+  // 23.11+: state a list, numbers as {"set","number"}, exit code an object
+  const auto recent = parseSqueueJson(
+      R"({"jobs":[{"job_id":{"set":true,"infinite":false,"number":9},"name":"n","comment":"c",)"
+      R"("job_state":["COMPLETED"],"exit_code":{"status":["SUCCESS"],)"
+      R"("return_code":{"set":true,"infinite":false,"number":0}}}]})");
+  ASSERT_EQ(recent.size(), 1u);
+  EXPECT_EQ(recent[0].jobId, 9);
+  EXPECT_EQ(recent[0].state, "COMPLETED");
+  EXPECT_EQ(*recent[0].exitCode, 0);
+  EXPECT_THROW(parseSqueueJson("squeue: error: ..."), std::runtime_error);
+  EXPECT_THROW(parseSqueueJson("{}"), std::runtime_error);
+  EXPECT_TRUE(isTerminalSlurmState("TIMEOUT"));
+  EXPECT_FALSE(isTerminalSlurmState("PENDING"));
+  EXPECT_FALSE(isTerminalSlurmState("COMPLETING"));
+}
+
+TEST(Slurm, ValidatesTimeLimitsAndPartitions) {
+  for (const char* ok : {"30", "30:00", "2:00:00", "1-12", "1-12:30", "1-12:30:00", "infinite"}) {
+    EXPECT_TRUE(isValidSlurmTimeLimit(ok)) << ok;
+  }
+  for (const char* bad : {"", "abc", "1:2:3:4", "-5", "1h", "30 ; rm -rf"}) {
+    EXPECT_FALSE(isValidSlurmTimeLimit(bad)) << bad;
+  }
+  EXPECT_TRUE(isValidSlurmPartition("debug"));
+  EXPECT_TRUE(isValidSlurmPartition("gpu-a100,cpu.long"));
+  EXPECT_FALSE(isValidSlurmPartition(""));
+  EXPECT_FALSE(isValidSlurmPartition("a b"));
+  EXPECT_FALSE(isValidSlurmPartition("x;y"));
+}
+
+TEST(Slurm, BatchScriptQuotesTheCommandLine) {
+  LaunchSpec spec;
+  spec.jobId = "abc";
+  spec.jobDirectory = "/shared/jobs/abc";
+  spec.program = "/opt/granular/bin/granular-worker";
+  spec.arguments = {"run", "/shared/jobs/abc/spec.json", "--out", "it's here"};
+  spec.lockFile = "/shared/jobs/abc/lock";
+  spec.environment = {"OMP_PROC_BIND=close"};
+  const std::string script = slurmBatchScript(spec);
+  EXPECT_NE(script.find("flock -n -E 75 '/shared/jobs/abc/lock' "
+                        "'/opt/granular/bin/granular-worker' 'run' '/shared/jobs/abc/spec.json' "
+                        "'--out' 'it'\\''s here'\n"),
+            std::string::npos)
+      << script;
+  EXPECT_NE(script.find("export OMP_PROC_BIND='close'"), std::string::npos);
+  EXPECT_NE(script.find("mv -f '/shared/jobs/abc/exit_code.tmp' '/shared/jobs/abc/exit_code'"),
+            std::string::npos);
+}
+
+TEST(StudyPlanner, ExecutorBlockIsValidatedAndKeptOutOfTheJobIdentity) {
+  PlannerConfig config;
+  config.engineVersion = "test";
+  config.executors = {"local", "slurm"};
+  const auto plain = planStudy(json::parse(R"({"base":{"n":100,"box":[6,6]}})"), config);
+  const auto slurm = planStudy(
+      json::parse(R"({"base":{"n":100,"box":[6,6]},"executor":{"kind":"slurm",)"
+                  R"("partition":"debug","time_limit":30,"cpus_per_job":2}})"),
+      config);
+  ASSERT_EQ(slurm.jobs.size(), 1u);
+  EXPECT_EQ(slurm.jobs[0].id, plain.jobs[0].id);
+  EXPECT_TRUE(plain.jobs[0].executorRequest.empty());
+  EXPECT_EQ(slurm.jobs[0].executorRequest,
+            R"({"cpus_per_job":2,"kind":"slurm","partition":"debug","time_limit":"30"})");
+  EXPECT_EQ(planStudy(json::parse(R"({"base":{"n":100,"box":[6,6]},"executor":"slurm"})"), config)
+                .jobs[0]
+                .executorRequest,
+            R"({"kind":"slurm"})");
+
+  auto fieldOf = [&](const char* text, const PlannerConfig& c) -> std::string {
+    try {
+      planStudy(json::parse(text), c);
+    } catch (const schema::ConfigError& e) {
+      return e.field();
+    }
+    return "(accepted)";
+  };
+  EXPECT_EQ(fieldOf(R"({"executor":"cloud"})", config), "executor");
+  EXPECT_EQ(fieldOf(R"({"executor":3})", config), "executor");
+  EXPECT_EQ(fieldOf(R"({"executor":{}})", config), "executor.kind");
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm","partition":"a b"}})", config),
+            "executor.partition");
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm","time_limit":"soon"}})", config),
+            "executor.time_limit");
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm","time_limit":0}})", config),
+            "executor.time_limit");
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm","cpus_per_job":0}})", config),
+            "executor.cpus_per_job");
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm","cpus_per_job":1.5}})", config),
+            "executor.cpus_per_job");
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm","nodes":2}})", config), "executor.nodes");
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"local","partition":"debug"}})", config),
+            "executor.partition");
+  PlannerConfig localOnly;
+  EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm"}})", localOnly), "executor.kind");
+  EXPECT_EQ(fieldOf(R"({"executor":"local"})", localOnly), "(accepted)");
 }
