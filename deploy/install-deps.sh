@@ -15,7 +15,8 @@ packages=(
   libplplot-dev                                                 # SVG charts (svg device ships in libplplot17)
   libomp-dev                                                    # OpenMP runtime headers
   python3 python3-numpy                                         # example script, test helpers
-  util-linux                                                    # `script` for pty tests
+  util-linux                                                    # `script` for pty tests, flock
+  slurm-wlm munge                                               # the Slurm executor's integration test
 )
 if [[ "${GRANULAR_WITH_LAMMPS:-0}" == 1 ]]; then
   packages+=(lammps openmpi-bin)

@@ -121,8 +121,11 @@ int main(int argc, char** argv) {
       slot.defaults.cpus = config->slurmCpusPerJob;
       jobs.addExecutor(slot);
       executors.push_back("slurm");
-      logLine("Slurm executor: " + settings.sbatch + ", jobs in " + slot.jobRoot.string() +
-              ", tag " + settings.tag + (config->executor == "slurm" ? " (the default)" : ""));
+      std::string extra;
+      for (const auto& a : settings.extraSbatchArguments) extra += " " + a;
+      logLine("Slurm executor: " + settings.sbatch + extra + ", jobs in " +
+              slot.jobRoot.string() + ", tag " + settings.tag +
+              (config->executor == "slurm" ? " (the default)" : ""));
     }
 
     ApiConfig apiConfig;
@@ -150,7 +153,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     const int signalNumber = server.run();
     logLine("signal " + std::to_string(signalNumber) +
-            ": stopping; running jobs checkpoint and go back to the queue");
+            ": stopping; local jobs checkpoint and go back to the queue, Slurm jobs go on");
     jobs.shutdown();
     logLine("stopped");
   } catch (const std::exception& e) {

@@ -8,3 +8,12 @@ foreach(test IN LISTS GRANULAR_IT_TESTS)
             --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
   set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 900)
 endforeach()
+
+# The Slurm executor on a real single-node Slurm cluster that the test brings up and stops
+# itself (munged, slurmctld, slurmd under a temporary directory); skipped (exit 77) only where
+# the slurm-wlm and munge programs are not installed.
+add_test(NAME integration.slurm
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slurm_it.py
+          --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
+set_tests_properties(integration.slurm PROPERTIES LABELS integration TIMEOUT 300
+                     SKIP_RETURN_CODE 77)
