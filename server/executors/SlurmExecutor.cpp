@@ -422,8 +422,8 @@ std::unique_ptr<Execution> SlurmExecutor::start(const LaunchSpec& spec, std::err
 
 bool SlurmExecutor::refreshListing(Clock::time_point& startedAt) {
   startedAt = Clock::now();
-  const CommandResult r =
-      runCommand({m_settings.squeue, "--json"}, commandEnvironment(), m_settings.commandTimeoutSeconds);
+  const CommandResult r = runCommand({m_settings.squeue, "--json"}, commandEnvironment(),
+                                     m_settings.commandTimeoutSeconds);
   {
     std::lock_guard lock(m_mutex);
     ++m_squeueCalls;

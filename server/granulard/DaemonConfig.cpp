@@ -110,7 +110,8 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
   app.add_option("--slurm-partition", config.slurmPartition,
                  "partition of jobs whose study names none (default: the cluster's)");
   app.add_option("--slurm-time-limit", config.slurmTimeLimit,
-                 "time limit of jobs whose study names none, e.g. 2:00:00 (default: the cluster's)");
+                 "time limit of jobs whose study names none, e.g. 2:00:00 "
+                 "(default: the cluster's)");
   app.add_option("--slurm-cpus-per-job", config.slurmCpusPerJob,
                  "cores per Slurm job (default 0: the job's engine threads)")
       ->check(CLI::Range(0, 1024))

@@ -106,9 +106,9 @@ int main(int argc, char** argv) {
       settings.slurmConf = config->slurmConf.empty() ? fs::path() : fs::absolute(config->slurmConf);
       settings.pollSeconds = config->slurmPollInterval;
       settings.extraSbatchArguments = config->slurmSbatchArgs;
-      settings.tag = !config->slurmTag.empty()
-                         ? config->slurmTag
-                         : sha256Hex(fs::weakly_canonical(jobConfig.dataDir).string()).substr(0, 12);
+      // default tag: the data directory's, so that two daemons never adopt each other's jobs
+      const std::string dataDirHash = sha256Hex(fs::weakly_canonical(jobConfig.dataDir).string());
+      settings.tag = !config->slurmTag.empty() ? config->slurmTag : dataDirHash.substr(0, 12);
       slurm = std::make_unique<SlurmExecutor>(settings);
       ExecutorSlot slot;
       slot.executor = slurm.get();

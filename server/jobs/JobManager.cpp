@@ -162,7 +162,8 @@ void JobManager::start() {
       active->thread = std::thread(&JobManager::runJob, this, active, job);
       continue;
     }
-    logLine("job " + job.id + " was running when the daemon stopped; it resumes from its checkpoint");
+    logLine("job " + job.id +
+            " was running when the daemon stopped; it resumes from its checkpoint");
     m_store.requeue(job.id, false);
   }
   m_scheduler = std::thread(&JobManager::schedulerLoop, this);
@@ -405,11 +406,11 @@ void JobManager::runJob(std::shared_ptr<Active> active, JobRecord job) {
               cancelledMeanwhile) {
             execution->cancel();  // cancelled between scheduling and start
           }
+          const auto slurmJobId = execution->slurmJobId();
           logLine("job " + job.id + " started on " + executor.name() +
                   (execution->pid() > 0 ? ", worker pid " + std::to_string(execution->pid())
                                         : std::string()) +
-                  (execution->slurmJobId() ? ", Slurm job " + std::to_string(*execution->slurmJobId())
-                                           : std::string()));
+                  (slurmJobId ? ", Slurm job " + std::to_string(*slurmJobId) : std::string()));
           follow(*active, job, dir, *execution);
         }
       }
