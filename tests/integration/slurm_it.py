@@ -27,6 +27,7 @@ import re
 import shutil
 import signal
 import socket
+import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -335,12 +336,14 @@ def test(tmp, cluster):
     # -- 3. kill granulard mid-study; the Slurm jobs go on and are adopted ----------------------
     data = os.path.join(tmp, "restart-data")
     d1 = daemon(data, cluster)
-    _, s = submit(d1, {"name": "restart", "base": LONG, "sweep": {"seed": [41, 42, 43]},
-                       "executor": SLURM})
-    ids = [j["id"] for j in s["jobs"]]
-    wait_progress(d1, ids[0], 0.1)
-    before = {i: d1.json("GET", "/v1/jobs/" + i) for i in ids}
-    d1.stop(signal.SIGKILL)
+    try:
+        _, s = submit(d1, {"name": "restart", "base": LONG, "sweep": {"seed": [41, 42, 43]},
+                           "executor": SLURM})
+        ids = [j["id"] for j in s["jobs"]]
+        wait_progress(d1, ids[0], 0.1)
+        before = {i: d1.json("GET", "/v1/jobs/" + i) for i in ids}
+    finally:
+        d1.stop(signal.SIGKILL)
     slurm_ids = {i: j["slurm_job_id"] for i, j in before.items()}
     check(all(slurm_ids.values()), "not every job was submitted before the kill: %s" % slurm_ids)
     queue = cluster.squeue()
@@ -348,6 +351,12 @@ def test(tmp, cluster):
     check(any(v == "RUNNING" for v in states.values()), "no Slurm job running after the kill: %s"
           % states)
     print("granulard SIGKILLed; its Slurm jobs go on: %s" % states)
+    # as if it had died between sbatch and storing the Slurm job id: the comment tag must do
+    untracked = next(i for i in ids if before[i]["state"] == "running")
+    db = sqlite3.connect(os.path.join(data, "granular.sqlite"))
+    with db:
+        db.execute("UPDATE jobs SET slurm_job_id = NULL WHERE id = ?", (untracked,))
+    db.close()
 
     d2 = daemon(data, cluster)
     try:
@@ -366,8 +375,9 @@ def test(tmp, cluster):
             if job["state"] != "running" or job["progress"]["step"] > step0:
                 break
             time.sleep(0.2)
-        print("restarted granulard adopted %d Slurm jobs and follows their progress (job %s: "
-              "step %d -> %d)" % (adopted, running[0], step0, job["progress"]["step"]))
+        print("restarted granulard adopted %d Slurm jobs (job %s by its comment tag alone) and "
+              "follows their progress (job %s: step %d -> %d)"
+              % (adopted, untracked, running[0], step0, job["progress"]["step"]))
         for i in ids:
             j = d2.json("GET", "/v1/jobs/" + i)
             check(j["slurm_job_id"] == slurm_ids[i], "job %s: Slurm job %s after the restart, %s "
