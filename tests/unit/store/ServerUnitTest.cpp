@@ -83,7 +83,7 @@ TEST(Sha256, KnownVectors) {
 }
 
 TEST(StudyPlanner, ExpandsTheCartesianProduct) {
-  PlannerConfig config{"test-engine", 2};
+  PlannerConfig config{"test-engine", 2, {}};
   const auto plan = planStudyText(
       R"({"name":"s","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
           "sweep":{"mu":[0,0.1,0.5],"seed":[1,2]}})",
@@ -98,12 +98,12 @@ TEST(StudyPlanner, ExpandsTheCartesianProduct) {
 }
 
 TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
-  PlannerConfig config{"v1", 1};
+  PlannerConfig config{"v1", 1, {}};
   const auto a = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", config);
   const auto b = planStudyText(R"({"base":{"mu":6.4E-1,"n":1e2,"box":[6.0,6]}})", config);
   EXPECT_EQ(a.jobs[0].hash, b.jobs[0].hash);
   EXPECT_EQ(a.study.id, b.study.id);
-  const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", {"v2", 1});
+  const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", PlannerConfig{"v2", 1, {}});
   EXPECT_NE(a.jobs[0].hash, c.jobs[0].hash);
   const auto d =
       planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]},"analysis":{"fcut":3}})", config);
@@ -111,7 +111,7 @@ TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
 }
 
 TEST(StudyPlanner, ErrorsNameTheField) {
-  PlannerConfig config{"v1", 1};
+  PlannerConfig config{"v1", 1, {}};
   auto fieldOf = [&](const std::string& text) {
     try {
       planStudyText(text, config);
@@ -136,7 +136,7 @@ TEST(StudyPlanner, ErrorsNameTheField) {
 }
 
 TEST(StudyPlanner, EngineIsPartOfTheIdentityButItsDefaultIsNot) {
-  PlannerConfig config{"v1", 1};
+  PlannerConfig config{"v1", 1, {}};
   const auto plain = planStudyText(R"({"base":{"n":100,"box":[6,6]}})", config);
   const auto granular = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"granular"}})", config);
   const auto lammps = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"lammps"}})", config);
