@@ -6,7 +6,8 @@ add_library(granular_engine
   src/Pour.cpp
   src/Checkpoint.cpp
   src/SceneSpec.cpp
-  src/LammpsIO.cpp)
+  src/LammpsIO.cpp
+  src/Probe.cpp)
 target_include_directories(granular_engine PUBLIC include PRIVATE src)
 target_link_libraries(granular_engine PUBLIC granular_schema PRIVATE OpenMP::OpenMP_CXX Eigen3::Eigen)
 target_compile_options(granular_engine PRIVATE $<$<CONFIG:Release>:-O3 -march=${GRANULAR_MARCH}>)

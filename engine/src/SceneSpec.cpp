@@ -98,7 +98,7 @@ void validateScene(const SceneSpec& s) {
   if (s.periodicZ) need(s.lz >= 3.0 * cutoff, "lz", "lz = " + str(s.lz) + " is too small");
   need(std::isfinite(s.dt) && s.dt > 0.0, "dt", "dt = " + str(s.dt) + " must be > 0");
   const double dtc = criticalTimeStep(s);
-  if (s.dt >= dtc) {
+  if (s.dt >= dtc && !s.allowUnstableTimeStep) {
     throw schema::ConfigError(
         "dt", "dt = " + str(s.dt) + " is unstable: the critical time step of this job is " +
                   str(dtc) + " tau (velocity Verlet, 2/omega with damping, " +

@@ -484,6 +484,26 @@ double Simulation::maxOverlap() const { return m_state->lastStepMaxOverlap; }
 double Simulation::maxCoulombRatio() const { return m_state->maxCoulombRatio; }
 const SceneSpec& Simulation::spec() const { return m_state->spec; }
 
+ModelDescription Simulation::model() const {
+  const State& s = *m_state;
+  ModelDescription m;
+  m.law = s.spec.law;
+  // the predicates of State::selectKernels (Forces.cpp) and of kickDrift/kick above
+  m.friction = s.spec.mu != 0.0;
+  m.tangentialDamping = m.friction && s.spec.gammaT != 0.0;
+  m.rotation = s.spec.mu > 0.0;
+  m.periodicX = s.periodic[0];
+  m.periodicY = s.periodic[1];
+  m.periodicZ = s.periodic[2];
+  m.baseWall = s.baseWall;
+  m.cylinderWall = s.cylinderWall;
+  m.mobile = s.nMobile;
+  m.frozen = s.nTotal - s.nMobile;
+  m.dt = s.spec.dt;
+  m.criticalTimeStep = criticalTimeStep(s.spec);
+  return m;
+}
+
 RunMetrics Simulation::metrics() const {
   const State& s = *m_state;
   RunMetrics m;

@@ -18,3 +18,5 @@ granular_warnings(physics_pour_validation)
 # RUN_SERIAL: a pour is the longest test; OpenMP threads on oversubscribed cores slow badly
 gtest_discover_tests(physics_pour_validation PROPERTIES LABELS validation TIMEOUT 900 RUN_SERIAL TRUE
                      DISCOVERY_TIMEOUT 60)
+granular_physics_test(physics_stability StabilityTest.cpp)
+granular_physics_test(physics_model ModelTest.cpp)

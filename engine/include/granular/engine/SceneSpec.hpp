@@ -45,6 +45,9 @@ struct SceneSpec {
   double overlapBound = 0.05;  ///< a run stops when any overlap exceeds this [d]
   int checkInterval = 100;     ///< steps between invariant checks (NaN, overlap, energy)
   int sortEvery = 20;          ///< renumber particles in cell order every this many list builds (0: never)
+  /// Probes only (the stability map, tests): accept dt at or above criticalTimeStep so that
+  /// the instability itself and the runtime guards can be measured. Never set for a job.
+  bool allowUnstableTimeStep = false;
 };
 
 /// Maps a resolved JobSpec onto a SceneSpec (the worker's only translation step).

@@ -67,6 +67,23 @@ struct RunMetrics {
   std::int64_t neighbourBuilds = 0;
 };
 
+/// The model a simulation integrates, as the engine selected it at construction (the
+/// `run.model` block of a job's results, issue [6]): the force kernel, what is integrated and
+/// which boundaries exist. Mirrors State::selectKernels and the integrator's own tests.
+struct ModelDescription {
+  ContactLaw law = ContactLaw::Hooke;
+  bool friction = false;           ///< kernel with tangential springs and torques (mu != 0)
+  bool tangentialDamping = false;  ///< the gamma_t term is compiled in (friction, gamma_t != 0)
+  bool rotation = false;           ///< spins are integrated (mu > 0)
+  bool periodicX = false, periodicY = false, periodicZ = false;
+  bool baseWall = false;      ///< the flat base plane z = 0
+  bool cylinderWall = false;  ///< the cylinder wall
+  std::size_t frozen = 0;     ///< frozen particles (the rough base): in contacts, never integrated
+  std::size_t mobile = 0;
+  double dt = 0.0;                ///< [tau]
+  double criticalTimeStep = 0.0;  ///< the two-body limit the run was validated against [tau]
+};
+
 class Simulation {
  public:
   /// A pour (DESIGN §2): builds the scene (and a rough base from the seed), places spec.n
@@ -126,6 +143,8 @@ class Simulation {
   double maxCoulombRatio() const;
   const SceneSpec& spec() const;
   RunMetrics metrics() const;
+  /// The model this simulation integrates (kernel, integrated degrees of freedom, boundaries).
+  ModelDescription model() const;
 
   /// Writes the whole state (positions, velocities, spins, forces, contact histories,
   /// neighbour list, RNG, step, settle monitor) so that restore() continues bitwise
