@@ -54,6 +54,34 @@ int badSpec(const schema::ConfigError& e) {
   return kExitBadSpec;
 }
 
+/// run.model: the model the engine integrated (asked of the simulation, not of the spec) and
+/// the statistics that were computed (the blocks present in the result).
+json::object modelBlock(const engine::ModelDescription& m, const json::object& statistics) {
+  json::array boundaries;
+  if (m.periodicX) boundaries.emplace_back("periodic_x");
+  if (m.periodicY) boundaries.emplace_back("periodic_y");
+  if (m.periodicZ) boundaries.emplace_back("periodic_z");
+  if (m.baseWall) boundaries.emplace_back(m.frozen > 0 ? "flat_base_backstop" : "flat_base");
+  if (m.frozen > 0) boundaries.emplace_back("rough_base");
+  if (m.cylinderWall) boundaries.emplace_back("cylinder_wall");
+  json::array computed;
+  for (const auto& [name, value] : statistics) computed.emplace_back(name);
+  return {{"law", schema::contactLawName(m.law)},
+          {"friction", m.friction},
+          {"tangential_damping", m.tangentialDamping},
+          {"rotation", m.rotation},
+          {"kernel", std::string(schema::contactLawName(m.law)) +
+                         (m.friction ? (m.tangentialDamping ? "/friction/tangential-damping"
+                                                            : "/friction")
+                                     : "/frictionless")},
+          {"boundaries", boundaries},
+          {"mobile", m.mobile},
+          {"frozen", m.frozen},
+          {"dt", m.dt},
+          {"critical_dt", m.criticalTimeStep},
+          {"statistics", computed}};
+}
+
 json::object runBlock(const engine::RunMetrics& m) {
   return {{"steps", m.steps},
           {"wall_s", m.wallSeconds},
@@ -166,11 +194,25 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     packingBlock["settle_criterion"] = engine::runEndName(end);
     packingBlock["time"] = metrics.time;
     packingBlock["frozen"] = sim->frozenCount();
+    // mean and largest overlap of the contacts between particles (mobile or frozen) [d]
+    double overlapSum = 0.0, overlapMax = 0.0;
+    std::size_t overlapCount = 0;
+    for (const schema::Contact& c : packing.contacts) {
+      if (c.kind == schema::ContactKind::ParticleWall) continue;
+      overlapSum += c.overlap;
+      overlapMax = std::max(overlapMax, c.overlap);
+      ++overlapCount;
+    }
+    packingBlock["mean_overlap"] = overlapCount > 0 ? overlapSum / static_cast<double>(overlapCount) : 0.0;
+    packingBlock["max_overlap"] = overlapMax;
+    json::object statistics = schema::statisticsBlockToJson(stats);
+    json::object run = runBlock(metrics);
+    run["model"] = modelBlock(sim->model(), statistics);
     json::object result{{"state", "succeeded"},
                         {"params", params},
                         {"packing", packingBlock},
-                        {"run", runBlock(metrics)},
-                        {"statistics", schema::statisticsBlockToJson(stats)}};
+                        {"run", run},
+                        {"statistics", statistics}};
     server::writeFileAtomically((fs::path(outDir) / "result.json").string(), json::serialize(result));
     fs::remove(checkpointPath);
     emit({{"event", "done"}, {"state", "succeeded"}, {"step", metrics.steps}});
