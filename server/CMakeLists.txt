@@ -22,6 +22,8 @@ target_link_libraries(granular_server PUBLIC Threads::Threads)
 if(TARGET granular_engine)
   # dt stability and scene checks at submission (400 instead of a failed job)
   target_link_libraries(granular_server PUBLIC granular_engine)
+  # speed-accuracy studies: restitution probes and the stability map run the engine
+  target_sources(granular_server PRIVATE jobs/SpeedAccuracy.cpp)
   target_compile_definitions(granular_server PRIVATE GRANULAR_HAVE_ENGINE=1)
 endif()
 granular_warnings(granular_server)

@@ -578,3 +578,153 @@ std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
 }
 
 }  // namespace granular::analysis
+
+namespace granular::analysis {
+
+void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                              const std::string& path, const std::string& title) {
+  constexpr double kFloor = 1e-6;
+  const std::lock_guard<std::mutex> lock(plplotMutex());
+  Figure fig(path, 900, 620);
+  const auto& quantities = schema::speedAccuracyQuantities();
+  double xmin = INFINITY, xmax = -INFINITY, ymin = 0.0, ymax = -INFINITY, reference = schema::kNotANumber;
+  for (const auto& r : runs) {
+    if (!std::isfinite(r.wallSeconds) || r.wallSeconds <= 0.0) continue;
+    const double x = std::log10(r.wallSeconds);
+    xmin = std::min(xmin, x);
+    xmax = std::max(xmax, x);
+    if (r.series == "reference") reference = x;
+    for (const auto& [q, e] : r.errors) {
+      if (!std::isfinite(e)) continue;
+      const double y = std::log10(std::max(e, kFloor));
+      ymin = std::min(ymin, y);
+      ymax = std::max(ymax, y);
+    }
+  }
+  if (!std::isfinite(xmin)) xmin = -1.0, xmax = 1.0;
+  if (!std::isfinite(ymax)) ymin = -6.0, ymax = 0.0;
+  xmin = std::floor(xmin - 0.05);
+  xmax = std::ceil(xmax + 0.05);
+  ymin = std::floor(ymin);
+  ymax = std::ceil(ymax + 0.01);
+  if (ymin == ymax) ymin -= 1.0;
+  fig->col0(kBlack);
+  fig->env(xmin, xmax, ymin, ymax, 0, 30);
+  fig->lab("wall time of the run [s]", "error against the reference", title.c_str());
+  if (std::isfinite(reference)) {
+    const std::vector<double> rx{reference, reference}, ry{ymin, ymax};
+    polyline(fig, rx, ry, kGrey, 2, 1.0);
+  }
+  std::vector<LegendEntry> entries;
+  for (std::size_t qi = 0; qi < quantities.size(); ++qi) {
+    const std::string& q = quantities[qi];
+    const PLINT colour = kSeriesColours[qi % std::size(kSeriesColours)];
+    for (const char* series : {"dt", "kn"}) {
+      std::vector<double> x, y;
+      std::vector<PLFLT> px, py, fx, fy;
+      for (const auto& r : runs) {
+        if (r.series != series) continue;
+        const auto e = r.errors.find(q);
+        if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds)) continue;
+        x.push_back(std::log10(r.wallSeconds));
+        y.push_back(std::log10(std::max(e->second, kFloor)));
+        px.push_back(x.back());
+        py.push_back(y.back());
+        const auto p = r.pareto.find(q);
+        if (p != r.pareto.end() && p->second) {
+          fx.push_back(x.back());
+          fy.push_back(y.back());
+        }
+      }
+      polyline(fig, x, y, colour, std::string(series) == "dt" ? 1 : 2, 1.5);
+      fig->col0(colour);
+      if (!px.empty()) fig->poin(static_cast<PLINT>(px.size()), px.data(), py.data(), std::string(series) == "dt" ? 4 : 7);
+      fig->col0(kBlack);
+      if (!fx.empty()) fig->poin(static_cast<PLINT>(fx.size()), fx.data(), fy.data(), 6);
+    }
+    LegendEntry entry{q, colour, true, 1, 1.5};
+    entries.push_back(entry);
+  }
+  entries.push_back(LegendEntry{"circles: dt series, triangles: k#dn#u series, squares: Pareto front", kBlack, false});
+  entries.push_back(LegendEntry{"reference run (dashed)", kGrey, true, 2, 1.0});
+  legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  // runs with no result: where the engine refused or stopped them
+  std::string missing;
+  for (const auto& r : runs) {
+    if (r.state == "succeeded") continue;
+    if (!missing.empty()) missing += "; ";
+    missing += r.series == "kn" ? "k#dn#u/" + format("%.3g", 1.0 / r.knFactor)
+                                : "t#dcol#u/" + format("%.3g", r.stepsPerCollision);
+    const bool refused = r.diagnostic.find("critical time step") != std::string::npos;
+    missing += r.state == "failed" ? (refused ? " refused" : " stopped by a guard") : " " + r.state;
+  }
+  if (!missing.empty()) {
+    fig->col0(kRed);
+    fig->mtex("b", 5.2, 0.0, 0.0, ("no result: " + missing).c_str());
+  }
+}
+
+void renderStabilityMap(const schema::StabilityMap& map, const std::string& path) {
+  const std::lock_guard<std::mutex> lock(plplotMutex());
+  Figure fig(path, 1200, 560, static_cast<PLINT>(std::max<std::size_t>(1, map.laws.size())));
+  for (const schema::StabilityLaw& law : map.laws) {
+    double xmax = 0.0, ymax = 0.0;
+    for (const auto& p : law.points) {
+      xmax = std::max(xmax, p.dtFraction);
+      ymax = std::max(ymax, p.gammaDt);
+    }
+    const bool hooke = law.law == schema::ContactLaw::Hooke;
+    fig->col0(kBlack);
+    fig->env(0.0, xmax * 1.04, -0.01 * ymax, ymax * 1.08, 0, 0);
+    const std::string title = std::string(hooke ? "Hooke" : "Hertz") + ": 2/#gw = " +
+                              format("%.3g", law.dtUnit) + " #gt (k#dn#u = " + format("%.3g", law.kn) +
+                              (hooke ? "" : ", #gw at #gd = " + format("%.3g", law.referenceOverlap)) + ")";
+    fig->lab("dt / (2/#gw)", "#gg#dn#u dt", title.c_str());
+    // each probe, by what happened
+    struct Class {
+      PLINT colour;
+      PLINT symbol;
+      std::vector<PLFLT> x, y;
+    };
+    Class accurate{kGreen, 17, {}, {}}, fair{kBlue, 17, {}, {}}, poor{kOrange, 17, {}, {}},
+        grows{kRed, 17, {}, {}}, stopped{kBlack, 5, {}, {}};
+    for (const auto& p : law.points) {
+      Class* c = &poor;
+      if (p.stopped) c = &stopped;
+      else if (std::isfinite(p.energyGrowth) && p.energyGrowth > map.energyThreshold) c = &grows;
+      else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.01) c = &accurate;
+      else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.10) c = &fair;
+      c->x.push_back(p.dtFraction);
+      c->y.push_back(p.gammaDt);
+    }
+    for (Class* c : {&accurate, &fair, &poor, &grows, &stopped}) {
+      fig->col0(c->colour);
+      if (!c->x.empty()) fig->poin(static_cast<PLINT>(c->x.size()), c->x.data(), c->y.data(), c->symbol);
+    }
+    auto line = [&](auto member, PLINT colour, PLINT style, double width) {
+      std::vector<double> x, y;
+      for (const auto& b : law.boundaries) {
+        x.push_back(b.*member);
+        y.push_back(b.gammaDt);
+      }
+      polyline(fig, x, y, colour, style, width);
+    };
+    line(&schema::StabilityBoundaries::restitution1, kGreen, 2, 2.0);
+    line(&schema::StabilityBoundaries::restitution10, kBlue, 2, 2.0);
+    line(&schema::StabilityBoundaries::refused, kGrey, 1, 5.0);
+    line(&schema::StabilityBoundaries::analytic, kPurple, 3, 2.0);
+    line(&schema::StabilityBoundaries::energyGrows, kRed, 1, 2.0);
+    line(&schema::StabilityBoundaries::blowUp, kBlack, 2, 1.5);
+    std::vector<LegendEntry> entries{
+        {"e error < 1 %", kGreen, false},         {"e error 1-10 %", kBlue, false},
+        {"e error > 10 %", kOrange, false},       {"energy grows", kRed, false},
+        {"stopped by a guard (x)", kBlack, false}, {"e error = 1 %", kGreen, true, 2, 2.0},
+        {"e error = 10 %", kBlue, true, 2, 2.0},   {"energy starts to grow", kRed, true, 1, 2.0},
+        {"guard stops the run", kBlack, true, 2, 1.5}, {"engine refuses dt", kGrey, true, 1, 5.0},
+        {"analytic sqrt(1 - #gg#deff#u dt/2)", kPurple, true, 3, 2.0}};
+    for (std::size_t k = 0; k < 5; ++k) entries[k].symbol = true;
+    legend(fig, entries, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+  }
+}
+
+}  // namespace granular::analysis

@@ -19,6 +19,10 @@
 #include "granular/schema/JobSpecJson.hpp"
 #include "jobs/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
+#include "jobs/StudyPlanner.hpp"
+#if GRANULAR_HAVE_ENGINE
+#include "jobs/SpeedAccuracy.hpp"
+#endif
 
 namespace granular::server {
 
@@ -270,6 +274,46 @@ std::optional<HttpResponse> parseLimit(const HttpRequest& request, int& limit) {
   return std::nullopt;
 }
 
+/// The study's kind from its stored spec ("sweep" unless it says otherwise).
+std::string studyKind(const schema::StudyRecord& study) {
+  const json::value spec = parseStored(study.spec);
+  if (spec.is_object()) {
+    if (const json::value* k = spec.get_object().if_contains("kind"); k && k->is_string()) {
+      return std::string(k->get_string());
+    }
+  }
+  return kStudyKindSweep;
+}
+
+/// The base kn of a study's spec (for its stability map).
+double studyKn(const schema::StudyRecord& study) {
+  const json::value spec = parseStored(study.spec);
+  const json::value* base = spec.is_object() ? spec.get_object().if_contains("base") : nullptr;
+  const json::value* kn = base && base->is_object() ? base->get_object().if_contains("kn") : nullptr;
+  return kn && kn->is_number() ? kn->to_number<double>() : schema::JobSpec{}.kn;
+}
+
+/// An SVG drawn into a temporary file by `draw(path)` and read back.
+template <class Draw>
+std::string drawSvg(const std::string& what, Draw draw) {
+  static std::atomic<std::uint64_t> counter{0};
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+      ("granulard-" + what + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".svg");
+  std::string svg;
+  try {
+    draw(path.string());
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    svg = text.str();
+  } catch (const std::exception& e) {
+    logLine("plot " + what + " failed: " + e.what());
+  }
+  std::error_code ignored;
+  std::filesystem::remove(path, ignored);
+  return svg;
+}
+
 HttpResponse jobNotFound(const std::string& id) {
   return errorResponse(404, "not_found", "no job " + id.substr(0, kIdLength * 2));
 }
@@ -466,11 +510,19 @@ HttpResponse Api::studyResults(const std::string& id) const {
   }
   json::array groupByJson;
   for (const auto& k : groupBy) groupByJson.emplace_back(k);
-  return jsonResponse(200, jsonText(json::object{{"study", study->id},
-                                                        {"name", study->name},
-                                                        {"group_by", groupByJson},
-                                                        {"aggregated_over", "seed"},
-                                                        {"groups", out}}));
+  json::object body{{"study", study->id},
+                    {"name", study->name},
+                    {"kind", studyKind(*study)},
+                    {"group_by", groupByJson},
+                    {"aggregated_over", "seed"},
+                    {"groups", out}};
+#if GRANULAR_HAVE_ENGINE
+  if (studyKind(*study) == kStudyKindSpeedAccuracy) {
+    body["speed_accuracy"] = speedAccuracyJson(speedAccuracyRuns(m_store, id));
+    body["stability"] = stabilityMapJson(stabilityMapFor(studyKn(*study)));
+  }
+#endif
+  return jsonResponse(200, jsonText(body));
 }
 
 namespace {
@@ -480,15 +532,48 @@ const std::vector<std::string> kStudyPlots = {"pfn_small_force"};
 
 }  // namespace
 
+/// The pictures of a speed-accuracy study besides kStudyPlots.
+const std::vector<std::string> kSpeedAccuracyPlots = {"speed-accuracy", "stability"};
+
 HttpResponse Api::studyPlotList(const std::string& id) const {
-  if (!m_store.study(id)) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  const auto study = m_store.study(id);
+  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
   json::array names;
   for (const auto& n : kStudyPlots) names.emplace_back(n);
+#if GRANULAR_HAVE_ENGINE
+  if (studyKind(*study) == kStudyKindSpeedAccuracy) {
+    for (const auto& n : kSpeedAccuracyPlots) names.emplace_back(n);
+  }
+#endif
   return jsonResponse(200, jsonText(json::object{{"study", id}, {"plots", names}}));
 }
 
 HttpResponse Api::studyPlot(const std::string& id, const std::string& name) const {
-  if (!m_store.study(id)) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  const auto study = m_store.study(id);
+  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+#if GRANULAR_HAVE_ENGINE
+  if (studyKind(*study) == kStudyKindSpeedAccuracy &&
+      std::find(kSpeedAccuracyPlots.begin(), kSpeedAccuracyPlots.end(), name) != kSpeedAccuracyPlots.end()) {
+    std::string svg;
+    if (name == "stability") {
+      const schema::StabilityMap& map = stabilityMapFor(studyKn(*study));
+      svg = drawSvg("stability", [&](const std::string& path) { analysis::renderStabilityMap(map, path); });
+    } else {
+      const auto runs = speedAccuracyRuns(m_store, id);
+      const bool any = std::any_of(runs.begin(), runs.end(),
+                                   [](const auto& r) { return std::isfinite(r.wallSeconds); });
+      if (!any) return errorResponse(409, "not_ready", "study " + id + " has no succeeded job yet");
+      svg = drawSvg("speed-accuracy", [&](const std::string& path) {
+        analysis::renderSpeedAccuracyChart(runs, path, "speed against accuracy: " + study->name);
+      });
+    }
+    if (svg.empty()) return errorResponse(500, "internal", "the plot could not be drawn");
+    HttpResponse response;
+    response.contentType = "image/svg+xml";
+    response.body = std::move(svg);
+    return response;
+  }
+#endif
   if (std::find(kStudyPlots.begin(), kStudyPlots.end(), name) == kStudyPlots.end()) {
     return errorResponse(404, "not_found", "a study has no plot " + name.substr(0, kMaxPlotName));
   }

@@ -9,6 +9,7 @@
 #include "granular/schema/JobSpecJson.hpp"
 
 #if GRANULAR_HAVE_ENGINE
+#include "granular/engine/Probe.hpp"
 #include "granular/engine/SceneSpec.hpp"
 #endif
 
@@ -71,6 +72,30 @@ const json::object& requireObject(const json::value& v, const std::string& field
 /// The top-level key of a dotted field path.
 std::string topKey(const std::string& field) { return field.substr(0, field.find('.')); }
 
+
+/// A number array of a speed_accuracy key, each value checked by `ok`.
+std::vector<double> numberList(const json::object& block, const char* key, std::vector<double> fallback,
+                               bool (*ok)(double), const char* rule) {
+  const json::value* v = block.if_contains(key);
+  const std::string field = std::string("speed_accuracy.") + key;
+  if (v == nullptr) return fallback;
+  if (!v->is_array() || v->get_array().empty()) {
+    throw ConfigError(field, field + " must be a non-empty array of numbers");
+  }
+  std::vector<double> out;
+  for (const auto& e : v->get_array()) {
+    if (!e.is_number() || !ok(e.to_number<double>())) {
+      throw ConfigError(field, field + ": every value must be " + rule);
+    }
+    out.push_back(e.to_number<double>());
+  }
+  std::sort(out.begin(), out.end());
+  if (std::adjacent_find(out.begin(), out.end()) != out.end()) {
+    throw ConfigError(field, field + " holds a value twice");
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string canonicalValue(const json::value& value) {
@@ -91,6 +116,148 @@ std::string jobHash(const std::string& canonicalParams, const std::string& engin
                    canonicalAnalysis);
 }
 
+SpeedAccuracyOptions speedAccuracyOptionsFromJson(const json::value* value) {
+  SpeedAccuracyOptions o;
+  if (value == nullptr) return o;
+  const json::object& block = value->get_object();
+  for (const auto& [key, v] : block) {
+    if (key != "steps_per_collision" && key != "kn_factors" && key != "reference_steps_per_collision") {
+      throw ConfigError("speed_accuracy." + std::string(key), "unknown field speed_accuracy." + std::string(key));
+    }
+  }
+  o.stepsPerCollision = numberList(block, "steps_per_collision", o.stepsPerCollision,
+                                   [](double x) { return x >= 0.5 && x <= 10000.0; }, "in [0.5, 10000]");
+  o.knFactors = numberList(block, "kn_factors", o.knFactors,
+                           [](double x) { return x >= 1e-3 && x < 1.0; }, "in [0.001, 1)");
+  if (const json::value* r = block.if_contains("reference_steps_per_collision")) {
+    if (!r->is_number() || !(r->to_number<double>() > 0.0) || r->to_number<double>() > 20000.0) {
+      throw ConfigError("speed_accuracy.reference_steps_per_collision",
+                        "speed_accuracy.reference_steps_per_collision must be in (0, 20000]");
+    }
+    o.referenceStepsPerCollision = r->to_number<double>();
+  }
+  if (!(o.referenceStepsPerCollision > o.stepsPerCollision.back())) {
+    throw ConfigError("speed_accuracy.reference_steps_per_collision",
+                      "speed_accuracy.reference_steps_per_collision = " +
+                          schema::formatNumber(o.referenceStepsPerCollision) +
+                          " must be finer than every steps_per_collision (> " +
+                          schema::formatNumber(o.stepsPerCollision.back()) + ")");
+  }
+  return o;
+}
+
+namespace {
+
+/// The fields of one job: base with dt (and for the softened series kn, gamma_n and the
+/// explicit kt / gamma_t) replaced, and the step-counted settle windows scaled so that they
+/// span the same time as at the base dt.
+json::object settingFields(const json::object& base, const schema::JobSpec& resolvedBase, double dt,
+                           double knFactor) {
+  json::object fields = base;
+  fields["dt"] = dt;
+  if (knFactor != 1.0) {
+    const double root = std::sqrt(knFactor);
+    fields["kn"] = resolvedBase.kn * knFactor;
+    fields["gamma_n"] = resolvedBase.gammaN * root;  // the same restitution
+    if (base.contains("kt")) fields["kt"] = resolvedBase.kt * knFactor;
+    if (base.contains("gamma_t")) fields["gamma_t"] = resolvedBase.gammaT * root;
+  }
+  json::object settle = base.contains("settle") && base.at("settle").is_object()
+                            ? base.at("settle").get_object()
+                            : json::object{};
+  const double scale = resolvedBase.dt / dt;
+  settle["hold_steps"] = std::max<std::int64_t>(
+      1, std::llround(static_cast<double>(resolvedBase.settle.holdSteps) * scale));
+  settle["window_steps"] = std::max<std::int64_t>(
+      100, std::llround(static_cast<double>(resolvedBase.settle.windowSteps) * scale));
+  fields["settle"] = settle;
+  return fields;
+}
+
+}  // namespace
+
+StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
+                            const json::object& analysis, const json::value* options,
+                            const json::value& spec, const PlannerConfig& config) {
+#if !GRANULAR_HAVE_ENGINE
+  (void)name, (void)base, (void)analysis, (void)options, (void)spec, (void)config;
+  throw ConfigError("kind", "this daemon was built without the engine: no speed-accuracy studies");
+#else
+  const SpeedAccuracyOptions o = speedAccuracyOptionsFromJson(options);
+  schema::JobSpec baseJob;
+  try {
+    baseJob = schema::jobSpecFromJson(base).resolved();
+    engine::validateScene(engine::sceneSpecFromJob(baseJob));
+  } catch (const ConfigError& e) {
+    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), e.what());
+  }
+  if (o.stepsPerCollision.size() + o.knFactors.size() + 1 > StudyLimits::kMaxJobs) {
+    throw ConfigError("speed_accuracy", "the study expands to more than " +
+                                            std::to_string(StudyLimits::kMaxJobs) + " jobs");
+  }
+  const engine::SceneSpec baseScene = engine::sceneSpecFromJob(baseJob);
+  const double tCol = engine::collisionTime(baseScene);
+  const double baseStepsPerCollision = tCol / baseJob.dt;
+
+  struct Setting {
+    json::object fields;
+    json::object swept;
+  };
+  std::vector<Setting> settings;
+  settings.push_back({settingFields(base, baseJob, tCol / o.referenceStepsPerCollision, 1.0),
+                      {{"series", "reference"},
+                       {"steps_per_collision", o.referenceStepsPerCollision}}});
+  for (auto it = o.stepsPerCollision.rbegin(); it != o.stepsPerCollision.rend(); ++it) {
+    settings.push_back({settingFields(base, baseJob, tCol / *it, 1.0),
+                        {{"series", "dt"}, {"steps_per_collision", *it}}});
+  }
+  for (auto it = o.knFactors.rbegin(); it != o.knFactors.rend(); ++it) {
+    engine::SceneSpec soft = baseScene;
+    soft.kn *= *it;
+    soft.gammaN *= std::sqrt(*it);
+    const double dt = engine::collisionTime(soft) / baseStepsPerCollision;
+    settings.push_back({settingFields(base, baseJob, dt, *it),
+                        {{"series", "kn"}, {"kn_factor", *it},
+                         {"steps_per_collision", baseStepsPerCollision}}});
+  }
+
+  StudyPlan plan;
+  const std::string canonicalAnalysis = canonicalValue(analysis);
+  std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\nspeed-accuracy\n";
+  for (Setting& setting : settings) {
+    schema::JobSpec job;
+    try {
+      job = schema::jobSpecFromJson(setting.fields);
+      // past the limit on purpose: the engine refuses it when the job runs, and the study
+      // reports the refusal; every other field is checked now
+      engine::SceneSpec scene = engine::sceneSpecFromJob(job);
+      scene.allowUnstableTimeStep = true;
+      engine::validateScene(scene);
+    } catch (const ConfigError& e) {
+      throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), e.what());
+    }
+    setting.swept["dt"] = job.dt;
+    setting.swept["kn"] = job.resolved().kn;
+    setting.swept["gamma_n"] = job.resolved().gammaN;
+    schema::NewJob record;
+    record.params = schema::canonicalJson(job);
+    record.analysis = canonicalAnalysis;
+    record.engineVersion = config.engineVersion;
+    record.seed = static_cast<std::int64_t>(job.seed);
+    record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
+    record.id = record.hash.substr(0, kIdLength);
+    record.sweep = canonicalValue(setting.swept);
+    identity += record.hash + "\n";
+    plan.jobs.push_back(std::move(record));
+  }
+  plan.sweptKeys = {"series", "steps_per_collision", "kn_factor"};
+  plan.study.id = sha256Hex(identity).substr(0, kIdLength);
+  plan.study.name = name;
+  plan.study.spec = canonicalValue(spec);
+  return plan;
+#endif
+}
+
 StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
   const json::object& root = spec.get_object();
@@ -98,6 +265,8 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   json::object base;
   json::object sweep;
   json::object analysis;
+  std::string kind = kStudyKindSweep;
+  const json::value* speedAccuracy = nullptr;
   for (const auto& [key, value] : root) {
     if (key == "name") {
       if (!value.is_string()) throw ConfigError("name", "name must be a string");
@@ -112,12 +281,28 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
       sweep = requireObject(value, "sweep");
     } else if (key == "analysis") {
       analysis = requireObject(value, "analysis");
+    } else if (key == "kind") {
+      if (!value.is_string() || (value.get_string() != kStudyKindSweep &&
+                                 value.get_string() != kStudyKindSpeedAccuracy)) {
+        throw ConfigError("kind", "kind must be \"sweep\" or \"speed-accuracy\"");
+      }
+      kind = std::string(value.get_string());
+    } else if (key == "speed_accuracy") {
+      requireObject(value, "speed_accuracy");
+      speedAccuracy = &value;
     } else {
       throw ConfigError(std::string(key), "unknown field " + std::string(key));
     }
   }
   if (!base.contains("threads") && !sweep.contains("threads")) {
     base["threads"] = config.defaultThreads;
+  }
+  if (kind == kStudyKindSpeedAccuracy) {
+    if (!sweep.empty()) throw ConfigError("sweep", "a speed-accuracy study takes no sweep");
+    return planSpeedAccuracy(name, base, analysis, speedAccuracy, spec, config);
+  }
+  if (speedAccuracy != nullptr) {
+    throw ConfigError("speed_accuracy", "speed_accuracy needs \"kind\": \"speed-accuracy\"");
   }
 
   StudyPlan plan;

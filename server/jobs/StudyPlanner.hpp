@@ -2,6 +2,7 @@
 /// Expands a study spec (DESIGN §5) into its jobs: the Cartesian product of the sweep applied
 /// to the base block, each validated and given its identity hash.
 
+#include <boost/json/object.hpp>
 #include <boost/json/value.hpp>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,33 @@ struct StudyPlan {
   std::vector<schema::NewJob> jobs;
   std::vector<std::string> sweptKeys;  ///< in sweep order
 };
+
+/// Study kinds (the spec's "kind"): a Cartesian sweep (the default) or a speed-accuracy study.
+inline constexpr const char* kStudyKindSweep = "sweep";
+inline constexpr const char* kStudyKindSpeedAccuracy = "speed-accuracy";
+
+/// The "speed_accuracy" block of a speed-accuracy study (issue [6]). dt = t_col / s for each s of
+/// stepsPerCollision (t_col: the base scene's binary collision at 1 d/tau, measured by the
+/// engine); kn softened by each factor with gamma_n scaled by its square root (the same
+/// restitution) and dt keeping the base's steps per collision; one reference job at
+/// referenceStepsPerCollision.
+struct SpeedAccuracyOptions {
+  std::vector<double> stepsPerCollision{1.5, 2, 3, 6, 12, 25, 50, 100, 200};  ///< sorted
+  std::vector<double> knFactors{0.01, 0.02, 0.05, 0.1, 0.2, 0.5};             ///< sorted
+  double referenceStepsPerCollision = 400;
+};
+
+/// Parses and checks a speed_accuracy block (null: the defaults); errors name
+/// "speed_accuracy.<key>".
+SpeedAccuracyOptions speedAccuracyOptionsFromJson(const boost::json::value* value);
+
+/// Expands a speed-accuracy study: the reference job, the dt series and the kn series, each an
+/// ordinary job whose study membership records {"series", "steps_per_collision" | "kn_factor",
+/// "dt", "kn", "gamma_n"}. Jobs past the stability limit are planned: the engine refuses them
+/// when they run. Throws ConfigError as planStudy does.
+StudyPlan planSpeedAccuracy(const std::string& name, const boost::json::object& base,
+                            const boost::json::object& analysis, const boost::json::value* options,
+                            const boost::json::value& spec, const PlannerConfig& config);
 
 /// Plans a study from its JSON spec. Throws schema::ConfigError naming the field as a dotted
 /// path from the study's root ("base.mu", "sweep.seed", "analysis", "name").

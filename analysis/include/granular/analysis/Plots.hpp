@@ -8,6 +8,7 @@
 
 #include "granular/analysis/AnalysisConfig.hpp"
 #include "granular/schema/Packing.hpp"
+#include "granular/schema/SpeedAccuracy.hpp"
 #include "granular/schema/Statistics.hpp"
 
 namespace granular::analysis {
@@ -28,5 +29,19 @@ std::vector<std::string> renderPlots(const schema::Packing& packing,
 /// f < fMax, one curve per value of the swept parameter (seed Fig. 4). Returns the paths.
 std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
                                           const std::string& dir, double fMax = 1.5);
+
+/// Writes PATH (an SVG): the speed-accuracy chart of issue [6]. x: wall time [s] (log), y: error
+/// against the reference (log; exact zeros drawn at 1e-6), one colour per quantity, circles
+/// joined for the dt series and triangles for the k_n series, squares round the points on a
+/// quantity's Pareto front, the reference's wall time as a dashed line; runs without a result
+/// are listed under the chart with their state.
+void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                              const std::string& path, const std::string& title);
+
+/// Writes PATH (an SVG): the stability map, one panel per law. x: dt / (2/omega), y: gamma_n dt;
+/// each probe coloured by what happened (restitution error < 1 %, < 10 %, more; energy grows;
+/// a guard stopped it; refused), the measured boundaries as lines, the engine's refusal
+/// threshold and the analytic limit sqrt(1 - gamma dt/2) beside them.
+void renderStabilityMap(const schema::StabilityMap& map, const std::string& path);
 
 }  // namespace granular::analysis
