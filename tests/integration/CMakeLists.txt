@@ -8,3 +8,10 @@ foreach(test IN LISTS GRANULAR_IT_TESTS)
             --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
   set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 900)
 endforeach()
+
+# issue [6]: a tiny speed-accuracy study through the daemon and granctl
+add_test(NAME integration.speed_accuracy
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/granular_it.py speed_accuracy
+          --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>
+          --granctl $<TARGET_FILE:granctl>)
+set_tests_properties(integration.speed_accuracy PROPERTIES LABELS integration TIMEOUT 600)

@@ -6,7 +6,8 @@ Each test starts the real daemon on 127.0.0.1:0 with a temporary data directory,
 
     granular_it.py TEST --granulard PATH --worker PATH
 
-TEST is one of: lifecycle, kill_restart, crash_cancel, bad_requests, load, query, auth.
+TEST is one of: lifecycle, kill_restart, crash_cancel, bad_requests, load, query, auth,
+speed_accuracy.
 """
 
 import argparse
@@ -682,9 +683,108 @@ def test_graceful(tmp):
         d2.stop()
 
 
+# ---------------------------------------------------------------------------------------------
+# Issue [6]: a speed-accuracy study of a tiny scene through the daemon: the dt series, the k_n
+# series and the reference run as ordinary jobs; the engine refuses the dt past the limit and
+# no unstable run writes a result; the aggregate JSON, the chart and the stability map.
+
+SA_BASE = {"scene": "periodic-flat", "n": 150, "box": [5, 5], "mu": 0.5, "settle": {"max_time": 20}}
+SA_STUDY = {"name": "sa-tiny", "kind": "speed-accuracy", "base": SA_BASE,
+            "analysis": {"bulk_margin_base": 1.5, "bulk_margin_top": 1.5},
+            "speed_accuracy": {"steps_per_collision": [1.2, 1.5, 6, 12, 25],
+                               "kn_factors": [0.1], "reference_steps_per_collision": 50}}
+
+
+def test_speed_accuracy(tmp):
+    data = os.path.join(tmp, "data")
+    d = Daemon(data, "--jobs", "2")
+    try:
+        # validation names the field
+        for bad, field in (({**SA_STUDY, "kind": "fast"}, "kind"),
+                           ({**SA_STUDY, "speed_accuracy": {"kn_factors": [2]}}, "speed_accuracy.kn_factors"),
+                           ({**SA_STUDY, "speed_accuracy": {"reference_steps_per_collision": 10}},
+                            "speed_accuracy.reference_steps_per_collision"),
+                           ({**SA_STUDY, "sweep": {"mu": [0, 1]}}, "sweep"),
+                           ({**SA_STUDY, "base": {**SA_BASE, "mu": -1}}, "base.mu")):
+            body = d.json("POST", "/v1/studies", bad, expect=400)
+            check(body["error"].get("field") == field, "field %r, expected %r" % (body["error"], field))
+        status, study = submit(d, SA_STUDY, expect=202)
+        check(len(study["jobs"]) == 7, "7 jobs expected, got %d" % len(study["jobs"]))
+        for job in study["jobs"]:
+            wait_job(d, job["id"], states=("succeeded", "failed"), timeout=300)
+        results = d.json("GET", "/v1/studies/%s/results" % study["id"])
+        check(results["kind"] == "speed-accuracy", "kind %r" % results.get("kind"))
+        sa = results["speed_accuracy"]
+        runs = {(r["series"], r["steps_per_collision"] if r["series"] != "kn" else r["kn_factor"]): r
+                for r in sa["runs"]}
+        print("speed-accuracy runs:")
+        for r in sa["runs"]:
+            print("  %-9s %6s %-9s wall %s  errors %s" % (
+                r["series"], r["steps_per_collision"] if r["series"] != "kn" else r["kn_factor"],
+                r["state"], r["wall_s"], {q: (round(v, 5) if v is not None else None)
+                                          for q, v in r["errors"].items()}))
+        ref = runs[("reference", 50)]
+        check(ref["state"] == "succeeded" and sa["reference"] == ref["job"], "reference %r" % ref)
+        # past the limit: refused by the engine's validation, no result written or stored
+        for spc in (1.2, 1.5):
+            r = runs[("dt", spc)]
+            check(r["state"] == "failed", "t_col/%g: %s" % (spc, r["state"]))
+            check("critical time step" in r.get("diagnostic", ""), "diagnostic %r" % r.get("diagnostic"))
+            check(not os.path.exists(os.path.join(data, "jobs", r["job"], "result.json")),
+                  "a refused job wrote result.json")
+            status, _, _ = d.request("GET", "/v1/jobs/%s/results" % r["job"])
+            check(status == 409, "results of a refused job: %d" % status)
+            check(r["wall_s"] is None and r["errors"]["phi_bulk"] is None, "values of a refused run")
+        stable = sorted((spc, r) for (series, spc), r in runs.items() if series == "dt" and spc >= 6)
+        for spc, r in stable:
+            check(r["state"] == "succeeded", "t_col/%g: %s %s" % (spc, r["state"], r.get("diagnostic")))
+            for q in sa["quantities"]:
+                check(r["errors"][q] is not None and r["errors"][q] >= 0, "t_col/%g: error of %s" % (spc, q))
+            check(r["wall_s"] > 0 and r["particle_steps_per_s"] > 0, "cost of t_col/%g" % spc)
+        # the errors shrink toward the reference as dt shrinks: the binary collision is
+        # deterministic; the packing's quantities of so small a pile are dominated by the
+        # chaos of the pour (see README "Speed and accuracy"), so here they are only reported
+        e = [r["errors"]["restitution"] for _, r in stable]
+        check(all(a >= b for a, b in zip(e, e[1:])) and e[0] > 2 * e[-1],
+              "restitution errors do not shrink with dt: %r" % e)
+        check(any(r["on_pareto_front"] for _, r in stable), "no run on the Pareto front")
+        soft = runs[("kn", 0.1)]
+        check(soft["state"] == "succeeded" and abs(soft["kn"] - 2e4) < 1e-6, "softened run %r" % soft)
+        check(soft["values"]["mean_overlap"] > 5 * ref["values"]["mean_overlap"],
+              "a 10x softer spring must overlap more: %r" % soft["values"])
+        # the stability map: Hooke's energy-growth boundary within 10 % of sqrt(1 - gamma dt/2)
+        laws = {law["law"]: law for law in results["stability"]["laws"]}
+        for b in laws["hooke"]["boundaries"]:
+            check(abs(b["energy_grows"] / b["analytic"] - 1) < 0.1, "boundary %r" % b)
+        # the model the jobs ran
+        job = d.json("GET", "/v1/jobs/%s/results" % ref["job"])
+        model = job["run"]["model"]
+        check(model["law"] == "hooke" and model["friction"] and not model["tangential_damping"]
+              and model["rotation"] and model["frozen"] == 0
+              and model["boundaries"] == ["periodic_x", "periodic_y", "flat_base"]
+              and "pfn" in model["statistics"], "run.model %r" % model)
+        check(job["packing"]["mean_overlap"] > 0, "mean overlap")
+        # the pictures, over HTTP and through granctl
+        plots = d.json("GET", "/v1/studies/%s/plots" % study["id"])["plots"]
+        check("speed-accuracy" in plots and "stability" in plots, "plots %r" % plots)
+        for name in ("speed-accuracy", "stability"):
+            status, headers, body = d.request("GET", "/v1/studies/%s/plots/%s.svg" % (study["id"], name))
+            check(status == 200 and b"<svg" in body[:2000], "%s.svg: %d" % (name, status))
+        if ARGS.granctl:
+            out = os.path.join(tmp, "chart.svg")
+            proc = subprocess.run([ARGS.granctl, "--server", "http://%s:%d" % (d.host, d.port),
+                                   "fetch", "plot", study["id"], "speed-accuracy", "-o", out],
+                                  capture_output=True, text=True, timeout=60)
+            check(proc.returncode == 0 and b"<svg" in open(out, "rb").read()[:2000],
+                  "granctl fetch plot: %d %s" % (proc.returncode, proc.stderr))
+    finally:
+        d.stop()
+
+
 TESTS = {"graceful": test_graceful, "lifecycle": test_lifecycle, "kill_restart": test_kill_restart,
          "crash_cancel": test_crash_cancel, "bad_requests": test_bad_requests,
-         "load": test_load, "query": test_query, "auth": test_auth}
+         "load": test_load, "query": test_query, "auth": test_auth,
+         "speed_accuracy": test_speed_accuracy}
 
 
 def main():
@@ -693,6 +793,7 @@ def main():
     parser.add_argument("test", choices=sorted(TESTS))
     parser.add_argument("--granulard", required=True)
     parser.add_argument("--worker", required=True)
+    parser.add_argument("--granctl", help="the granctl binary (tests that also drive the CLI)")
     parser.add_argument("--keep", action="store_true", help="keep the temporary directory")
     ARGS = parser.parse_args()
     tmp = tempfile.mkdtemp(prefix="granular-it-%s-" % ARGS.test)
