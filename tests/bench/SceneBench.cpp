@@ -5,8 +5,14 @@
 //       data file (type 1 mobile, type 2 frozen)
 //   granular-scene-bench run FILE.data --box L --mu MU --steps K [--threads T] [--law hooke|hertz]
 //       reads the data file, runs K steps, prints one JSON line with particle_steps_per_s
+//   granular-scene-bench simplifications FILE.data --box L --steps K [--threads T] [--repeat R]
+//       the same state under each model simplification (issue [6]): Hertz or Hooke, with
+//       friction and tangential damping, without the damping, without friction; one JSON line
+//       per variant with the kernel that ran (Simulation::model) and the speed-up over the full
+//       model (median of R alternating repeats)
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -57,7 +63,59 @@ int main(int argc, char** argv) {
   run->add_option("--law", law, "hooke | hertz");
   double skin = 0.15;
   run->add_option("--skin", skin, "Verlet skin [d]");
+  int repeat = 3;
+  auto* simplify = app.add_subcommand("simplifications", "time each model simplification on a data file");
+  simplify->add_option("data", data, "LAMMPS data file")->required();
+  simplify->add_option("--box", box, "base side L [d]");
+  simplify->add_option("--steps", steps, "steps to time per variant");
+  simplify->add_option("--threads", threads, "engine threads");
+  simplify->add_option("--repeat", repeat, "alternating repeats (the median is printed)");
   CLI11_PARSE(app, argc, argv);
+
+  if (*simplify) {
+    std::ifstream in(data);
+    if (!in) {
+      std::cerr << "granular-scene-bench: cannot read " << data << "\n";
+      return 2;
+    }
+    const engine::LammpsState state = engine::readLammpsData(in);
+    struct Variant {
+      const char* law;
+      double mu;
+      bool tangentialDamping;
+    };
+    // the full model of each law first, then what each simplification drops
+    const Variant variants[] = {{"hertz", 0.5, true},  {"hertz", 0.5, false}, {"hertz", 0.0, false},
+                                {"hooke", 0.5, true},  {"hooke", 0.5, false}, {"hooke", 0.0, false}};
+    std::vector<std::vector<double>> speeds(std::size(variants));
+    std::vector<std::string> kernels(std::size(variants));
+    for (int r = 0; r < repeat; ++r) {
+      for (std::size_t v = 0; v < std::size(variants); ++v) {
+        engine::SceneSpec spec = benchSpec(box, variants[v].mu, threads, variants[v].law);
+        spec.gammaT = variants[v].tangentialDamping ? spec.gammaN : 0.0;
+        engine::Simulation sim(spec, state.mobile, state.frozen);
+        const engine::ModelDescription m = sim.model();
+        kernels[v] = std::string(variants[v].law) + (m.friction ? "/friction" : "/frictionless") +
+                     (m.tangentialDamping ? "/tangential-damping" : "");
+        const auto t0 = std::chrono::steady_clock::now();
+        sim.step(steps);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        speeds[v].push_back(static_cast<double>(sim.mobileCount()) * static_cast<double>(steps) / seconds);
+      }
+    }
+    auto median = [](std::vector<double> x) {
+      std::sort(x.begin(), x.end());
+      return x[x.size() / 2];
+    };
+    for (std::size_t v = 0; v < std::size(variants); ++v) {
+      const double full = median(speeds[v < 3 ? 0 : 3]);
+      std::printf("{\"kernel\":\"%s\",\"threads\":%d,\"steps\":%lld,\"particle_steps_per_s\":%.6g,"
+                  "\"speedup_over_full_model\":%.4f}\n",
+                  kernels[v].c_str(), threads, static_cast<long long>(steps), median(speeds[v]),
+                  median(speeds[v]) / full);
+    }
+    return 0;
+  }
 
   if (*pour) {
     engine::SceneSpec spec = benchSpec(box, mu, threads, law);
