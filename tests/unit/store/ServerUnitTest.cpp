@@ -14,6 +14,7 @@
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/Sha256.hpp"
 #include "jobs/StudyPlanner.hpp"
+#include "jobs/SpeedAccuracy.hpp"
 
 namespace fs = std::filesystem;
 namespace json = boost::json;
@@ -127,6 +128,81 @@ TEST(StudyPlanner, ErrorsNameTheField) {
   EXPECT_EQ(fieldOf(R"({"extra":1})"), "extra");
   EXPECT_EQ(fieldOf(R"({"base":)"), "<json>");
   EXPECT_EQ(fieldOf(R"({"base":{}})"), "<none>");
+}
+
+TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
+  PlannerConfig config{"v1", 1};
+  const auto plan = planStudyText(
+      R"({"name":"sa","kind":"speed-accuracy","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
+          "speed_accuracy":{"steps_per_collision":[1.5,10,50],"kn_factors":[0.01,0.25],
+                            "reference_steps_per_collision":100}})",
+      config);
+  ASSERT_EQ(plan.jobs.size(), 6u);
+  // t_col of the defaults (Hooke, k_n = 2e5, gamma_n = 50) is 4.97e-3 tau (DESIGN §1)
+  const auto sweepOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].sweep).as_object(); };
+  const auto paramsOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].params).as_object(); };
+  EXPECT_EQ(sweepOf(0).at("series"), "reference");
+  EXPECT_NEAR(paramsOf(0).at("dt").to_number<double>(), 4.97e-3 / 100, 0.01 * 4.97e-5);
+  EXPECT_EQ(sweepOf(1).at("series"), "dt");
+  EXPECT_EQ(sweepOf(1).at("steps_per_collision").to_number<double>(), 50.0);
+  // the refused one is planned; the engine refuses it when it runs
+  EXPECT_NEAR(paramsOf(3).at("dt").to_number<double>(), 4.97e-3 / 1.5, 0.01 * 3.3e-3);
+  // settle windows span the same time as at the base dt (1e-4): 1000 steps -> 1000 * 1e-4 / dt
+  EXPECT_NEAR(paramsOf(0).at("settle").as_object().at("hold_steps").to_number<double>(),
+              1000 * 1e-4 / paramsOf(0).at("dt").to_number<double>(), 1.0);
+  // k_n softened 4x: gamma_n halves (the same restitution), dt doubles (the same steps per collision)
+  EXPECT_EQ(sweepOf(4).at("series"), "kn");
+  EXPECT_DOUBLE_EQ(paramsOf(4).at("kn").to_number<double>(), 5e4);
+  EXPECT_DOUBLE_EQ(paramsOf(4).at("gamma_n").to_number<double>(), 25.0);
+  EXPECT_NEAR(paramsOf(4).at("dt").to_number<double>(), 2e-4, 2e-6);
+  EXPECT_DOUBLE_EQ(paramsOf(5).at("kn").to_number<double>(), 2e3);
+}
+
+TEST(StudyPlanner, SpeedAccuracyErrorsNameTheField) {
+  PlannerConfig config{"v1", 1};
+  auto fieldOf = [&](const std::string& extra) {
+    try {
+      planStudyText(R"({"base":{"n":100,"box":[6,6]},)" + extra + "}", config);
+    } catch (const schema::ConfigError& e) {
+      return e.field();
+    }
+    return std::string("<none>");
+  };
+  EXPECT_EQ(fieldOf(R"("kind":"fast")"), "kind");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","sweep":{"mu":[0,1]})"), "sweep");
+  EXPECT_EQ(fieldOf(R"("speed_accuracy":{})"), "speed_accuracy");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"kn_factors":[1.5]})"), "speed_accuracy.kn_factors");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"steps_per_collision":[0.1]})"),
+            "speed_accuracy.steps_per_collision");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"reference_steps_per_collision":100})"),
+            "speed_accuracy.reference_steps_per_collision");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"step":[1]})"), "speed_accuracy.step");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"steps_per_collision":[10,10]})"),
+            "speed_accuracy.steps_per_collision");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy")"), "<none>");
+  EXPECT_EQ(fieldOf(R"("kind":"sweep")"), "<none>");
+}
+
+TEST(SpeedAccuracy, KolmogorovSmirnovAndParetoFront) {
+  // identical densities: 0; disjoint ones: 1; a shifted half: 0.5
+  EXPECT_DOUBLE_EQ(ksDistance({0.5, 1.5}, {1, 1}, {0.5, 1.5}, {1, 1}), 0.0);
+  EXPECT_DOUBLE_EQ(ksDistance({0.5}, {1}, {1.5}, {1}), 1.0);
+  EXPECT_DOUBLE_EQ(ksDistance({0.5, 1.5}, {1, 1}, {1.5, 2.5}, {1, 1}), 0.5);
+  std::vector<schema::SpeedAccuracyRun> runs(4);
+  runs[0].series = "reference";
+  runs[0].wallSeconds = 100;
+  runs[0].errors["phi_bulk"] = 0.0;
+  const double wall[] = {10, 20, 30}, error[] = {0.1, 0.2, 0.01};
+  for (int k = 0; k < 3; ++k) {
+    runs[k + 1].series = "dt";
+    runs[k + 1].wallSeconds = wall[k];
+    runs[k + 1].errors["phi_bulk"] = error[k];
+  }
+  markParetoFront(runs);
+  EXPECT_FALSE(runs[0].pareto.contains("phi_bulk"));  // the reference is not a candidate
+  EXPECT_TRUE(runs[1].pareto.at("phi_bulk"));
+  EXPECT_FALSE(runs[2].pareto.at("phi_bulk"));  // slower and less accurate than runs[1]
+  EXPECT_TRUE(runs[3].pareto.at("phi_bulk"));
 }
 
 TEST(SeedAggregate, MeanAndStandardError) {
