@@ -666,7 +666,8 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
 
 void renderStabilityMap(const schema::StabilityMap& map, const std::string& path) {
   const std::lock_guard<std::mutex> lock(plplotMutex());
-  Figure fig(path, 1200, 560, static_cast<PLINT>(std::max<std::size_t>(1, map.laws.size())));
+  // one panel per law and one for the legend
+  Figure fig(path, 1500, 560, static_cast<PLINT>(map.laws.size() + 1));
   for (const schema::StabilityLaw& law : map.laws) {
     double xmax = 0.0, ymax = 0.0;
     for (const auto& p : law.points) {
@@ -676,9 +677,9 @@ void renderStabilityMap(const schema::StabilityMap& map, const std::string& path
     const bool hooke = law.law == schema::ContactLaw::Hooke;
     fig->col0(kBlack);
     fig->env(0.0, xmax * 1.04, -0.01 * ymax, ymax * 1.08, 0, 0);
-    const std::string title = std::string(hooke ? "Hooke" : "Hertz") + ": 2/#gw = " +
-                              format("%.3g", law.dtUnit) + " #gt (k#dn#u = " + format("%.3g", law.kn) +
-                              (hooke ? "" : ", #gw at #gd = " + format("%.3g", law.referenceOverlap)) + ")";
+    const std::string title = std::string(hooke ? "Hooke" : "Hertz") + ", 2/#gw = " +
+                              format("%.3g", law.dtUnit) + " #gt" +
+                              (hooke ? "" : " (at #gd = " + format("%.3g", law.referenceOverlap) + ")");
     fig->lab("dt / (2/#gw)", "#gg#dn#u dt", title.c_str());
     // each probe, by what happened
     struct Class {
@@ -687,17 +688,20 @@ void renderStabilityMap(const schema::StabilityMap& map, const std::string& path
       std::vector<PLFLT> x, y;
     };
     Class accurate{kGreen, 17, {}, {}}, fair{kBlue, 17, {}, {}}, poor{kOrange, 17, {}, {}},
-        grows{kRed, 17, {}, {}}, stopped{kBlack, 5, {}, {}};
+        grows{kRed, 17, {}, {}}, stopped{kBlack, 5, {}, {}}, stuck{kGrey, 4, {}, {}},
+        collision{kPurple, 2, {}, {}};
     for (const auto& p : law.points) {
       Class* c = &poor;
       if (p.stopped) c = &stopped;
+      else if (p.collisionStopped) c = &collision;
+      else if (!std::isfinite(p.restitution)) c = &stuck;
       else if (std::isfinite(p.energyGrowth) && p.energyGrowth > map.energyThreshold) c = &grows;
       else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.01) c = &accurate;
       else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.10) c = &fair;
       c->x.push_back(p.dtFraction);
       c->y.push_back(p.gammaDt);
     }
-    for (Class* c : {&accurate, &fair, &poor, &grows, &stopped}) {
+    for (Class* c : {&accurate, &fair, &poor, &grows, &stopped, &stuck, &collision}) {
       fig->col0(c->colour);
       if (!c->x.empty()) fig->poin(static_cast<PLINT>(c->x.size()), c->x.data(), c->y.data(), c->symbol);
     }
@@ -715,15 +719,28 @@ void renderStabilityMap(const schema::StabilityMap& map, const std::string& path
     line(&schema::StabilityBoundaries::analytic, kPurple, 3, 2.0);
     line(&schema::StabilityBoundaries::energyGrows, kRed, 1, 2.0);
     line(&schema::StabilityBoundaries::blowUp, kBlack, 2, 1.5);
+  }
+  {
+    fig->adv(0);
+    fig->vpor(0.0, 1.0, 0.0, 1.0);
+    fig->wind(0.0, 1.0, 0.0, 1.0);
     std::vector<LegendEntry> entries{
         {"e error < 1 %", kGreen, false},         {"e error 1-10 %", kBlue, false},
         {"e error > 10 %", kOrange, false},       {"energy grows", kRed, false},
-        {"stopped by a guard (x)", kBlack, false}, {"e error = 1 %", kGreen, true, 2, 2.0},
+        {"held contact stopped by a guard (x)", kBlack, false},
+        {"a collision stopped by a guard (+)", kPurple, false},
+        {"no bounce (overdamped, o)", kGrey, false},
+        {"e error = 1 %", kGreen, true, 2, 2.0},
         {"e error = 10 %", kBlue, true, 2, 2.0},   {"energy starts to grow", kRed, true, 1, 2.0},
         {"guard stops the run", kBlack, true, 2, 1.5}, {"engine refuses dt", kGrey, true, 1, 5.0},
         {"analytic sqrt(1 - #gg#deff#u dt/2)", kPurple, true, 3, 2.0}};
-    for (std::size_t k = 0; k < 5; ++k) entries[k].symbol = true;
+    for (std::size_t k = 0; k < 7; ++k) entries[k].symbol = true;
+    fig->schr(0.0, 0.75);
     legend(fig, entries, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+    fig->col0(kBlack);
+    fig->mtex("b", -4.0, 0.02, 0.0, "e: head-on collision vs the damped oscillator");
+    fig->mtex("b", -2.5, 0.02, 0.0, "(Hertz: vs dt = 0.002 (2/#gw)), mean over 8 phases;");
+    fig->mtex("b", -1.0, 0.02, 0.0, ("energy: a held contact over " + std::to_string(map.periods) + " periods").c_str());
   }
 }
 

@@ -246,6 +246,8 @@ schema::StabilityPoint evaluate(const StabilityMapOptions& o, const LawSetup& la
   const RestitutionProbe r = restitution(s, law.speed, o.phases, 20000);
   p.restitution = r.restitution;
   p.restitutionError = restitutionError(r, p.restitutionReference);
+  p.collisionStopped = r.stopped;
+  if (r.stopped) p.diagnostic = r.diagnostic;
   SceneSpec held = s;
   held.gammaN = 0.5 * s.gammaN;  // two contacts of m_eff = m damp the mode like one pair contact
   const ContactProbe h = sustainedContact(held, law.overlap, contactSteps(o, x));
@@ -279,7 +281,7 @@ schema::StabilityMap stabilityMap(const StabilityMapOptions& options) {
   if (o.dtFractions.empty()) {
     for (int k = 1; k <= 24; ++k) o.dtFractions.push_back(0.05 * k);
   }
-  if (o.gammaDts.empty()) o.gammaDts = {0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2};
+  if (o.gammaDts.empty()) o.gammaDts = {0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.4, 0.8};
   schema::StabilityMap map;
   map.energyThreshold = o.energyThreshold;
   map.periods = o.periods;

@@ -262,8 +262,9 @@ json::value stabilityMapJson(const schema::StabilityMap& map) {
                      {"restitution_reference", number(p.restitutionReference)},
                      {"restitution_error", number(p.restitutionError)},
                      {"energy_growth", std::isinf(p.energyGrowth) ? json::value("inf") : number(p.energyGrowth)},
-                     {"stopped", p.stopped}};
-      if (p.stopped || p.refused) o["diagnostic"] = p.diagnostic;
+                     {"stopped", p.stopped},
+                     {"collision_stopped", p.collisionStopped}};
+      if (p.stopped || p.collisionStopped || p.refused) o["diagnostic"] = p.diagnostic;
       points.push_back(std::move(o));
     }
     for (const auto& b : law.boundaries) {

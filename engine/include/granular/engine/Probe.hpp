@@ -70,7 +70,7 @@ struct StabilityMapOptions {
   double impactSpeed = 1.0;  ///< of the Hooke collisions (Hertz: the speed that reaches the
                              ///< sustained contact's overlap, half the overlap bound)
   std::vector<double> dtFractions;  ///< dt / (2/omega); empty: 0.05, 0.10, ..., 1.20
-  std::vector<double> gammaDts;     ///< gamma_n dt rows; empty: 0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2
+  std::vector<double> gammaDts;     ///< gamma_n dt rows; empty: 0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.4, 0.8
   int periods = 40;                 ///< length of the sustained-contact runs
   double energyThreshold = 1.1;     ///< energy growth above this counts as growing
   int bisections = 12;              ///< refinements of each boundary between grid points

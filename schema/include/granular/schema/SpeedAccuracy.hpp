@@ -26,6 +26,7 @@ struct StabilityPoint {
   /// Sustained contact: peak oscillation energy of the last period over that of the first.
   double energyGrowth = std::numeric_limits<double>::quiet_NaN();
   bool stopped = false;     ///< a runtime guard stopped the sustained-contact run
+  bool collisionStopped = false;  ///< a runtime guard stopped one of the binary collisions
   std::string diagnostic;   ///< the guard's (or the refusal's) message
 };
 
