@@ -587,13 +587,16 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
   const std::lock_guard<std::mutex> lock(plplotMutex());
   Figure fig(path, 900, 620);
   const auto& quantities = schema::speedAccuracyQuantities();
-  double xmin = INFINITY, xmax = -INFINITY, ymin = 0.0, ymax = -INFINITY, reference = schema::kNotANumber;
+  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY, reference = schema::kNotANumber;
   for (const auto& r : runs) {
     if (!std::isfinite(r.wallSeconds) || r.wallSeconds <= 0.0) continue;
     const double x = std::log10(r.wallSeconds);
     xmin = std::min(xmin, x);
     xmax = std::max(xmax, x);
-    if (r.series == "reference") reference = x;
+    if (r.series == "reference") {
+      reference = x;
+      continue;
+    }
     for (const auto& [q, e] : r.errors) {
       if (!std::isfinite(e)) continue;
       const double y = std::log10(std::max(e, kFloor));
@@ -608,8 +611,12 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
   ymin = std::floor(ymin);
   ymax = std::ceil(ymax + 0.01);
   if (ymin == ymax) ymin -= 1.0;
+  // the axes on the left two thirds, the legend to their right
   fig->col0(kBlack);
-  fig->env(xmin, xmax, ymin, ymax, 0, 30);
+  fig->adv(0);
+  fig->vpor(0.08, 0.62, 0.17, 0.92);
+  fig->wind(xmin, xmax, ymin, ymax);
+  fig->box("bcnstl", 0.0, 0, "bcnstvl", 0.0, 0);
   fig->lab("wall time of the run [s]", "error against the reference", title.c_str());
   if (std::isfinite(reference)) {
     const std::vector<double> rx{reference, reference}, ry{ymin, ymax};
@@ -645,9 +652,13 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
     LegendEntry entry{q, colour, true, 1, 1.5};
     entries.push_back(entry);
   }
-  entries.push_back(LegendEntry{"circles: dt series, triangles: k#dn#u series, squares: Pareto front", kBlack, false});
+  entries.push_back(LegendEntry{"circles: dt series", kBlack, false});
+  entries.push_back(LegendEntry{"triangles: k#dn#u series (dashed)", kBlack, false});
+  entries.push_back(LegendEntry{"squares: on the Pareto front", kBlack, false});
+  entries.push_back(LegendEntry{"exact zeros drawn at 1e-6", kBlack, false});
   entries.push_back(LegendEntry{"reference run (dashed)", kGrey, true, 2, 1.0});
-  legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  fig->schr(0.0, 0.75);
+  legend(fig, entries, PL_POSITION_RIGHT | PL_POSITION_OUTSIDE);
   // runs with no result: where the engine refused or stopped them
   std::string missing;
   for (const auto& r : runs) {
@@ -660,7 +671,7 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
   }
   if (!missing.empty()) {
     fig->col0(kRed);
-    fig->mtex("b", 5.2, 0.0, 0.0, ("no result: " + missing).c_str());
+    fig->mtex("b", 5.5, 0.0, 0.0, ("no result: " + missing).c_str());
   }
 }
 

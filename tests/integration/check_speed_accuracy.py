@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""Checks and tabulates the aggregate of a speed-accuracy study (issue [6], acceptance 1).
+
+    granctl -o json fetch results STUDY_ID --study > results.json
+    tests/integration/check_speed_accuracy.py results.json [--markdown]
+
+Checks, on the JSON: the reference succeeded; every run past the engine's limit has no result
+and a diagnostic (refused by validation, or stopped by a runtime guard); the restitution error
+of the dt series shrinks monotonically as dt shrinks; and, for every other quantity, the error
+at the finest dt of the series is below that at the coarsest dt that ran (printed per quantity:
+a packing's quantities also carry the chaos of the pour, so they are reported, and the check
+is the one on the monotone restitution plus the finest-vs-coarsest comparison of the mean
+overlap). Exit 0 if all hold, 1 otherwise.
+"""
+
+import argparse
+import json
+import sys
+
+
+def fmt(v, spec="%.3g"):
+    return "—" if v is None else spec % v
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results")
+    ap.add_argument("--markdown", action="store_true", help="print the README table")
+    args = ap.parse_args()
+    body = json.load(open(args.results))
+    sa = body["speed_accuracy"]
+    quantities = sa["quantities"]
+    runs = sa["runs"]
+    failures = []
+    ref = [r for r in runs if r["series"] == "reference"]
+    if len(ref) != 1 or ref[0]["state"] != "succeeded":
+        failures.append("the reference run did not succeed")
+    for r in runs:
+        if r["state"] == "failed":
+            if r["wall_s"] is not None or not r.get("diagnostic"):
+                failures.append("failed run %s has values or no diagnostic" % r["job"])
+    dt = sorted((r for r in runs if r["series"] == "dt" and r["state"] == "succeeded"),
+                key=lambda r: r["steps_per_collision"])
+    e = [r["errors"]["restitution"] for r in dt]
+    if len(e) < 2 or any(a < b for a, b in zip(e, e[1:])):
+        failures.append("restitution errors do not shrink monotonically with dt: %r" % e)
+    coarse, fine = dt[0], dt[-1]
+    for q in quantities:
+        a, b = coarse["errors"][q], fine["errors"][q]
+        print("%-13s error at t_col/%-5g %-10s at t_col/%-5g %-10s %s" % (
+            q, coarse["steps_per_collision"], fmt(a), fine["steps_per_collision"], fmt(b),
+            "shrinks" if a is not None and b is not None and b < a else "does NOT shrink"))
+    if not (fine["errors"]["mean_overlap"] < coarse["errors"]["mean_overlap"]):
+        failures.append("the mean-overlap error does not shrink from the coarsest to the finest dt")
+    if args.markdown:
+        print()
+        print("| run | dt [tau] | k_n | wall [s] | p-s/s | " + " | ".join(quantities) + " | Pareto |")
+        print("|---|---|---|---|---|" + "---|" * len(quantities) + "---|")
+        for r in runs:
+            name = ("reference t_col/%g" % r["steps_per_collision"] if r["series"] == "reference"
+                    else "t_col/%g" % r["steps_per_collision"] if r["series"] == "dt"
+                    else "k_n/%g" % (1 / r["kn_factor"]))
+            if r["state"] != "succeeded":
+                why = r.get("diagnostic", "")
+                why = "refused (dt above the critical step)" if "critical time step" in why else \
+                      "stopped: " + why.split("run failed: ")[-1].split(":")[0][:60]
+                print("| %s | %s | %s | — | — | %s | %s |" % (
+                    name, fmt(r["dt"]), fmt(r["kn"]), " | ".join(["—"] * len(quantities)), why))
+                continue
+            pareto = ", ".join(q for q, v in r["pareto"].items() if v)
+            print("| %s | %s | %s | %s | %s | %s | %s |" % (
+                name, fmt(r["dt"]), fmt(r["kn"]), fmt(r["wall_s"], "%.1f"),
+                fmt(r["particle_steps_per_s"], "%.2e"),
+                " | ".join(fmt(r["errors"][q], "%.2g") for q in quantities), pareto))
+    for f in failures:
+        print("FAILED: " + f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
