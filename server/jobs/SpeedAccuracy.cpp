@@ -48,7 +48,9 @@ std::vector<double> numbersAt(const json::value& v, const char* block, const cha
 
 json::value number(double v) { return std::isfinite(v) ? json::value(v) : json::value(nullptr); }
 
-int seriesOrder(const std::string& s) { return s == "reference" ? 0 : s == "dt" ? 1 : 2; }
+int seriesOrder(const std::string& s) {
+  return s == "reference" ? 0 : s == "dt" ? 1 : s == "seed" ? 2 : 3;
+}
 
 }  // namespace
 
@@ -75,12 +77,12 @@ double ksDistance(const std::vector<double>& fa, const std::vector<double>& pa,
 void markParetoFront(std::vector<schema::SpeedAccuracyRun>& runs) {
   for (const std::string& q : schema::speedAccuracyQuantities()) {
     for (auto& r : runs) {
-      if (r.series == "reference") continue;
+      if (r.series == "reference" || r.series == "seed") continue;
       const auto e = r.errors.find(q);
       if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds)) continue;
       bool dominated = false;
       for (const auto& s : runs) {
-        if (&s == &r || s.series == "reference") continue;
+        if (&s == &r || s.series == "reference" || s.series == "seed") continue;
         const auto f = s.errors.find(q);
         if (f == s.errors.end() || !std::isfinite(f->second) || !std::isfinite(s.wallSeconds)) continue;
         if (s.wallSeconds <= r.wallSeconds && f->second <= e->second &&
@@ -204,8 +206,12 @@ json::value speedAccuracyJson(const std::vector<schema::SpeedAccuracyRun>& runs)
   json::array quantities, out;
   for (const auto& q : schema::speedAccuracyQuantities()) quantities.emplace_back(q);
   std::string reference;
+  json::object noiseFloor;
   for (const auto& r : runs) {
     if (r.series == "reference") reference = r.job;
+    if (r.series == "seed") {
+      for (const auto& [q, v] : r.errors) noiseFloor[q] = number(v);
+    }
     json::object values, errors, pareto;
     for (const auto& [q, v] : r.values) values[q] = number(v);
     for (const auto& [q, v] : r.errors) errors[q] = number(v);
@@ -234,6 +240,7 @@ json::value speedAccuracyJson(const std::vector<schema::SpeedAccuracyRun>& runs)
   return json::object{{"quantities", quantities},
                       {"reference", reference.empty() ? json::value(nullptr) : json::value(reference)},
                       {"restitution_probe_speed", kRestitutionProbeSpeed},
+                      {"noise_floor", noiseFloor},
                       {"runs", out}};
 }
 

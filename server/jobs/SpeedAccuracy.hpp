@@ -21,7 +21,7 @@ inline constexpr double kRestitutionProbeSpeed = 1.0;
 std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
                                                         const std::string& studyId);
 
-/// {"quantities", "reference", "runs": [...]} (DESIGN §5 numbers; errors: relative for phi_bulk,
+/// {"quantities", "reference", "noise_floor" (the seed run's errors), "runs": [...]} (DESIGN §5 numbers; errors: relative for phi_bulk,
 /// z_mean, beta and mean_overlap, the KS distance of P(f_n) for pfn_ks, and for restitution the
 /// mean over 8 contact phases of |e / e_reference - 1|, e_reference the reference run's mean).
 /// The restitution is probed for every setting the engine accepts, also where the pour itself
@@ -37,7 +37,7 @@ double ksDistance(const std::vector<double>& fa, const std::vector<double>& pa,
                   const std::vector<double>& fb, const std::vector<double>& pb);
 
 /// Marks run.pareto[q] for every quantity: no other run (reference excluded) is at least as
-/// fast and as accurate, and better in one.
+/// fast and as accurate, and better in one (the reference and the seed run are not candidates).
 void markParetoFront(std::vector<schema::SpeedAccuracyRun>& runs);
 
 }  // namespace granular::server

@@ -121,7 +121,8 @@ SpeedAccuracyOptions speedAccuracyOptionsFromJson(const json::value* value) {
   if (value == nullptr) return o;
   const json::object& block = value->get_object();
   for (const auto& [key, v] : block) {
-    if (key != "steps_per_collision" && key != "kn_factors" && key != "reference_steps_per_collision") {
+    if (key != "steps_per_collision" && key != "kn_factors" && key != "reference_steps_per_collision" &&
+        key != "seed_run") {
       throw ConfigError("speed_accuracy." + std::string(key), "unknown field speed_accuracy." + std::string(key));
     }
   }
@@ -135,6 +136,10 @@ SpeedAccuracyOptions speedAccuracyOptionsFromJson(const json::value* value) {
                         "speed_accuracy.reference_steps_per_collision must be in (0, 20000]");
     }
     o.referenceStepsPerCollision = r->to_number<double>();
+  }
+  if (const json::value* r = block.if_contains("seed_run")) {
+    if (!r->is_bool()) throw ConfigError("speed_accuracy.seed_run", "speed_accuracy.seed_run must be true or false");
+    o.seedRun = r->get_bool();
   }
   if (!(o.referenceStepsPerCollision > o.stepsPerCollision.back())) {
     throw ConfigError("speed_accuracy.reference_steps_per_collision",
@@ -210,6 +215,17 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
   for (auto it = o.stepsPerCollision.rbegin(); it != o.stepsPerCollision.rend(); ++it) {
     settings.push_back({settingFields(base, baseJob, tCol / *it, 1.0),
                         {{"series", "dt"}, {"steps_per_collision", *it}}});
+  }
+  if (o.seedRun) {
+    // the chaos of the pour: the dt-series setting nearest the base's, with the next seed
+    const double near = *std::min_element(o.stepsPerCollision.begin(), o.stepsPerCollision.end(),
+                                          [&](double a, double b) {
+                                            return std::abs(std::log(a / baseStepsPerCollision)) <
+                                                   std::abs(std::log(b / baseStepsPerCollision));
+                                          });
+    json::object fields = settingFields(base, baseJob, tCol / near, 1.0);
+    fields["seed"] = baseJob.seed + 1;
+    settings.push_back({fields, {{"series", "seed"}, {"steps_per_collision", near}}});
   }
   for (auto it = o.knFactors.rbegin(); it != o.knFactors.rend(); ++it) {
     engine::SceneSpec soft = baseScene;

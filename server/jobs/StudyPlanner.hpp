@@ -52,6 +52,10 @@ struct SpeedAccuracyOptions {
   std::vector<double> stepsPerCollision{1.5, 2, 3, 6, 12, 25, 50, 100, 200};  ///< sorted
   std::vector<double> knFactors{0.01, 0.02, 0.05, 0.1, 0.2, 0.5};             ///< sorted
   double referenceStepsPerCollision = 400;
+  /// One more job: the dt-series setting nearest the base dt, with seed + 1. Its errors against
+  /// the reference are those of the pour's chaos alone, the floor below which a setting's
+  /// error in the packing's quantities means nothing.
+  bool seedRun = true;
 };
 
 /// Parses and checks a speed_accuracy block (null: the defaults); errors name
@@ -59,7 +63,8 @@ struct SpeedAccuracyOptions {
 SpeedAccuracyOptions speedAccuracyOptionsFromJson(const boost::json::value* value);
 
 /// Expands a speed-accuracy study: the reference job, the dt series and the kn series, each an
-/// ordinary job whose study membership records {"series", "steps_per_collision" | "kn_factor",
+/// ordinary job whose study membership records {"series" (reference | dt | seed | kn),
+/// "steps_per_collision" | "kn_factor",
 /// "dt", "kn", "gamma_n"}. Jobs past the stability limit are planned: the engine refuses them
 /// when they run. Throws ConfigError as planStudy does.
 StudyPlan planSpeedAccuracy(const std::string& name, const boost::json::object& base,

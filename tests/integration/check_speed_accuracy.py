@@ -4,13 +4,12 @@
     granctl -o json fetch results STUDY_ID --study > results.json
     tests/integration/check_speed_accuracy.py results.json [--markdown]
 
-Checks, on the JSON: the reference succeeded; every run past the engine's limit has no result
-and a diagnostic (refused by validation, or stopped by a runtime guard); the restitution error
-of the dt series shrinks monotonically as dt shrinks; and, for every other quantity, the error
-at the finest dt of the series is below that at the coarsest dt that ran (printed per quantity:
-a packing's quantities also carry the chaos of the pour, so they are reported, and the check
-is the one on the monotone restitution plus the finest-vs-coarsest comparison of the mean
-overlap). Exit 0 if all hold, 1 otherwise.
+Checks, on the JSON: the reference succeeded; every run that failed (refused by validation, or
+stopped by a runtime guard) has no values and a diagnostic; the restitution error of the dt
+series shrinks monotonically as dt shrinks. For the packing's quantities (phi, z, beta, KS,
+mean overlap) it prints the error of each dt against the chaos floor (the seed run: the same
+setting with another seed), since below that floor a difference means nothing; these are
+reported, not asserted. Exit 0 if the checks hold, 1 otherwise.
 """
 
 import argparse
@@ -44,14 +43,10 @@ def main():
     e = [r["errors"]["restitution"] for r in dt]
     if len(e) < 2 or any(a < b for a, b in zip(e, e[1:])):
         failures.append("restitution errors do not shrink monotonically with dt: %r" % e)
-    coarse, fine = dt[0], dt[-1]
+    floor = sa.get("noise_floor", {})
+    print("%-13s %s | chaos floor" % ("error of", " ".join("t_col/%-6g" % r["steps_per_collision"] for r in dt)))
     for q in quantities:
-        a, b = coarse["errors"][q], fine["errors"][q]
-        print("%-13s error at t_col/%-5g %-10s at t_col/%-5g %-10s %s" % (
-            q, coarse["steps_per_collision"], fmt(a), fine["steps_per_collision"], fmt(b),
-            "shrinks" if a is not None and b is not None and b < a else "does NOT shrink"))
-    if not (fine["errors"]["mean_overlap"] < coarse["errors"]["mean_overlap"]):
-        failures.append("the mean-overlap error does not shrink from the coarsest to the finest dt")
+        print("%-13s %s | %s" % (q, " ".join("%-12s" % fmt(r["errors"][q]) for r in dt), fmt(floor.get(q))))
     if args.markdown:
         print()
         print("| run | dt [tau] | k_n | wall [s] | p-s/s | " + " | ".join(quantities) + " | Pareto |")

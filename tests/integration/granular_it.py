@@ -709,7 +709,7 @@ def test_speed_accuracy(tmp):
             body = d.json("POST", "/v1/studies", bad, expect=400)
             check(body["error"].get("field") == field, "field %r, expected %r" % (body["error"], field))
         status, study = submit(d, SA_STUDY, expect=202)
-        check(len(study["jobs"]) == 7, "7 jobs expected, got %d" % len(study["jobs"]))
+        check(len(study["jobs"]) == 8, "8 jobs expected, got %d" % len(study["jobs"]))
         for job in study["jobs"]:
             wait_job(d, job["id"], states=("succeeded", "failed"), timeout=300)
         results = d.json("GET", "/v1/studies/%s/results" % study["id"])
@@ -735,6 +735,9 @@ def test_speed_accuracy(tmp):
             status, _, _ = d.request("GET", "/v1/jobs/%s/results" % r["job"])
             check(status == 409, "results of a refused job: %d" % status)
             check(r["wall_s"] is None and r["errors"]["phi_bulk"] is None, "values of a refused run")
+        seed = runs[("seed", 25)]
+        check(seed["state"] == "succeeded" and sa["noise_floor"]["phi_bulk"] is not None,
+              "seed run %r" % seed)
         stable = sorted((spc, r) for (series, spc), r in runs.items() if series == "dt" and spc >= 6)
         for spc, r in stable:
             check(r["state"] == "succeeded", "t_col/%g: %s %s" % (spc, r["state"], r.get("diagnostic")))

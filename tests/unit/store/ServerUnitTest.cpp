@@ -137,7 +137,7 @@ TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
           "speed_accuracy":{"steps_per_collision":[1.5,10,50],"kn_factors":[0.01,0.25],
                             "reference_steps_per_collision":100}})",
       config);
-  ASSERT_EQ(plan.jobs.size(), 6u);
+  ASSERT_EQ(plan.jobs.size(), 7u);
   // t_col of the defaults (Hooke, k_n = 2e5, gamma_n = 50) is 4.97e-3 tau (DESIGN §1)
   const auto sweepOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].sweep).as_object(); };
   const auto paramsOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].params).as_object(); };
@@ -150,12 +150,16 @@ TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
   // settle windows span the same time as at the base dt (1e-4): 1000 steps -> 1000 * 1e-4 / dt
   EXPECT_NEAR(paramsOf(0).at("settle").as_object().at("hold_steps").to_number<double>(),
               1000 * 1e-4 / paramsOf(0).at("dt").to_number<double>(), 1.0);
+  // the chaos floor: the setting nearest the base dt (t_col/50), the next seed
+  EXPECT_EQ(sweepOf(4).at("series"), "seed");
+  EXPECT_EQ(sweepOf(4).at("steps_per_collision").to_number<double>(), 50.0);
+  EXPECT_EQ(paramsOf(4).at("seed").to_number<double>(), 2.0);
   // k_n softened 4x: gamma_n halves (the same restitution), dt doubles (the same steps per collision)
-  EXPECT_EQ(sweepOf(4).at("series"), "kn");
-  EXPECT_DOUBLE_EQ(paramsOf(4).at("kn").to_number<double>(), 5e4);
-  EXPECT_DOUBLE_EQ(paramsOf(4).at("gamma_n").to_number<double>(), 25.0);
-  EXPECT_NEAR(paramsOf(4).at("dt").to_number<double>(), 2e-4, 2e-6);
-  EXPECT_DOUBLE_EQ(paramsOf(5).at("kn").to_number<double>(), 2e3);
+  EXPECT_EQ(sweepOf(5).at("series"), "kn");
+  EXPECT_DOUBLE_EQ(paramsOf(5).at("kn").to_number<double>(), 5e4);
+  EXPECT_DOUBLE_EQ(paramsOf(5).at("gamma_n").to_number<double>(), 25.0);
+  EXPECT_NEAR(paramsOf(5).at("dt").to_number<double>(), 2e-4, 2e-6);
+  EXPECT_DOUBLE_EQ(paramsOf(6).at("kn").to_number<double>(), 2e3);
 }
 
 TEST(StudyPlanner, SpeedAccuracyErrorsNameTheField) {
@@ -179,6 +183,7 @@ TEST(StudyPlanner, SpeedAccuracyErrorsNameTheField) {
   EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"step":[1]})"), "speed_accuracy.step");
   EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"steps_per_collision":[10,10]})"),
             "speed_accuracy.steps_per_collision");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"seed_run":1})"), "speed_accuracy.seed_run");
   EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy")"), "<none>");
   EXPECT_EQ(fieldOf(R"("kind":"sweep")"), "<none>");
 }
