@@ -597,6 +597,7 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
       reference = x;
       continue;
     }
+    if (r.series == "seed") continue;
     for (const auto& [q, e] : r.errors) {
       if (!std::isfinite(e)) continue;
       const double y = std::log10(std::max(e, kFloor));
@@ -652,6 +653,18 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
     LegendEntry entry{q, colour, true, 1, 1.5};
     entries.push_back(entry);
   }
+  // the seed run: the chaos of the pour, drawn as a horizontal dotted line per quantity
+  for (const auto& r : runs) {
+    if (r.series != "seed") continue;
+    for (std::size_t qi = 0; qi < quantities.size(); ++qi) {
+      const auto e = r.errors.find(quantities[qi]);
+      if (e == r.errors.end() || !std::isfinite(e->second) || e->second <= 0.0) continue;
+      const double y = std::log10(std::max(e->second, kFloor));
+      if (y < ymin || y > ymax) continue;
+      polyline(fig, {xmin, xmax}, {y, y}, kSeriesColours[qi % std::size(kSeriesColours)], 3, 1.0);
+    }
+  }
+  entries.push_back(LegendEntry{"flat: another seed (chaos floor)", kBlack, true, 3, 1.0});
   entries.push_back(LegendEntry{"circles: dt series", kBlack, false});
   entries.push_back(LegendEntry{"triangles: k#dn#u series (dashed)", kBlack, false});
   entries.push_back(LegendEntry{"squares: on the Pareto front", kBlack, false});

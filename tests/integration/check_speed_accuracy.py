@@ -53,6 +53,7 @@ def main():
         print("|---|---|---|---|---|" + "---|" * len(quantities) + "---|")
         for r in runs:
             name = ("reference t_col/%g" % r["steps_per_collision"] if r["series"] == "reference"
+                    else "seed + 1, t_col/%g" % r["steps_per_collision"] if r["series"] == "seed"
                     else "t_col/%g" % r["steps_per_collision"] if r["series"] == "dt"
                     else "k_n/%g" % (1 / r["kn_factor"]))
             if r["state"] != "succeeded":
