@@ -488,6 +488,8 @@ void collectContactsT(const Simulation::State& s, std::vector<schema::Contact>& 
 
 template <class Law, bool Friction, bool Damped>
 void select(Simulation::State& s) {
+  s.kernelFriction = Friction;
+  s.kernelDamped = Damped;
   s.pairPhase = &pairPhaseT<Law, Friction, Damped, true>;
   s.finishPhase = &finishPhaseT<Law, Friction, Damped, true>;
   s.setupPairPhase = &pairPhaseT<Law, Friction, Damped, false>;

@@ -126,6 +126,7 @@ struct Simulation::State {
   PhaseFn pairPhase = nullptr, finishPhase = nullptr;            ///< a step: springs advance
   PhaseFn setupPairPhase = nullptr, setupFinishPhase = nullptr;  ///< springs only read
   ContactFn collectContacts = nullptr;
+  bool kernelFriction = false, kernelDamped = false;  ///< what selectKernels chose
 
   int threadCount() const { return std::max(1, spec.threads); }
   /// The mobile particles integrated (and reduced) by thread t.

@@ -98,6 +98,34 @@ int badSpec(const schema::ConfigError& e) {
   return kExitBadSpec;
 }
 
+/// run.model: the model the engine integrated (asked of the simulation, not of the spec) and
+/// the statistics that were computed (the blocks present in the result).
+json::object modelBlock(const engine::ModelDescription& m, const json::object& statistics) {
+  json::array boundaries;
+  if (m.periodicX) boundaries.emplace_back("periodic_x");
+  if (m.periodicY) boundaries.emplace_back("periodic_y");
+  if (m.periodicZ) boundaries.emplace_back("periodic_z");
+  if (m.baseWall) boundaries.emplace_back(m.frozen > 0 ? "flat_base_backstop" : "flat_base");
+  if (m.frozen > 0) boundaries.emplace_back("rough_base");
+  if (m.cylinderWall) boundaries.emplace_back("cylinder_wall");
+  json::array computed;
+  for (const auto& [name, value] : statistics) computed.emplace_back(name);
+  return {{"law", schema::contactLawName(m.law)},
+          {"friction", m.friction},
+          {"tangential_damping", m.tangentialDamping},
+          {"rotation", m.rotation},
+          {"kernel", std::string(schema::contactLawName(m.law)) +
+                         (m.friction ? (m.tangentialDamping ? "/friction/tangential-damping"
+                                                            : "/friction")
+                                     : "/frictionless")},
+          {"boundaries", boundaries},
+          {"mobile", m.mobile},
+          {"frozen", m.frozen},
+          {"dt", m.dt},
+          {"critical_dt", m.criticalTimeStep},
+          {"statistics", computed}};
+}
+
 json::object runBlock(const engine::RunMetrics& m) {
   return {{"steps", m.steps},
           {"wall_s", m.wallSeconds},
@@ -155,7 +183,8 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
 
   // results: tables, statistics, pictures; result.json last
   auto writeResults = [&](const schema::Packing& packing, engine::RunEnd end, double time,
-                          std::size_t frozen, json::object run, std::int64_t steps) {
+                          std::size_t frozen, json::object run, std::int64_t steps,
+                          const engine::ModelDescription& model) {
     emit({{"event", "analysing"}, {"contacts", packing.contacts.size()}});
     const schema::Statistics stats = analysis::analyse(packing, config);
     server::writeParticlesCsv(packing, (fs::path(outDir) / "particles.csv").string());
@@ -167,11 +196,24 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     packingBlock["settle_criterion"] = engine::runEndName(end);
     packingBlock["time"] = time;
     packingBlock["frozen"] = frozen;
+    // mean and largest overlap of the contacts between particles (mobile or frozen) [d]
+    double overlapSum = 0.0, overlapMax = 0.0;
+    std::size_t overlapCount = 0;
+    for (const schema::Contact& c : packing.contacts) {
+      if (c.kind == schema::ContactKind::ParticleWall) continue;
+      overlapSum += c.overlap;
+      overlapMax = std::max(overlapMax, c.overlap);
+      ++overlapCount;
+    }
+    packingBlock["mean_overlap"] = overlapCount > 0 ? overlapSum / static_cast<double>(overlapCount) : 0.0;
+    packingBlock["max_overlap"] = overlapMax;
+    json::object statistics = schema::statisticsBlockToJson(stats);
+    run["model"] = modelBlock(model, statistics);
     json::object result{{"state", "succeeded"},
                         {"params", params},
                         {"packing", packingBlock},
                         {"run", std::move(run)},
-                        {"statistics", schema::statisticsBlockToJson(stats)}};
+                        {"statistics", std::move(statistics)}};
     server::writeFileAtomically((fs::path(outDir) / "result.json").string(), json::serialize(result));
     fs::remove(checkpointPath);
     emit({{"event", "done"}, {"state", "succeeded"}, {"step", steps}});
@@ -224,7 +266,22 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
           {"mpi_ranks", run.ranks},
           {"lammps_version", run.lammpsVersion},
           {"command", run.command}};
-      return writeResults(run.packing, run.end, run.time, run.frozen, std::move(runBlockJson), run.steps);
+      // what LAMMPS ran: gran/{hooke,hertz}/history always keeps tangential histories and
+      // nve/sphere always integrates spins; the boundaries are the scene's
+      engine::ModelDescription model;
+      model.law = scene.law;
+      model.friction = scene.mu != 0.0;
+      model.tangentialDamping = model.friction && scene.gammaT != 0.0;
+      model.rotation = true;
+      model.periodicX = model.periodicY = scene.scene != schema::SceneKind::Cylinder;
+      model.baseWall = scene.baseWall && !scene.periodicZ;
+      model.cylinderWall = scene.scene == schema::SceneKind::Cylinder;
+      model.mobile = static_cast<std::size_t>(job.n);
+      model.frozen = run.frozen;
+      model.dt = scene.dt;
+      model.criticalTimeStep = engine::criticalTimeStep(scene);
+      return writeResults(run.packing, run.end, run.time, run.frozen, std::move(runBlockJson),
+                          run.steps, model);
     }
 
     std::optional<engine::Simulation> sim;
@@ -276,7 +333,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     }
     const engine::RunMetrics metrics = sim->metrics();
     return writeResults(sim->packing(), end, metrics.time, sim->frozenCount(), runBlock(metrics),
-                        metrics.steps);
+                        metrics.steps, sim->model());
   } catch (const engine::SimulationError& e) {
     return fail("simulation_error", e.what(), e.step(), e.particle());
   } catch (const lammps::LammpsError& e) {
