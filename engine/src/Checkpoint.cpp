@@ -17,7 +17,7 @@ namespace granular::engine {
 namespace {
 
 constexpr char kMagic[8] = {'G', 'R', 'N', 'C', 'K', 'P', 'T', '2'};
-constexpr std::uint32_t kVersion = 3;  // 3: the settle monitor's rattlers
+constexpr std::uint32_t kVersion = 4;  // 3: the settle monitor's rattlers; 4: chunks of mobile rows
 
 class Writer {
  public:

@@ -373,6 +373,14 @@ void pairPhaseT(Simulation::State& s, int t) {
   if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
   pairRows<Law, Friction, Damped, Advance>(s, c, s.chunk[tt], s.chunk[tt + 1], force, torque,
                                            s.threadDiagnostics[tt]);
+  if (t == 0 && s.nTotal > s.nMobile) {
+    // the frozen particles' rows (their pairs with the mobile particles just above the base)
+    // go with thread 0, whose rows are the bottom of the pile: the other threads' buffers
+    // then span only their own slab of the pile, not the whole index range
+    pairRows<Law, Friction, Damped, Advance>(s, c, static_cast<std::int32_t>(s.nMobile),
+                                             static_cast<std::int32_t>(s.nTotal), force, torque,
+                                             s.threadDiagnostics[tt]);
+  }
 }
 
 /// Phase 2, after every thread finished phase 1: for the mobile particles of thread t, adds

@@ -18,13 +18,17 @@ void Simulation::State::computeTouchRanges() {
   touchHi.assign(static_cast<std::size_t>(threads), 0);
   for (std::size_t t = 0; t < static_cast<std::size_t>(threads); ++t) {
     std::int32_t first = std::numeric_limits<std::int32_t>::max(), last = -1;
-    for (std::int32_t i = chunk[t]; i < chunk[t + 1]; ++i) {
-      for (std::int32_t k = list.start[static_cast<std::size_t>(i)];
-           k < list.start[static_cast<std::size_t>(i) + 1]; ++k) {
-        first = std::min({first, i, list.j[static_cast<std::size_t>(k)]});
-        last = std::max({last, i, list.j[static_cast<std::size_t>(k)]});
+    auto rows = [&](std::int32_t rowBegin, std::int32_t rowEnd) {
+      for (std::int32_t i = rowBegin; i < rowEnd; ++i) {
+        for (std::int32_t k = list.start[static_cast<std::size_t>(i)];
+             k < list.start[static_cast<std::size_t>(i) + 1]; ++k) {
+          first = std::min({first, i, list.j[static_cast<std::size_t>(k)]});
+          last = std::max({last, i, list.j[static_cast<std::size_t>(k)]});
+        }
       }
-    }
+    };
+    rows(chunk[t], chunk[t + 1]);
+    if (t == 0) rows(static_cast<std::int32_t>(nMobile), static_cast<std::int32_t>(nTotal));
     touchLo[t] = last < 0 ? 0 : first;
     touchHi[t] = last < 0 ? 0 : last + 1;
   }
@@ -253,17 +257,35 @@ void Simulation::State::buildNeighbours() {
     }
   }
 
-  // balance the threads' rows by pair count
+  // balance the threads' rows by their cost: a row, each pair (the sweep) and each touching
+  // pair once more (gather, contact law, write-back), as the list finds them now; the mobile
+  // rows go in chunks, thread 0 taking the frozen rows [nMobile, nTotal) as well (pairPhaseT)
   const int threads = std::max(1, spec.threads);
   chunk.assign(static_cast<std::size_t>(threads) + 1, 0);
-  const double pairs = static_cast<double>(list.j.size()) + static_cast<double>(nTotal);
-  std::size_t row = 0;
-  for (int t = 1; t < threads; ++t) {
-    const double target = pairs * t / threads;
-    while (row < nTotal && static_cast<double>(list.start[row]) + static_cast<double>(row) < target) ++row;
-    chunk[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(row);
+  if (threads > 1) {
+    auto rowCost = [&](std::size_t i) {
+      double c = 1.0;
+      for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
+        const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
+        const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
+        const double rs = radius[i] + radius[j];
+        c += dot(d, d) < rs * rs ? 2.0 : 1.0;
+      }
+      return c;
+    };
+    double frozenCost = 0.0;
+    for (std::size_t i = nMobile; i < nTotal; ++i) frozenCost += rowCost(i);
+    std::vector<double> cost(nMobile + 1, 0.0);  // cumulative over the mobile rows
+    for (std::size_t i = 0; i < nMobile; ++i) cost[i + 1] = cost[i] + rowCost(i);
+    const double total = cost[nMobile] + frozenCost;
+    std::size_t row = 0;
+    for (int t = 1; t < threads; ++t) {
+      const double target = total * t / threads - frozenCost;
+      while (row < nMobile && cost[row] < target) ++row;
+      chunk[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(row);
+    }
   }
-  chunk[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(nTotal);
+  chunk[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(nMobile);
   computeTouchRanges();
   ensureThreadScratch();
 

@@ -82,7 +82,7 @@ struct Simulation::State {
   NeighbourList list;
   std::vector<V3> referencePos;  ///< positions at the last build
   double maxRadius = 0.5;
-  std::vector<std::int32_t> chunk;  ///< per-thread row ranges, balanced by pairs
+  std::vector<std::int32_t> chunk;  ///< per-thread mobile row ranges (thread 0 also takes the frozen rows), balanced by pairs
 
   // wall springs, per mobile particle
   std::vector<V3> baseSpring, cylinderSpring;
