@@ -128,6 +128,23 @@ def run_lammps(workdir, data, steps, ranks, skin):
     return float(m.group(1))
 
 
+def peak_rss_mb(cmd, cwd=None):
+    """Runs cmd under /usr/bin/time and returns its peak resident set size [MB]."""
+    r = subprocess.run(["/usr/bin/time", "-f", "MAXRSS %M"] + cmd, cwd=cwd, capture_output=True, text=True,
+                       check=True)
+    return float(re.findall(r"MAXRSS (\d+)", r.stderr)[-1]) / 1024.0
+
+
+def memory_row(bench, workdir, data, box, mobile):
+    """Peak memory of a 100-step run on 1 thread / 1 rank, each engine."""
+    path = os.path.join(workdir, "in.memory")
+    with open(path, "w") as f:
+        f.write(lammps_input(data, 100, 0.15))
+    theirs = peak_rss_mb(["lmp", "-in", path, "-log", "none", "-screen", "none"], cwd=workdir)
+    ours = peak_rss_mb([bench, "run", data, "--box", str(box), "--mu", str(MU), "--steps", "100", "--threads", "1"])
+    return ours, theirs
+
+
 def run_granular(bench, data, box, steps, threads, skin):
     out = subprocess.run([bench, "run", data, "--box", str(box), "--mu", str(MU), "--steps",
                           str(steps), "--threads", str(threads), "--skin", str(skin)],
@@ -141,10 +158,15 @@ def main():
     p.add_argument("--scenes", default="2000:10,8000:20",
                    help="N:L,... (N particles on L x L, poured); N:L@M:l tiles the M-particle scene")
     p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--work", type=float, default=0.0,
+                   help="particle-steps per run: steps = max(100, WORK / N) for each scene (overrides "
+                        "--steps; equal work at every size, for the scaling table)")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--threads", default="1,2")
     p.add_argument("--skins", default="0.15", help="Verlet skins [d], both engines at each")
     p.add_argument("--workdir", default="bench-work")
+    p.add_argument("--memory", action="store_true",
+                   help="also measure each engine's peak memory (1 thread / 1 rank, 100 steps)")
     args = p.parse_args()
     os.makedirs(args.workdir, exist_ok=True)
     workdir = os.path.abspath(args.workdir)
@@ -152,8 +174,9 @@ def main():
     print("%-8s %-6s %-8s %-6s %14s %14s %7s" % ("N", "base", "threads", "skin", "granular p-s/s",
                                                "LAMMPS p-s/s", "ratio"))
     best = {}
+    memory = []
     for scene in args.scenes.split(","):
-        n, box = scene.split(":")
+        n, box = scene.split(":", 1)
         data = os.path.join(workdir, "scene-%s.data" % n)
         if not os.path.exists(data) and "@" in box:
             # N:L@M:l tiles the poured M-particle scene on l x l (L/l) x (L/l) times
@@ -173,19 +196,34 @@ def main():
                             "--out", data], check=True, stdout=subprocess.DEVNULL)
             print("# poured N=%s in %.0f s" % (n, time.time() - t0), file=sys.stderr)
         mobile = mobile_count(data)
+        if args.memory:
+            memory.append((mobile, box) + memory_row(args.bench, workdir, data, box, mobile))
+        steps = max(100, int(round(args.work / mobile))) if args.work > 0 else args.steps
         for threads in [int(t) for t in args.threads.split(",")]:
             for skin in skins:
                 ours, theirs = [], []
                 for _ in range(args.repeat):  # alternate, so that machine noise hits both
-                    theirs.append(run_lammps(workdir, data, args.steps, threads, skin))
-                    ours.append(run_granular(args.bench, data, box, args.steps, threads, skin))
-                g = mobile * args.steps / statistics.median(ours)
-                l = mobile * args.steps / statistics.median(theirs)
-                print("%-8d %-6s %-8d %-6g %14.3g %14.3g %7.2f" % (mobile, box + "x" + box, threads, skin,
-                                                                  g, l, g / l), flush=True)
+                    theirs.append(run_lammps(workdir, data, steps, threads, skin))
+                    ours.append(run_granular(args.bench, data, box, steps, threads, skin))
+                g = mobile * steps / statistics.median(ours)
+                l = mobile * steps / statistics.median(theirs)
+                print("%-8d %-6s %-8d %-6g %14.3g %14.3g %7.2f   (%d steps)" % (
+                    mobile, box + "x" + box, threads, skin, g, l, g / l, steps), flush=True)
                 key = (mobile, box, threads)
                 bg, sg, bl, sl = best.get(key, (0.0, None, 0.0, None))
                 best[key] = (max(bg, g), skin if g > bg else sg, max(bl, l), skin if l > bl else sl)
+    if memory:
+        print("\npeak memory (1 thread / 1 rank, 100 steps; per particle = the growth from the previous row):")
+        print("%-8s %-6s %12s %12s %16s %16s" % ("N", "base", "granular MB", "LAMMPS MB", "granular kB/p",
+                                                 "LAMMPS kB/p"))
+        for k, (mobile, box, ours, theirs) in enumerate(memory):
+            if k == 0:
+                per = ("%16s %16s" % ("-", "-"))
+            else:
+                dn = mobile - memory[k - 1][0]
+                per = "%16.3f %16.3f" % ((ours - memory[k - 1][2]) * 1024.0 / dn,
+                                         (theirs - memory[k - 1][3]) * 1024.0 / dn)
+            print("%-8d %-6s %12.1f %12.1f %s" % (mobile, box + "x" + box, ours, theirs, per))
     if len(skins) > 1:
         print("\neach at its fastest skin:")
         print("%-8s %-6s %-8s %20s %20s %7s" % ("N", "base", "threads", "granular p-s/s (skin)",
