@@ -385,10 +385,13 @@ void pairPhaseT(Simulation::State& s, int t) {
 
 /// Phase 2, after every thread finished phase 1: for the mobile particles of thread t, adds
 /// the other threads' buffers in thread order (deterministic), the wall contacts and gravity.
-template <class Law, bool Friction, bool Damped, bool Advance>
+/// With Kick, also the closing half kick of the velocity-Verlet step, while the particle's
+/// force is in cache (one pass over the particles less; the same arithmetic as State::kick).
+template <class Law, bool Friction, bool Damped, bool Advance, bool Kick = false>
 void finishPhaseT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const int threads = static_cast<int>(s.chunk.size()) - 1;
+  [[maybe_unused]] const double half = 0.5 * s.spec.dt;
   Diagnostics& d = s.threadDiagnostics[static_cast<std::size_t>(t)];
   const auto [lo, hi] = s.mobileRange(t);
   for (std::size_t i = lo; i < hi; ++i) {
@@ -414,6 +417,10 @@ void finishPhaseT(Simulation::State& s, int t) {
           }
         });
     s.force[i].z -= s.mass[i] * s.spec.gravity;
+    if constexpr (Kick) {
+      s.vel[i] += (half * s.invMass[i]) * s.force[i];
+      if constexpr (Friction) s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
+    }
   }
 }
 
@@ -500,6 +507,7 @@ void select(Simulation::State& s) {
   s.kernelDamped = Damped;
   s.pairPhase = &pairPhaseT<Law, Friction, Damped, true>;
   s.finishPhase = &finishPhaseT<Law, Friction, Damped, true>;
+  s.finishKickPhase = &finishPhaseT<Law, Friction, Damped, true, true>;
   s.setupPairPhase = &pairPhaseT<Law, Friction, Damped, false>;
   s.setupFinishPhase = &finishPhaseT<Law, Friction, Damped, false>;
   s.collectContacts = &collectContactsT<Law, Friction, Damped>;

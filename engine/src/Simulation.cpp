@@ -133,15 +133,6 @@ double Simulation::State::kickDrift(std::size_t lo, std::size_t hi) {
   return m2;
 }
 
-void Simulation::State::kick(std::size_t lo, std::size_t hi) {
-  const double half = 0.5 * spec.dt;
-  const bool rotate = spec.mu > 0.0;
-  for (std::size_t i = lo; i < hi; ++i) {
-    vel[i] += (half * invMass[i]) * force[i];
-    if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
-  }
-}
-
 void Simulation::State::ensureThreadScratch() {
   const auto nt = static_cast<std::size_t>(threadCount());
   threadDiagnostics.resize(nt);
@@ -378,8 +369,7 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
     for (std::int64_t k = 0; k < count && end == RunEnd::Running; ++k) {
       if (kickDrift(0, nMobile) > trigger) buildNeighbours();
       pairPhase(*this, 0);
-      finishPhase(*this, 0);
-      kick(0, nMobile);
+      finishKickPhase(*this, 0);
       endStep(monitor);
     }
     return;
@@ -402,8 +392,7 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
       }
       pairPhase(*this, t);
 #pragma omp barrier
-      finishPhase(*this, t);
-      kick(lo, hi);
+      finishKickPhase(*this, t);
 #pragma omp barrier
 #pragma omp single
       {

@@ -124,6 +124,7 @@ struct Simulation::State {
   using PhaseFn = void (*)(State&, int t);
   using ContactFn = void (*)(const State&, std::vector<schema::Contact>&);
   PhaseFn pairPhase = nullptr, finishPhase = nullptr;            ///< a step: springs advance
+  PhaseFn finishKickPhase = nullptr;  ///< phase 2 and the step's closing half kick
   PhaseFn setupPairPhase = nullptr, setupFinishPhase = nullptr;  ///< springs only read
   ContactFn collectContacts = nullptr;
   bool kernelFriction = false, kernelDamped = false;  ///< what selectKernels chose
@@ -158,8 +159,6 @@ struct Simulation::State {
   /// Velocity Verlet, first half kick and drift of mobile particles [lo, hi); returns the
   /// largest squared displacement since the last list build.
   double kickDrift(std::size_t lo, std::size_t hi);
-  /// Second half kick of mobile particles [lo, hi).
-  void kick(std::size_t lo, std::size_t hi);
   /// Step bookkeeping after the forces: counters, invariant checks, the settle monitor.
   void endStep(bool monitor);
   double kineticEnergy() const;
