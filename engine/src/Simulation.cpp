@@ -500,12 +500,7 @@ schema::Packing Simulation::packing() const {
     q.frozen = i >= s.nMobile;
   }
   s.collectContacts(s, p.contacts);
-  std::sort(p.contacts.begin(), p.contacts.end(), [](const schema::Contact& a, const schema::Contact& b) {
-    if (a.i != b.i) return a.i < b.i;
-    if (a.kind != b.kind) return a.kind < b.kind;
-    if (a.j != b.j) return a.j < b.j;
-    return a.wall < b.wall;
-  });
+  schema::sortContacts(p.contacts);
   return p;
 }
 

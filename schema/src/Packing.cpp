@@ -4,6 +4,15 @@
 
 namespace granular::schema {
 
+void sortContacts(std::vector<Contact>& contacts) {
+  std::sort(contacts.begin(), contacts.end(), [](const Contact& a, const Contact& b) {
+    if (a.i != b.i) return a.i < b.i;
+    if (a.kind != b.kind) return a.kind < b.kind;
+    if (a.j != b.j) return a.j < b.j;
+    return a.wall < b.wall;
+  });
+}
+
 bool parseSceneKind(const std::string& name, SceneKind& out) {
   if (name == "periodic-flat") {
     out = SceneKind::PeriodicFlat;

@@ -242,9 +242,17 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
       callbacks.cancelled = [] { return g_signal.load() != 0; };
       g_stepsMax = stepsMax;
       writeStatus(outDir, "running", 0, stepsMax, std::nullopt);
+      auto lastStatus = std::chrono::steady_clock::now();
       callbacks.progress = [&](const engine::Progress& p) {
         emitProgress(p);
         g_lastStep = p.step;
+        // status.json follows the run as for our engine (the Slurm executor and a restarted
+        // daemon read it)
+        const auto now = std::chrono::steady_clock::now();
+        if (std::chrono::duration<double>(now - lastStatus).count() >= kStatusEverySeconds) {
+          writeStatus(outDir, "running", p.step, p.stepsMax, std::nullopt);
+          lastStatus = now;
+        }
       };
       const lammps::LammpsRun run =
           lammps::runLammpsPour(scene, (fs::path(outDir) / "lammps").string(), callbacks);

@@ -176,12 +176,7 @@ schema::Packing readLammpsPacking(const engine::SceneSpec& spec, const std::stri
       p.contacts.push_back(c);
     }
   }
-  std::sort(p.contacts.begin(), p.contacts.end(), [](const schema::Contact& a, const schema::Contact& b) {
-    if (a.i != b.i) return a.i < b.i;
-    if (a.kind != b.kind) return a.kind < b.kind;
-    if (a.j != b.j) return a.j < b.j;
-    return a.wall < b.wall;
-  });
+  schema::sortContacts(p.contacts);
   return p;
 }
 

@@ -61,6 +61,9 @@ struct Contact {
   double overlap = 0.0;    ///< delta [d]
 };
 
+/// Puts contacts in the order every engine reports them: by i, then kind, partner j, wall.
+void sortContacts(std::vector<Contact>& contacts);
+
 /// The cell a packing lives in.
 struct Cell {
   SceneKind scene = SceneKind::PeriodicFlat;
