@@ -367,7 +367,9 @@ void pairPhaseT(Simulation::State& s, int t) {
   const auto tt = static_cast<std::size_t>(t);
   V3* force = t == 0 ? s.force.data() : s.threadForce[tt - 1].data();
   V3* torque = t == 0 ? s.torque.data() : s.threadTorque[tt - 1].data();
-  const std::size_t lo = t == 0 ? 0 : static_cast<std::size_t>(s.touchLo[tt]);
+  // thread 0 writes into the main arrays: in a step kickDrift has cleared their mobile rows
+  // (each thread its own, so that the clearing is shared), and only the frozen rows are left
+  const std::size_t lo = t == 0 ? (Advance ? s.nMobile : 0) : static_cast<std::size_t>(s.touchLo[tt]);
   const std::size_t hi = t == 0 ? s.nTotal : static_cast<std::size_t>(s.touchHi[tt]);
   std::fill(force + lo, force + hi, V3{});
   if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
@@ -506,7 +508,6 @@ void select(Simulation::State& s) {
   s.kernelFriction = Friction;
   s.kernelDamped = Damped;
   s.pairPhase = &pairPhaseT<Law, Friction, Damped, true>;
-  s.finishPhase = &finishPhaseT<Law, Friction, Damped, true>;
   s.finishKickPhase = &finishPhaseT<Law, Friction, Damped, true, true>;
   s.setupPairPhase = &pairPhaseT<Law, Friction, Damped, false>;
   s.setupFinishPhase = &finishPhaseT<Law, Friction, Damped, false>;

@@ -97,7 +97,7 @@ Simulation::Simulation(const SceneSpec& spec, const std::vector<ParticleState>& 
   s.roughBaseTop = top;
   s.buildNeighbours();
   // initial forces without advancing springs (as a run's setup does)
-  s.evaluateForces(false);
+  s.evaluateForces();
   s.maxOverlap = 0.0;
   s.maxCoulombRatio = 0.0;
   s.resetEnergyBound();
@@ -126,7 +126,11 @@ double Simulation::State::kickDrift(std::size_t lo, std::size_t hi) {
   for (std::size_t i = lo; i < hi; ++i) {
     vel[i] += (half * invMass[i]) * force[i];
     pos[i] += dt * vel[i];
-    if (rotate) spin[i] += (half * invInertia[i]) * torque[i];
+    force[i] = V3{};  // cleared here for the pair phase (in cache; each thread its own rows)
+    if (rotate) {
+      spin[i] += (half * invInertia[i]) * torque[i];
+      torque[i] = V3{};
+    }
     const V3 d = pos[i] - referencePos[i];
     m2 = std::max(m2, dot(d, d));
   }
@@ -143,10 +147,10 @@ void Simulation::State::ensureThreadScratch() {
   }
 }
 
-void Simulation::State::evaluateForces(bool advance) {
+void Simulation::State::evaluateForces() {
   const int nt = threadCount();
-  for (int t = 0; t < nt; ++t) (advance ? pairPhase : setupPairPhase)(*this, t);
-  for (int t = 0; t < nt; ++t) (advance ? finishPhase : setupFinishPhase)(*this, t);
+  for (int t = 0; t < nt; ++t) setupPairPhase(*this, t);
+  for (int t = 0; t < nt; ++t) setupFinishPhase(*this, t);
   mergeDiagnostics();
 }
 
@@ -469,7 +473,7 @@ RunEnd Simulation::run(const RunCallbacks& callbacks, std::int64_t maxSteps) {
 }
 
 void Simulation::rebuildNeighbours() { m_state->buildNeighbours(); }
-void Simulation::evaluateForces() { m_state->evaluateForces(false); }
+void Simulation::evaluateForces() { m_state->evaluateForces(); }
 
 schema::Packing Simulation::packing() const {
   const State& s = *m_state;

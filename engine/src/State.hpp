@@ -123,8 +123,9 @@ struct Simulation::State {
   /// into the thread's buffer) and phase 2 (reduction, walls, gravity), each for thread t.
   using PhaseFn = void (*)(State&, int t);
   using ContactFn = void (*)(const State&, std::vector<schema::Contact>&);
-  PhaseFn pairPhase = nullptr, finishPhase = nullptr;            ///< a step: springs advance
-  PhaseFn finishKickPhase = nullptr;  ///< phase 2 and the step's closing half kick
+  /// a step (springs advance; the mobile forces were cleared by kickDrift) and its phase 2
+  /// with the closing half kick
+  PhaseFn pairPhase = nullptr, finishKickPhase = nullptr;
   PhaseFn setupPairPhase = nullptr, setupFinishPhase = nullptr;  ///< springs only read
   ContactFn collectContacts = nullptr;
   bool kernelFriction = false, kernelDamped = false;  ///< what selectKernels chose
@@ -140,9 +141,9 @@ struct Simulation::State {
   void ensureThreadScratch();
   /// touchLo/touchHi from the list and the thread chunks.
   void computeTouchRanges();
-  /// A whole force evaluation by the calling thread, phases run for every t in turn
+  /// The setup force evaluation (springs only read) by the calling thread, phases run for every t in turn
   /// (the same arithmetic as the parallel step, so results do not depend on who runs it).
-  void evaluateForces(bool advance);
+  void evaluateForces();
   /// Folds the threads' diagnostics into maxOverlap, maxCoulombRatio, lastStepMaxOverlap.
   void mergeDiagnostics();
   /// Runs up to `count` steps (fewer if the run ends); with `monitor` the settle criteria are
