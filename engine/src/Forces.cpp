@@ -336,7 +336,10 @@ inline void wallContacts(const Simulation::State& s, const Coefficients& c, std:
           c, n, ri - gap, 2.0 * ri, s.mass[i], s.vel[i], rolled, baseSpring[i], fn, ft);
       sink(schema::WallKind::Base, n, ri - gap, V3{x.x, x.y, s.baseZ}, fn, ft, ratio);
     } else if constexpr (Friction && Advance) {
-      baseSpring[i] = {};
+      // no contact: forget the spring, writing only where there is one (almost never), so
+      // that the array is not dirtied for every particle every step
+      V3& spring = baseSpring[i];
+      if (spring.x != 0.0 || spring.y != 0.0 || spring.z != 0.0) spring = {};
     }
   }
   if (s.cylinderWall) {
@@ -351,7 +354,10 @@ inline void wallContacts(const Simulation::State& s, const Coefficients& c, std:
       const V3 point{-n.x * s.cylinderRadius, -n.y * s.cylinderRadius, x.z};
       sink(schema::WallKind::Cylinder, n, overlap, point, fn, ft, ratio);
     } else if constexpr (Friction && Advance) {
-      cylinderSpring[i] = {};
+      // no contact: forget the spring, writing only where there is one (almost never), so
+      // that the array is not dirtied for every particle every step
+      V3& spring = cylinderSpring[i];
+      if (spring.x != 0.0 || spring.y != 0.0 || spring.z != 0.0) spring = {};
     }
   }
 }
