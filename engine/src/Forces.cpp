@@ -320,6 +320,12 @@ void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin
   result = diag;
 }
 
+/// A wall spring out of contact is forgotten, written only where one is stored (almost never),
+/// so that the array is read, not dirtied, for every particle every step.
+inline void forgetSpring(V3& spring) {
+  if (spring.x != 0.0 || spring.y != 0.0 || spring.z != 0.0) spring = {};
+}
+
 /// Contacts of mobile particle i with the flat base and the cylinder wall (walls: m_eff = m).
 template <class Law, bool Friction, bool Damped, bool Advance, class Sink>
 inline void wallContacts(const Simulation::State& s, const Coefficients& c, std::size_t i,
@@ -336,10 +342,7 @@ inline void wallContacts(const Simulation::State& s, const Coefficients& c, std:
           c, n, ri - gap, 2.0 * ri, s.mass[i], s.vel[i], rolled, baseSpring[i], fn, ft);
       sink(schema::WallKind::Base, n, ri - gap, V3{x.x, x.y, s.baseZ}, fn, ft, ratio);
     } else if constexpr (Friction && Advance) {
-      // no contact: forget the spring, writing only where there is one (almost never), so
-      // that the array is not dirtied for every particle every step
-      V3& spring = baseSpring[i];
-      if (spring.x != 0.0 || spring.y != 0.0 || spring.z != 0.0) spring = {};
+      forgetSpring(baseSpring[i]);
     }
   }
   if (s.cylinderWall) {
@@ -354,10 +357,7 @@ inline void wallContacts(const Simulation::State& s, const Coefficients& c, std:
       const V3 point{-n.x * s.cylinderRadius, -n.y * s.cylinderRadius, x.z};
       sink(schema::WallKind::Cylinder, n, overlap, point, fn, ft, ratio);
     } else if constexpr (Friction && Advance) {
-      // no contact: forget the spring, writing only where there is one (almost never), so
-      // that the array is not dirtied for every particle every step
-      V3& spring = cylinderSpring[i];
-      if (spring.x != 0.0 || spring.y != 0.0 || spring.z != 0.0) spring = {};
+      forgetSpring(cylinderSpring[i]);
     }
   }
 }
@@ -393,9 +393,9 @@ void pairPhaseT(Simulation::State& s, int t) {
 
 /// Phase 2, after every thread finished phase 1: for the mobile particles of thread t, adds
 /// the other threads' buffers in thread order (deterministic), the wall contacts and gravity.
-/// With Kick, also the closing half kick of the velocity-Verlet step, while the particle's
-/// force is in cache (one pass over the particles less; the same arithmetic as State::kick).
-template <class Law, bool Friction, bool Damped, bool Advance, bool Kick = false>
+/// With Advance (a step), also the step's closing half kick, while the particle's force is in
+/// cache (one pass over the particles less).
+template <class Law, bool Friction, bool Damped, bool Advance>
 void finishPhaseT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const int threads = static_cast<int>(s.chunk.size()) - 1;
@@ -425,7 +425,7 @@ void finishPhaseT(Simulation::State& s, int t) {
           }
         });
     s.force[i].z -= s.mass[i] * s.spec.gravity;
-    if constexpr (Kick) {
+    if constexpr (Advance) {
       s.vel[i] += (half * s.invMass[i]) * s.force[i];
       if constexpr (Friction) s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
     }
@@ -514,7 +514,7 @@ void select(Simulation::State& s) {
   s.kernelFriction = Friction;
   s.kernelDamped = Damped;
   s.pairPhase = &pairPhaseT<Law, Friction, Damped, true>;
-  s.finishKickPhase = &finishPhaseT<Law, Friction, Damped, true, true>;
+  s.finishKickPhase = &finishPhaseT<Law, Friction, Damped, true>;
   s.setupPairPhase = &pairPhaseT<Law, Friction, Damped, false>;
   s.setupFinishPhase = &finishPhaseT<Law, Friction, Damped, false>;
   s.collectContacts = &collectContactsT<Law, Friction, Damped>;

@@ -141,8 +141,9 @@ struct Simulation::State {
   void ensureThreadScratch();
   /// touchLo/touchHi from the list and the thread chunks.
   void computeTouchRanges();
-  /// The setup force evaluation (springs only read) by the calling thread, phases run for every t in turn
-  /// (the same arithmetic as the parallel step, so results do not depend on who runs it).
+  /// The setup force evaluation (springs only read) by the calling thread, phases run for
+  /// every t in turn (the same arithmetic as the parallel step, so results do not depend on
+  /// who runs it).
   void evaluateForces();
   /// Folds the threads' diagnostics into maxOverlap, maxCoulombRatio, lastStepMaxOverlap.
   void mergeDiagnostics();

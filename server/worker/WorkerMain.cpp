@@ -231,6 +231,16 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
           {"fraction", std::min(1.0, static_cast<double>(p.step) / static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
   };
 
+  // status.json follows a run at most every kStatusEverySeconds (the Slurm executor and a
+  // restarted daemon read it), for either engine
+  auto lastStatus = std::chrono::steady_clock::now();
+  auto followStatus = [&](const engine::Progress& p, std::chrono::steady_clock::time_point now) {
+    if (std::chrono::duration<double>(now - lastStatus).count() >= kStatusEverySeconds) {
+      writeStatus(outDir, "running", p.step, p.stepsMax, std::nullopt);
+      lastStatus = now;
+    }
+  };
+
   try {
     if (job.engine == schema::EngineKind::Lammps) {
       // issue [7]: the same pour on LAMMPS (MPI ranks = threads) in DIR/lammps; no checkpoint
@@ -242,17 +252,10 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
       callbacks.cancelled = [] { return g_signal.load() != 0; };
       g_stepsMax = stepsMax;
       writeStatus(outDir, "running", 0, stepsMax, std::nullopt);
-      auto lastStatus = std::chrono::steady_clock::now();
       callbacks.progress = [&](const engine::Progress& p) {
         emitProgress(p);
         g_lastStep = p.step;
-        // status.json follows the run as for our engine (the Slurm executor and a restarted
-        // daemon read it)
-        const auto now = std::chrono::steady_clock::now();
-        if (std::chrono::duration<double>(now - lastStatus).count() >= kStatusEverySeconds) {
-          writeStatus(outDir, "running", p.step, p.stepsMax, std::nullopt);
-          lastStatus = now;
-        }
+        followStatus(p, std::chrono::steady_clock::now());
       };
       const lammps::LammpsRun run =
           lammps::runLammpsPour(scene, (fs::path(outDir) / "lammps").string(), callbacks);
@@ -310,7 +313,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     g_stepsMax = stepsMax;
     writeStatus(outDir, "running", g_lastStep, stepsMax, std::nullopt);
     auto lastCheckpoint = std::chrono::steady_clock::now();
-    auto lastStatus = lastCheckpoint;
+    lastStatus = lastCheckpoint;
     engine::RunCallbacks callbacks;
     callbacks.progressEvery = progressEvery;
     callbacks.cancelled = [] { return g_signal.load() != 0; };
@@ -318,10 +321,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
       emitProgress(p);
       const auto now = std::chrono::steady_clock::now();
       g_lastStep = p.step;
-      if (std::chrono::duration<double>(now - lastStatus).count() >= kStatusEverySeconds) {
-        writeStatus(outDir, "running", p.step, p.stepsMax, std::nullopt);
-        lastStatus = now;
-      }
+      followStatus(p, now);
       if (checkpointSeconds > 0 &&
           std::chrono::duration<double>(now - lastCheckpoint).count() >= checkpointSeconds) {
         sim->checkpoint(checkpointPath, fingerprint);

@@ -135,7 +135,7 @@ def peak_rss_mb(cmd, cwd=None):
     return float(re.findall(r"MAXRSS (\d+)", r.stderr)[-1]) / 1024.0
 
 
-def memory_row(bench, workdir, data, box, mobile):
+def memory_row(bench, workdir, data, box):
     """Peak memory of a 100-step run on 1 thread / 1 rank, each engine."""
     path = os.path.join(workdir, "in.memory")
     with open(path, "w") as f:
@@ -197,7 +197,7 @@ def main():
             print("# poured N=%s in %.0f s" % (n, time.time() - t0), file=sys.stderr)
         mobile = mobile_count(data)
         if args.memory:
-            memory.append((mobile, box) + memory_row(args.bench, workdir, data, box, mobile))
+            memory.append((mobile, box) + memory_row(args.bench, workdir, data, box))
         steps = max(100, int(round(args.work / mobile))) if args.work > 0 else args.steps
         for threads in [int(t) for t in args.threads.split(",")]:
             for skin in skins:

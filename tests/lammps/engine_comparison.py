@@ -93,10 +93,11 @@ def main():
                   (engine, seed, r["phi"], r["z"], r["z_nr"], r["criterion"], r["steps"], r["job_wall_s"]),
                   flush=True)
     summary, ok = {}, True
-    if len(seeds) < 2:
+    compared = ("phi", "z") if len(seeds) > 1 else ()
+    if not compared:
         # one seed has no spread to judge a difference by: report the values only
         print("one seed: no standard error, so no agreement test (use --seeds 1,2,3 for one)")
-    for key in ("phi", "z") if len(seeds) > 1 else ():
+    for key in compared:
         (mg, sg), (ml, sl) = mean_se([r[key] for r in rows["granular"]]), mean_se([r[key] for r in rows["lammps"]])
         floor = args.floor_phi if key == "phi" else args.floor_z
         limit = max(args.k * math.sqrt(sg * sg + sl * sl), floor)
