@@ -400,7 +400,7 @@ void finishPhaseT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const int threads = static_cast<int>(s.chunk.size()) - 1;
   [[maybe_unused]] const double half = 0.5 * s.spec.dt;
-  Diagnostics& d = s.threadDiagnostics[static_cast<std::size_t>(t)];
+  Diagnostics& d = s.wallDiagnostics[static_cast<std::size_t>(t)];
   const auto [lo, hi] = s.mobileRange(t);
   for (std::size_t i = lo; i < hi; ++i) {
     for (int u = 1; u < threads; ++u) {

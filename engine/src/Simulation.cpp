@@ -140,7 +140,14 @@ double Simulation::State::kickDrift(std::size_t lo, std::size_t hi) {
 void Simulation::State::ensureThreadScratch() {
   const auto nt = static_cast<std::size_t>(threadCount());
   threadDiagnostics.resize(nt);
+  wallDiagnostics.resize(nt);
   threadDisplacement.resize(nt);
+  if (particleSplit.size() != nt + 1 || particleSplit[nt] != nMobile) {
+    particleSplit.resize(nt + 1);
+    for (std::size_t t = 0; t <= nt; ++t) particleSplit[t] = nMobile * t / nt;
+    particleSeconds.assign(nt, 0.0);
+    particleRate.assign(nt, 0.0);
+  }
   if (threadForce.size() != nt - 1 || (nt > 1 && threadForce[0].size() != nTotal)) {
     threadForce.assign(nt - 1, std::vector<V3>(nTotal));
     threadTorque.assign(nt - 1, std::vector<V3>(nTotal));
@@ -155,18 +162,50 @@ void Simulation::State::evaluateForces() {
 }
 
 void Simulation::State::mergeDiagnostics() {
-  double stepMax = 0.0;
-  for (ForceDiagnostics& d : threadDiagnostics) {
-    stepMax = std::max(stepMax, d.maxOverlap);
-    if (d.maxOverlap > maxOverlap) {
-      maxOverlap = d.maxOverlap;
-      maxOverlapI = d.i >= 0 ? tag[static_cast<std::size_t>(d.i)] : -1;
-      maxOverlapJ = d.j >= 0 ? tag[static_cast<std::size_t>(d.j)] : -1;
+  // the largest overlap of the step; in a tie the smaller (i, j) (j = -1: a wall), so that the
+  // particles named do not depend on which thread saw which contact
+  ForceDiagnostics best;
+  auto fold = [&](ForceDiagnostics& d) {
+    if (d.maxOverlap > best.maxOverlap ||
+        (d.maxOverlap == best.maxOverlap && d.i >= 0 && (best.i < 0 || d.i < best.i || (d.i == best.i && d.j < best.j)))) {
+      best.maxOverlap = d.maxOverlap;
+      best.i = d.i;
+      best.j = d.j;
     }
     maxCoulombRatio = std::max(maxCoulombRatio, d.maxCoulomb);
     d = ForceDiagnostics{};
+  };
+  for (ForceDiagnostics& d : threadDiagnostics) fold(d);
+  for (ForceDiagnostics& d : wallDiagnostics) fold(d);
+  if (best.maxOverlap > maxOverlap) {
+    maxOverlap = best.maxOverlap;
+    maxOverlapI = best.i >= 0 ? tag[static_cast<std::size_t>(best.i)] : -1;
+    maxOverlapJ = best.j >= 0 ? tag[static_cast<std::size_t>(best.j)] : -1;
   }
-  lastStepMaxOverlap = stepMax;
+  lastStepMaxOverlap = best.maxOverlap;
+}
+
+void Simulation::State::rebalanceParticles() {
+  const std::size_t nt = particleSeconds.size();
+  if (nt < 2 || nMobile < 64 * nt) return;
+  // smoothed seconds per particle of each thread; shares in proportion to speed
+  double speedSum = 0.0;
+  for (std::size_t t = 0; t < nt; ++t) {
+    const double count = static_cast<double>(std::max<std::size_t>(1, particleSplit[t + 1] - particleSplit[t]));
+    const double rate = particleSeconds[t] / count;
+    particleRate[t] = particleRate[t] > 0.0 ? 0.8 * particleRate[t] + 0.2 * rate : rate;
+    particleSeconds[t] = 0.0;
+    speedSum += 1.0 / std::max(particleRate[t], 1e-15);
+  }
+  double share = 0.0;
+  for (std::size_t t = 1; t < nt; ++t) {
+    share += 1.0 / std::max(particleRate[t - 1], 1e-15) / speedSum;
+    // a thread keeps at least a 16th of an equal share; splits move by whole cache lines
+    const double floor = static_cast<double>(t) / static_cast<double>(nt * 16);
+    const double ceiling = 1.0 - static_cast<double>(nt - t) / static_cast<double>(nt * 16);
+    const double f = std::clamp(share, floor, ceiling);
+    particleSplit[t] = static_cast<std::size_t>(f * static_cast<double>(nMobile)) & ~std::size_t{7};
+  }
 }
 
 double Simulation::State::kineticEnergy() const {
@@ -385,9 +424,12 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_get_thread_num();
-    const auto [lo, hi] = mobileRange(t);
+    const auto tt = static_cast<std::size_t>(t);
     for (std::int64_t k = 0; k < count && !stop; ++k) {
-      threadDisplacement[static_cast<std::size_t>(t)] = kickDrift(lo, hi);
+      const auto [lo, hi] = mobileRange(t);
+      double started = omp_get_wtime();
+      threadDisplacement[tt] = kickDrift(lo, hi);
+      particleSeconds[tt] = omp_get_wtime() - started;
 #pragma omp barrier
       const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
       if (moved > trigger) {
@@ -396,12 +438,15 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
       }
       pairPhase(*this, t);
 #pragma omp barrier
+      started = omp_get_wtime();
       finishKickPhase(*this, t);
+      particleSeconds[tt] += omp_get_wtime() - started;
 #pragma omp barrier
 #pragma omp single
       {
         try {
           endStep(monitor);
+          rebalanceParticles();
         } catch (...) {
           error = std::current_exception();
         }

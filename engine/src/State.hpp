@@ -115,9 +115,21 @@ struct Simulation::State {
     std::int64_t i = -1, j = -1;  ///< indices of the largest overlap (j = -1: a wall)
     double maxCoulomb = 0.0;
   };
-  std::vector<ForceDiagnostics> threadDiagnostics;
+  std::vector<ForceDiagnostics> threadDiagnostics;  ///< per thread: its pairs
+  std::vector<ForceDiagnostics> wallDiagnostics;    ///< per thread: its particles' walls
   std::vector<std::int32_t> touchLo, touchHi;  ///< per thread: indices its pairs write
   std::vector<double> threadDisplacement;      ///< per thread: largest squared drift
+
+  /// The split of the mobile particles among the threads for the per-particle phases (kick +
+  /// drift, reduction + walls + closing kick): [particleSplit[t], particleSplit[t+1]) is
+  /// thread t's, shares following each thread's measured speed (the vCPUs of a shared machine
+  /// are not equally fast). Unlike the pair rows (chunk), this split changes no result: each
+  /// particle's arithmetic is the same whoever does it. Not state: never checkpointed.
+  std::vector<std::size_t> particleSplit;
+  std::vector<double> particleSeconds;  ///< per thread: its per-particle phases, this step
+  std::vector<double> particleRate;     ///< per thread: smoothed seconds per particle
+  /// Moves the particle split toward equal time per thread (called between steps).
+  void rebalanceParticles();
 
   /// The force kernels (chosen once per run by law, friction and damping): phase 1 (pairs
   /// into the thread's buffer) and phase 2 (reduction, walls, gravity), each for thread t.
@@ -135,6 +147,9 @@ struct Simulation::State {
   std::pair<std::size_t, std::size_t> mobileRange(int t) const {
     const auto nt = static_cast<std::size_t>(threadCount());
     const auto tt = static_cast<std::size_t>(t);
+    if (particleSplit.size() == nt + 1 && particleSplit[nt] == nMobile) {
+      return {particleSplit[tt], particleSplit[tt + 1]};
+    }
     return {nMobile * tt / nt, nMobile * (tt + 1) / nt};
   }
   /// Sizes the per-thread scratch (outside the step loop).
