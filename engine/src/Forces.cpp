@@ -374,17 +374,25 @@ void pairPhaseT(Simulation::State& s, int t) {
   V3* force = t == 0 ? s.force.data() : s.threadForce[tt - 1].data();
   V3* torque = t == 0 ? s.torque.data() : s.threadTorque[tt - 1].data();
   // thread 0 writes into the main arrays: in a step kickDrift has cleared their mobile rows
-  // (each thread its own, so that the clearing is shared), and only the frozen rows are left
-  const std::size_t lo = t == 0 ? (Advance ? s.nMobile : 0) : static_cast<std::size_t>(s.touchLo[tt]);
-  const std::size_t hi = t == 0 ? s.nTotal : static_cast<std::size_t>(s.touchHi[tt]);
-  std::fill(force + lo, force + hi, V3{});
-  if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
+  // (each thread its own, so that the clearing is shared), and only the frozen rows are left;
+  // the others clear their buffers over the index blocks their pairs write
+  if (t == 0) {
+    const std::size_t lo = Advance ? s.nMobile : 0;
+    std::fill(force + lo, force + s.nTotal, V3{});
+    if constexpr (Friction) std::fill(torque + lo, torque + s.nTotal, V3{});
+  } else {
+    for (const std::int32_t b : s.touchBlocks[tt]) {
+      const std::size_t lo = static_cast<std::size_t>(b) * Simulation::State::kTouchBlock;
+      const std::size_t hi = std::min(s.nTotal, lo + Simulation::State::kTouchBlock);
+      std::fill(force + lo, force + hi, V3{});
+      if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
+    }
+  }
   pairRows<Law, Friction, Damped, Advance>(s, c, s.chunk[tt], s.chunk[tt + 1], force, torque,
                                            s.threadDiagnostics[tt]);
   if (t == 0 && s.nTotal > s.nMobile) {
-    // the frozen particles' rows (their pairs with the mobile particles just above the base)
-    // go with thread 0, whose rows are the bottom of the pile: the other threads' buffers
-    // then span only their own slab of the pile, not the whole index range
+    // the frozen particles' rows: empty in a list built now (a mobile-frozen pair is in the
+    // mobile row), but a list restored from an older checkpoint keeps them until its rebuild
     pairRows<Law, Friction, Damped, Advance>(s, c, static_cast<std::int32_t>(s.nMobile),
                                              static_cast<std::int32_t>(s.nTotal), force, torque,
                                              s.threadDiagnostics[tt]);
@@ -405,7 +413,7 @@ void finishPhaseT(Simulation::State& s, int t) {
   for (std::size_t i = lo; i < hi; ++i) {
     for (int u = 1; u < threads; ++u) {
       const auto uu = static_cast<std::size_t>(u);
-      if (i < static_cast<std::size_t>(s.touchLo[uu]) || i >= static_cast<std::size_t>(s.touchHi[uu])) continue;
+      if (!s.touchMask[uu][i / Simulation::State::kTouchBlock]) continue;
       s.force[i] += s.threadForce[uu - 1][i];
       if constexpr (Friction) s.torque[i] += s.threadTorque[uu - 1][i];
     }

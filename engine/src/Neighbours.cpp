@@ -1,7 +1,9 @@
 // Cells + Verlet list (O(N)): particles are binned into cells no smaller than the list cutoff
 // 2 r_max + skin; each cell is paired with itself and 13 of its 26 neighbours (a half
-// stencil), so every pair appears once. Springs are carried over from the previous list by
-// particle identity, so contact history survives rebuilds and periodic wraps.
+// stencil), so every pair appears once; a pair of a mobile and a frozen particle is in the
+// mobile particle's row (the frozen rows are empty), found through the full stencil. Springs
+// are carried over from the previous list by particle identity, so contact history survives
+// rebuilds and periodic wraps.
 
 #include <algorithm>
 #include <cmath>
@@ -12,25 +14,27 @@
 namespace granular::engine {
 
 void Simulation::State::computeTouchRanges() {
-  // the index range each thread's pairs write to (its buffer is cleared and reduced there only)
-  const int threads = static_cast<int>(chunk.size()) - 1;
-  touchLo.assign(static_cast<std::size_t>(threads), 0);
-  touchHi.assign(static_cast<std::size_t>(threads), 0);
-  for (std::size_t t = 0; t < static_cast<std::size_t>(threads); ++t) {
-    std::int32_t first = std::numeric_limits<std::int32_t>::max(), last = -1;
-    auto rows = [&](std::int32_t rowBegin, std::int32_t rowEnd) {
-      for (std::int32_t i = rowBegin; i < rowEnd; ++i) {
-        for (std::int32_t k = list.start[static_cast<std::size_t>(i)];
-             k < list.start[static_cast<std::size_t>(i) + 1]; ++k) {
-          first = std::min({first, i, list.j[static_cast<std::size_t>(k)]});
-          last = std::max({last, i, list.j[static_cast<std::size_t>(k)]});
+  // the index blocks each thread's pairs write to (its buffer is cleared and reduced there only)
+  const auto threads = static_cast<std::size_t>(chunk.size()) - 1;
+  const std::size_t blocks = (nTotal + kTouchBlock - 1) / kTouchBlock;
+  touchMask.assign(threads, std::vector<std::uint8_t>(blocks, 0));
+  touchBlocks.assign(threads, {});
+  for (std::size_t t = 0; t < threads; ++t) {
+    std::vector<std::uint8_t>& mask = touchMask[t];
+    auto rows = [&](std::size_t rowBegin, std::size_t rowEnd) {
+      for (std::size_t i = rowBegin; i < rowEnd; ++i) {
+        if (list.start[i] == list.start[i + 1]) continue;
+        mask[i / kTouchBlock] = 1;
+        for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
+          mask[static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]) / kTouchBlock] = 1;
         }
       }
     };
-    rows(chunk[t], chunk[t + 1]);
-    if (t == 0) rows(static_cast<std::int32_t>(nMobile), static_cast<std::int32_t>(nTotal));
-    touchLo[t] = last < 0 ? 0 : first;
-    touchHi[t] = last < 0 ? 0 : last + 1;
+    rows(static_cast<std::size_t>(chunk[t]), static_cast<std::size_t>(chunk[t + 1]));
+    if (t == 0) rows(nMobile, nTotal);
+    for (std::size_t b = 0; b < blocks; ++b) {
+      if (mask[b]) touchBlocks[t].push_back(static_cast<std::int32_t>(b));
+    }
   }
 }
 
@@ -118,6 +122,18 @@ void Simulation::State::buildNeighbours() {
     scale *= 1.25;
   }
   const std::size_t cellCount = static_cast<std::size_t>(cells[0]) * cells[1] * cells[2];
+  // cell order: the axis with the most cells varies slowest (z on a tie), so that a cell's
+  // forward neighbours are at most a slab of the shortest extent away in memory, not a whole
+  // layer of a wide base
+  std::array<int, 3> axis{0, 1, 2};  // fast, middle, slow
+  if (cells[0] > cells[2] && cells[0] >= cells[1]) {
+    axis = {2, 1, 0};
+  } else if (cells[1] > cells[2] && cells[1] > cells[0]) {
+    axis = {2, 0, 1};
+  }
+  auto cellIndex = [&](const int* idx) {
+    return idx[axis[0]] + cells[axis[0]] * (idx[axis[1]] + cells[axis[1]] * idx[axis[2]]);
+  };
 
   // counting sort of particles into cells (stable: deterministic order)
   std::vector<std::int32_t> cellOf(nTotal);
@@ -129,7 +145,7 @@ void Simulation::State::buildNeighbours() {
       idx[a] = static_cast<int>(std::floor((c[a] - origin[a]) / size[a]));
       idx[a] = std::clamp(idx[a], 0, cells[a] - 1);
     }
-    cellOf[i] = idx[0] + cells[0] * (idx[1] + cells[1] * idx[2]);
+    cellOf[i] = cellIndex(idx);
     ++cellStart[static_cast<std::size_t>(cellOf[i]) + 1];
   }
   for (std::size_t c = 0; c < cellCount; ++c) cellStart[c + 1] += cellStart[c];
@@ -142,15 +158,17 @@ void Simulation::State::buildNeighbours() {
     }
   }
 
-  // every sortEvery builds, renumber the mobile particles in cell order, so that neighbours
-  // are near in memory (frozen particles keep their place at the end)
+  // every sortEvery builds, renumber the particles in cell order, so that neighbours are near
+  // in memory (the frozen ones among themselves, after the mobile ones)
   if (spec.sortEvery > 0 && builds % spec.sortEvery == 0) {
     std::vector<std::int32_t> newToOld;
     newToOld.reserve(nTotal);
     for (const std::int32_t k : cellParticles) {
       if (static_cast<std::size_t>(k) < nMobile) newToOld.push_back(k);
     }
-    for (std::size_t i = nMobile; i < nTotal; ++i) newToOld.push_back(static_cast<std::int32_t>(i));
+    for (const std::int32_t k : cellParticles) {
+      if (static_cast<std::size_t>(k) >= nMobile) newToOld.push_back(k);
+    }
     std::vector<std::int32_t> oldToNew(nTotal);
     for (std::size_t a = 0; a < nTotal; ++a) {
       oldToNew[static_cast<std::size_t>(newToOld[a])] = static_cast<std::int32_t>(a);
@@ -187,10 +205,16 @@ void Simulation::State::buildNeighbours() {
     int x, y, z;
   };
   std::vector<Offset> stencil;
-  for (int oz = -1; oz <= 1; ++oz)
-    for (int oy = -1; oy <= 1; ++oy)
-      for (int ox = -1; ox <= 1; ++ox)
-        if (oz > 0 || (oz == 0 && (oy > 0 || (oy == 0 && ox > 0)))) stencil.push_back({ox, oy, oz});
+  for (int os = -1; os <= 1; ++os)
+    for (int om = -1; om <= 1; ++om)
+      for (int of = -1; of <= 1; ++of)
+        if (os > 0 || (os == 0 && (om > 0 || (om == 0 && of > 0)))) {
+          int o[3];
+          o[axis[0]] = of;
+          o[axis[1]] = om;
+          o[axis[2]] = os;
+          stencil.push_back({o[0], o[1], o[2]});
+        }
 
   NeighbourList old = std::move(list);
   const bool carry = !old.start.empty() && spec.mu > 0.0;
@@ -207,38 +231,65 @@ void Simulation::State::buildNeighbours() {
     list.j.push_back(j);
     list.shift.push_back(static_cast<std::uint8_t>(shiftCode));
   };
+  // a pair of a mobile and a frozen particle is always in the mobile particle's row (frozen
+  // rows are empty): each thread then handles the base under its own particles
+  std::vector<std::uint8_t> cellHasFrozen(cellCount, 0);
+  for (std::size_t i = nMobile; i < nTotal; ++i) cellHasFrozen[static_cast<std::size_t>(cellOf[i])] = 1;
+  // the neighbour cell at offset o of cell ci, with the shift code of its periodic image
+  auto neighbourCell = [&](const int* ci, const Offset& o, std::size_t& cc, int& shiftCode) {
+    int idx[3] = {ci[0] + o.x, ci[1] + o.y, ci[2] + o.z};
+    int sh[3] = {0, 0, 0};
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (idx[a] >= 0 && idx[a] < cells[a]) continue;
+      if (!periodic[a]) return false;
+      if (idx[a] < 0) {
+        idx[a] += cells[a];
+        sh[a] = 1;  // the partner's image is x_j - L: d = x_i - x_j + L
+      } else {
+        idx[a] -= cells[a];
+        sh[a] = -1;
+      }
+    }
+    cc = static_cast<std::size_t>(cellIndex(idx));
+    shiftCode = (sh[0] + 1) + 3 * (sh[1] + 1) + 9 * (sh[2] + 1);
+    return true;
+  };
   for (std::size_t i = 0; i < nTotal; ++i) {
+    if (i >= nMobile) {
+      list.start[i + 1] = static_cast<std::int32_t>(list.j.size());
+      continue;
+    }
     const int c = cellOf[i];
-    const int cx = c % cells[0], cy = (c / cells[0]) % cells[1], cz = c / (cells[0] * cells[1]);
-    // same cell: partners later in the cell's order
+    int ci[3];
+    ci[axis[0]] = c % cells[axis[0]];
+    ci[axis[1]] = (c / cells[axis[0]]) % cells[axis[1]];
+    ci[axis[2]] = c / (cells[axis[0]] * cells[axis[1]]);
+    // same cell: mobile partners later in the cell's order, frozen ones anywhere in it
     const auto self = static_cast<std::size_t>(c);
     bool after = false;
     for (std::int32_t k = cellStart[self]; k < cellStart[self + 1]; ++k) {
       const std::int32_t j = cellParticles[static_cast<std::size_t>(k)];
-      if (after) consider(i, j, 13);
-      if (static_cast<std::size_t>(j) == i) after = true;
+      if (static_cast<std::size_t>(j) == i) {
+        after = true;
+      } else if (after || static_cast<std::size_t>(j) >= nMobile) {
+        consider(i, j, 13);
+      }
     }
     for (const Offset& o : stencil) {
-      int idx[3] = {cx + o.x, cy + o.y, cz + o.z};
-      int sh[3] = {0, 0, 0};
-      bool inside = true;
-      for (std::size_t a = 0; a < 3 && inside; ++a) {
-        if (idx[a] >= 0 && idx[a] < cells[a]) continue;
-        if (!periodic[a]) {
-          inside = false;
-        } else if (idx[a] < 0) {
-          idx[a] += cells[a];
-          sh[a] = 1;  // the partner's image is x_j - L: d = x_i - x_j + L
-        } else {
-          idx[a] -= cells[a];
-          sh[a] = -1;
+      std::size_t cc = 0;
+      int shiftCode = 13;
+      // the forward half: every partner
+      if (neighbourCell(ci, o, cc, shiftCode)) {
+        for (std::int32_t k = cellStart[cc]; k < cellStart[cc + 1]; ++k) {
+          consider(i, cellParticles[static_cast<std::size_t>(k)], shiftCode);
         }
       }
-      if (!inside) continue;
-      const auto cc = static_cast<std::size_t>(idx[0] + cells[0] * (idx[1] + cells[1] * idx[2]));
-      const int shiftCode = (sh[0] + 1) + 3 * (sh[1] + 1) + 9 * (sh[2] + 1);
-      for (std::int32_t k = cellStart[cc]; k < cellStart[cc + 1]; ++k) {
-        consider(i, cellParticles[static_cast<std::size_t>(k)], shiftCode);
+      // the backward half: frozen partners only (their rows are empty)
+      if (neighbourCell(ci, Offset{-o.x, -o.y, -o.z}, cc, shiftCode) && cellHasFrozen[cc]) {
+        for (std::int32_t k = cellStart[cc]; k < cellStart[cc + 1]; ++k) {
+          const std::int32_t j = cellParticles[static_cast<std::size_t>(k)];
+          if (static_cast<std::size_t>(j) >= nMobile) consider(i, j, shiftCode);
+        }
       }
     }
     list.start[i + 1] = static_cast<std::int32_t>(list.j.size());
@@ -259,7 +310,7 @@ void Simulation::State::buildNeighbours() {
 
   // balance the threads' rows by their cost: a row, each pair (the sweep) and each touching
   // pair once more (gather, contact law, write-back), as the list finds them now; the mobile
-  // rows go in chunks, thread 0 taking the frozen rows [nMobile, nTotal) as well (pairPhaseT)
+  // rows go in chunks (thread 0 would take frozen rows too, which lists built now leave empty)
   const int threads = std::max(1, spec.threads);
   chunk.assign(static_cast<std::size_t>(threads) + 1, 0);
   if (threads > 1) {

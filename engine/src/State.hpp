@@ -82,7 +82,7 @@ struct Simulation::State {
   NeighbourList list;
   std::vector<V3> referencePos;  ///< positions at the last build
   double maxRadius = 0.5;
-  std::vector<std::int32_t> chunk;  ///< per-thread mobile row ranges (thread 0 also takes the frozen rows), balanced by pairs
+  std::vector<std::int32_t> chunk;  ///< per-thread mobile row ranges, balanced by pair cost
 
   // wall springs, per mobile particle
   std::vector<V3> baseSpring, cylinderSpring;
@@ -117,7 +117,12 @@ struct Simulation::State {
   };
   std::vector<ForceDiagnostics> threadDiagnostics;  ///< per thread: its pairs
   std::vector<ForceDiagnostics> wallDiagnostics;    ///< per thread: its particles' walls
-  std::vector<std::int32_t> touchLo, touchHi;  ///< per thread: indices its pairs write
+  /// Per thread: the blocks of kTouchBlock indices its pairs write (a list, and a flag per
+  /// block): its buffer is cleared and reduced there only. Blocks, not one range: across a
+  /// periodic wrap a thread's rows write at both ends of the index range.
+  static constexpr std::size_t kTouchBlock = 64;
+  std::vector<std::vector<std::int32_t>> touchBlocks;
+  std::vector<std::vector<std::uint8_t>> touchMask;
   std::vector<double> threadDisplacement;      ///< per thread: largest squared drift
 
   /// The split of the mobile particles among the threads for the per-particle phases (kick +
@@ -154,7 +159,7 @@ struct Simulation::State {
   }
   /// Sizes the per-thread scratch (outside the step loop).
   void ensureThreadScratch();
-  /// touchLo/touchHi from the list and the thread chunks.
+  /// touchBlocks/touchMask from the list and the thread chunks.
   void computeTouchRanges();
   /// The setup force evaluation (springs only read) by the calling thread, phases run for
   /// every t in turn (the same arithmetic as the parallel step, so results do not depend on
