@@ -175,6 +175,7 @@ def main():
                                                "LAMMPS p-s/s", "ratio"))
     best = {}
     memory = []
+    rates = {}  # (mobile, threads, skin) -> (granular, LAMMPS) particle-steps/s
     for scene in args.scenes.split(","):
         n, box = scene.split(":", 1)
         data = os.path.join(workdir, "scene-%s.data" % n)
@@ -209,9 +210,28 @@ def main():
                 l = mobile * steps / statistics.median(theirs)
                 print("%-8d %-6s %-8d %-6g %14.3g %14.3g %7.2f   (%d steps)" % (
                     mobile, box + "x" + box, threads, skin, g, l, g / l, steps), flush=True)
+                rates[(mobile, threads, skin)] = (g, l)
                 key = (mobile, box, threads)
                 bg, sg, bl, sl = best.get(key, (0.0, None, 0.0, None))
                 best[key] = (max(bg, g), skin if g > bg else sg, max(bl, l), skin if l > bl else sl)
+    sizes = sorted({k[0] for k in rates})
+    thread_counts = sorted({k[1] for k in rates})
+    if len(sizes) > 1:
+        print("\ntime per particle-step [ns] (largest / smallest over the sizes):")
+        for threads in thread_counts:
+            for skin in skins:
+                for name, e in (("granular", 0), ("LAMMPS", 1)):
+                    ns = [1e9 / rates[(n, threads, skin)][e] for n in sizes if (n, threads, skin) in rates]
+                    print("  %-8s %d thread(s), skin %g: %s   (%.2f)" % (
+                        name, threads, skin, " ".join("%.1f" % x for x in ns), max(ns) / min(ns)))
+    if 1 in thread_counts and len(thread_counts) > 1:
+        print("\nspeed-up over 1 thread / 1 rank:")
+        for threads in thread_counts[1:]:
+            for skin in skins:
+                for name, e in (("granular", 0), ("LAMMPS", 1)):
+                    ups = ["N %d: %.2f" % (n, rates[(n, threads, skin)][e] / rates[(n, 1, skin)][e])
+                           for n in sizes if (n, threads, skin) in rates and (n, 1, skin) in rates]
+                    print("  %-8s %d threads, skin %g: %s" % (name, threads, skin, ", ".join(ups)))
     if memory:
         print("\npeak memory (1 thread / 1 rank, 100 steps; per particle = the growth from the previous row):")
         print("%-8s %-6s %12s %12s %16s %16s" % ("N", "base", "granular MB", "LAMMPS MB", "granular kB/p",
