@@ -201,7 +201,7 @@ Simulation Simulation::restore(const std::string& path, const std::string& finge
   state->rng.setState(rngState);
   state->setupGeometry();
   state->ensureThreadScratch();
-  state->computeTouchRanges();
+  state->computeTouchBlocks();
   state->end = RunEnd::Running;
   return Simulation(std::move(state));
 }

@@ -13,7 +13,7 @@
 
 namespace granular::engine {
 
-void Simulation::State::computeTouchRanges() {
+void Simulation::State::computeTouchBlocks() {
   // the index blocks each thread's pairs write to (its buffer is cleared and reduced there only)
   const auto threads = static_cast<std::size_t>(chunk.size()) - 1;
   const std::size_t blocks = (nTotal + kTouchBlock - 1) / kTouchBlock;
@@ -285,7 +285,8 @@ void Simulation::State::buildNeighbours() {
         }
       }
       // the backward half: frozen partners only (their rows are empty)
-      if (neighbourCell(ci, Offset{-o.x, -o.y, -o.z}, cc, shiftCode) && cellHasFrozen[cc]) {
+      if (nTotal > nMobile && neighbourCell(ci, Offset{-o.x, -o.y, -o.z}, cc, shiftCode) &&
+          cellHasFrozen[cc]) {
         for (std::int32_t k = cellStart[cc]; k < cellStart[cc + 1]; ++k) {
           const std::int32_t j = cellParticles[static_cast<std::size_t>(k)];
           if (static_cast<std::size_t>(j) >= nMobile) consider(i, j, shiftCode);
@@ -337,7 +338,7 @@ void Simulation::State::buildNeighbours() {
     }
   }
   chunk[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(nMobile);
-  computeTouchRanges();
+  computeTouchBlocks();
   ensureThreadScratch();
 
   referencePos = pos;

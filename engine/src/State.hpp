@@ -150,17 +150,13 @@ struct Simulation::State {
   int threadCount() const { return std::max(1, spec.threads); }
   /// The mobile particles integrated (and reduced) by thread t.
   std::pair<std::size_t, std::size_t> mobileRange(int t) const {
-    const auto nt = static_cast<std::size_t>(threadCount());
     const auto tt = static_cast<std::size_t>(t);
-    if (particleSplit.size() == nt + 1 && particleSplit[nt] == nMobile) {
-      return {particleSplit[tt], particleSplit[tt + 1]};
-    }
-    return {nMobile * tt / nt, nMobile * (tt + 1) / nt};
+    return {particleSplit[tt], particleSplit[tt + 1]};  // sized by ensureThreadScratch
   }
   /// Sizes the per-thread scratch (outside the step loop).
   void ensureThreadScratch();
   /// touchBlocks/touchMask from the list and the thread chunks.
-  void computeTouchRanges();
+  void computeTouchBlocks();
   /// The setup force evaluation (springs only read) by the calling thread, phases run for
   /// every t in turn (the same arithmetic as the parallel step, so results do not depend on
   /// who runs it).
