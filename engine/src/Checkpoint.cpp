@@ -202,6 +202,7 @@ Simulation Simulation::restore(const std::string& path, const std::string& finge
   state->setupGeometry();
   state->ensureThreadScratch();
   state->computeTouchBlocks();
+  state->computeFusedSchedule();
   state->end = RunEnd::Running;
   return Simulation(std::move(state));
 }

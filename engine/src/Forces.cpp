@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "State.hpp"
 #include "granular/engine/ContactLaws.hpp"
@@ -195,11 +196,29 @@ struct RowSums {
   V3 f{}, t{};
 };
 
+/// Where a thread's pair forces go: a row's own sum and a partner j it owns into force/torque,
+/// any other partner into otherForce/otherTorque. A phased step owns every partner (thread 0
+/// writes the main arrays, the others their buffers); a fused step owns its mobile particles
+/// (and thread 0 the frozen ones), the rest going to its buffer.
+struct Targets {
+  V3* force;
+  V3* torque;
+  V3* otherForce;
+  V3* otherTorque;
+  std::uint32_t ownLo = 0, ownSpan = ~std::uint32_t{0};
+  std::int32_t frozenFrom = std::numeric_limits<std::int32_t>::max();  ///< owned from here up
+  bool owns(std::int32_t j) const {
+    return static_cast<std::uint32_t>(j) - ownLo < ownSpan || j >= frozenFrom;
+  }
+};
+
 /// Passes 1b-3 for the `count` touching pairs collected in `b`.
 template <class Law, bool Friction, bool Damped, bool Advance>
 [[gnu::noinline]] void flushBatch(Simulation::State& s, const Coefficients& c, PairBatch& b,
-                                  int count, V3* force, V3* torque, RowSums& rowSums,
+                                  int count, const Targets& to, RowSums& rowSums,
                                   Diagnostics& diagnostics) {
+  V3* force = to.force;
+  V3* torque = to.torque;
   RowSums sums = rowSums;  // locals, kept in registers (not re-read through the references)
   Diagnostics diag = diagnostics;
   const V3* vel = s.vel.data();
@@ -248,11 +267,12 @@ template <class Law, bool Friction, bool Damped, bool Advance>
     }
     const V3 total{b.fx[m], b.fy[m], b.fz[m]};
     sums.f += total;
-    force[j] -= total;
+    const bool own = to.owns(j);
+    (own ? force : to.otherForce)[j] -= total;
     if constexpr (Friction) {
       const V3 lever{b.lx[m], b.ly[m], b.lz[m]};
       sums.t -= radius[i] * lever;
-      torque[j] -= radius[j] * lever;
+      (own ? torque : to.otherTorque)[j] -= radius[j] * lever;
       if constexpr (Advance) spring[b.k[m]] = {b.sx[m], b.sy[m], b.sz[m]};
       diag.maxCoulomb = std::max(diag.maxCoulomb, b.ratio[m]);
     }
@@ -266,58 +286,88 @@ template <class Law, bool Friction, bool Damped, bool Advance>
   diagnostics = diag;
 }
 
+/// The pair loop over rows, resumable: sweep() may be called for consecutive row ranges (the
+/// batch and the running row sum carry over, so where the ranges are cut changes nothing),
+/// and finish() writes what is pending. Rows below completed() have all their forces written.
 template <class Law, bool Friction, bool Damped, bool Advance>
-void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
-              std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& result) {
-  Diagnostics diag = result;  // a local copy, written back once: threads never share a line
-  const V3* pos = s.pos.data();
-  const double* radius = s.radius.data();
-  const std::int32_t* start = s.list.start.data();
-  const std::int32_t* nbr = s.list.j.data();
-  const std::uint8_t* shift = s.list.shift.data();
-  V3* spring = s.list.spring.data();
-  const V3* shiftTable = s.shiftTable.data();
+struct RowSweep {
   PairBatch b;
   RowSums sums;
   int m = 0;
-  for (std::int32_t i = rowBegin; i < rowEnd; ++i) {
-    const V3 xi = pos[i];
-    const double ri = radius[i];
-    for (std::int32_t k = start[i]; k < start[i + 1]; ++k) {
-      // 1: every pair is written to slot m; only a touching pair advances m
-      const std::int32_t j = nbr[k];
-      const V3 d = xi - pos[j] + shiftTable[shift[k]];
-      const double r2 = dot(d, d);
-      const double radsum = ri + radius[j];
-      const bool touching = r2 < radsum * radsum;
-      b.dx[m] = d.x;
-      b.dy[m] = d.y;
-      b.dz[m] = d.z;
-      b.row[m] = i;
-      b.j[m] = j;
-      b.k[m] = k;
-      if constexpr (Friction && Advance) {
-        // a pair that stopped touching forgets its spring (pairs apart have zero springs, so
-        // this branch is rarely taken and well predicted, unlike the contact test itself)
-        const std::uint64_t keep = 0 - static_cast<std::uint64_t>(touching);  // all ones or 0
-        V3& sp = spring[k];
-        sp.x = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.x) & keep);
-        sp.y = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.y) & keep);
-        sp.z = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.z) & keep);
-      }
-      m += touching ? 1 : 0;
-      if (m == kBatch) {
-        flushBatch<Law, Friction, Damped, Advance>(s, c, b, m, force, torque, sums, diag);
-        m = 0;
+  Diagnostics diag;
+
+  [[gnu::noinline]] void sweep(Simulation::State& s, const Coefficients& c,
+                               std::int32_t rowBegin, std::int32_t rowEnd, const Targets& to) {
+    const V3* pos = s.pos.data();
+    const double* radius = s.radius.data();
+    const std::int32_t* start = s.list.start.data();
+    const std::int32_t* nbr = s.list.j.data();
+    const std::uint8_t* shift = s.list.shift.data();
+    [[maybe_unused]] V3* spring = s.list.spring.data();
+    const V3* shiftTable = s.shiftTable.data();
+    int slot = m;  // a local, kept in a register
+    for (std::int32_t i = rowBegin; i < rowEnd; ++i) {
+      const V3 xi = pos[i];
+      const double ri = radius[i];
+      for (std::int32_t k = start[i]; k < start[i + 1]; ++k) {
+        // 1: every pair is written to slot m; only a touching pair advances m
+        const std::int32_t j = nbr[k];
+        const V3 d = xi - pos[j] + shiftTable[shift[k]];
+        const double r2 = dot(d, d);
+        const double radsum = ri + radius[j];
+        const bool touching = r2 < radsum * radsum;
+        b.dx[slot] = d.x;
+        b.dy[slot] = d.y;
+        b.dz[slot] = d.z;
+        b.row[slot] = i;
+        b.j[slot] = j;
+        b.k[slot] = k;
+        if constexpr (Friction && Advance) {
+          // a pair that stopped touching forgets its spring (pairs apart have zero springs, so
+          // this branch is rarely taken and well predicted, unlike the contact test itself)
+          const std::uint64_t keep = 0 - static_cast<std::uint64_t>(touching);  // all ones or 0
+          V3& sp = spring[k];
+          sp.x = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.x) & keep);
+          sp.y = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.y) & keep);
+          sp.z = std::bit_cast<double>(std::bit_cast<std::uint64_t>(sp.z) & keep);
+        }
+        slot += touching ? 1 : 0;
+        if (slot == kBatch) {
+          flushBatch<Law, Friction, Damped, Advance>(s, c, b, slot, to, sums, diag);
+          slot = 0;
+        }
       }
     }
+    m = slot;
   }
-  flushBatch<Law, Friction, Damped, Advance>(s, c, b, m, force, torque, sums, diag);
-  if (sums.row >= 0) {
-    force[sums.row] += sums.f;
-    if constexpr (Friction) torque[sums.row] += sums.t;
+
+  /// Every row below this has its forces written (pairs pending in the batch, and the running
+  /// sum of the last row written back, are at or above it); `swept`: one past the last row.
+  std::int32_t completed(std::int32_t swept) const {
+    if (sums.row >= 0) return sums.row;
+    return m > 0 ? b.row[0] : swept;
   }
-  result = diag;
+
+  void finish(Simulation::State& s, const Coefficients& c, const Targets& to) {
+    flushBatch<Law, Friction, Damped, Advance>(s, c, b, m, to, sums, diag);
+    m = 0;
+    if (sums.row >= 0) {
+      to.force[sums.row] += sums.f;
+      if constexpr (Friction) to.torque[sums.row] += sums.t;
+    }
+    sums = RowSums{};
+  }
+};
+
+template <class Law, bool Friction, bool Damped, bool Advance>
+void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
+              std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& result) {
+  RowSweep<Law, Friction, Damped, Advance> sweep;
+  sweep.diag = result;  // a local copy, written back once: threads never share a line
+  const Targets to{force, torque, force, torque};
+  sweep.sweep(s, c, rowBegin, rowEnd, to);
+  sweep.finish(s, c, to);
+  result = sweep.diag;
 }
 
 /// A wall spring out of contact is forgotten, written only where one is stored (almost never),
@@ -328,7 +378,7 @@ inline void forgetSpring(V3& spring) {
 
 /// Contacts of mobile particle i with the flat base and the cylinder wall (walls: m_eff = m).
 template <class Law, bool Friction, bool Damped, bool Advance, class Sink>
-inline void wallContacts(const Simulation::State& s, const Coefficients& c, std::size_t i,
+[[gnu::always_inline]] inline void wallContacts(const Simulation::State& s, const Coefficients& c, std::size_t i,
                          V3* baseSpring, V3* cylinderSpring, Sink&& sink) {
   const V3 x = s.pos[i];
   const double ri = s.radius[i];
@@ -399,45 +449,230 @@ void pairPhaseT(Simulation::State& s, int t) {
   }
 }
 
-/// Phase 2, after every thread finished phase 1: for the mobile particles of thread t, adds
-/// the other threads' buffers in thread order (deterministic), the wall contacts and gravity.
-/// With Advance (a step), also the step's closing half kick, while the particle's force is in
-/// cache (one pass over the particles less).
+/// Phase 2 for one mobile particle i: adds the other threads' buffers in thread order
+/// (deterministic), the wall contacts and gravity; with Advance (a step), also the step's
+/// closing half kick, and the squared drift from the list's reference position that the next
+/// step's kick + drift will give (State::kickDrift's arithmetic), folded into `predicted`: the
+/// list-rebuild test is known before the next step starts (the fused step needs it).
+/// What finishParticle adds to a particle's own sums first: nothing (no other thread wrote
+/// to it), the phased step's buffers (threads 1..T-1), or the fused step's (every thread but
+/// the owner), in thread order either way.
+enum class Reduce { None, Phased, Fused };
+
+template <class Law, bool Friction, bool Damped, bool Advance, Reduce From = Reduce::Phased>
+[[gnu::always_inline]] inline void finishParticle(Simulation::State& s, const Coefficients& c,
+                                                  std::size_t i, int threads, Diagnostics& d,
+                                                  double& predicted, int owner = 0) {
+  const std::size_t block = i / Simulation::State::kTouchBlock;
+  if constexpr (From == Reduce::Phased) {
+    for (int u = 1; u < threads; ++u) {
+      const auto uu = static_cast<std::size_t>(u);
+      if (!s.touchMask[uu][block]) continue;
+      s.force[i] += s.threadForce[uu - 1][i];
+      if constexpr (Friction) s.torque[i] += s.threadTorque[uu - 1][i];
+    }
+  } else if constexpr (From == Reduce::Fused) {
+    for (int u = 0; u < threads; ++u) {
+      const auto uu = static_cast<std::size_t>(u);
+      if (u == owner || !s.fusedSchedule[uu].touchMask[block]) continue;
+      s.force[i] += s.fusedForceBuffer(uu)[i];
+      if constexpr (Friction) s.torque[i] += s.fusedTorqueBuffer(uu)[i];
+    }
+  }
+  wallContacts<Law, Friction, Damped, Advance>(
+      s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
+      [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
+          const V3& ft, double ratio) {
+        s.force[i] += fn + ft;
+        if constexpr (Friction) {
+          s.torque[i] -= s.radius[i] * cross(nrm, ft);
+          d.maxCoulomb = std::max(d.maxCoulomb, ratio);
+        }
+        if (overlap > d.maxOverlap) {
+          d.maxOverlap = overlap;
+          d.i = static_cast<std::int64_t>(i);
+          d.j = -1;
+        }
+      });
+  s.force[i].z -= s.mass[i] * s.spec.gravity;
+  if constexpr (Advance) {
+    const double half = 0.5 * c.dt;
+    s.vel[i] += (half * s.invMass[i]) * s.force[i];
+    if constexpr (Friction) s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
+    const V3 next = s.vel[i] + (half * s.invMass[i]) * s.force[i];
+    const V3 drift = (s.pos[i] + c.dt * next) - s.referencePos[i];
+    predicted = std::max(predicted, dot(drift, drift));
+  }
+}
+
+/// Phase 2, after every thread finished phase 1, for the mobile particles of thread t (the
+/// closing half kick while the particle's force is in cache: one pass over the particles less).
 template <class Law, bool Friction, bool Damped, bool Advance>
 void finishPhaseT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const int threads = static_cast<int>(s.chunk.size()) - 1;
-  [[maybe_unused]] const double half = 0.5 * s.spec.dt;
   Diagnostics& d = s.wallDiagnostics[static_cast<std::size_t>(t)];
   const auto [lo, hi] = s.mobileRange(t);
+  double predicted = 0.0;
   for (std::size_t i = lo; i < hi; ++i) {
-    for (int u = 1; u < threads; ++u) {
-      const auto uu = static_cast<std::size_t>(u);
-      if (!s.touchMask[uu][i / Simulation::State::kTouchBlock]) continue;
-      s.force[i] += s.threadForce[uu - 1][i];
-      if constexpr (Friction) s.torque[i] += s.threadTorque[uu - 1][i];
-    }
-    wallContacts<Law, Friction, Damped, Advance>(
-        s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
-        [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
-            const V3& ft, double ratio) {
-          s.force[i] += fn + ft;
-          if constexpr (Friction) {
-            s.torque[i] -= s.radius[i] * cross(nrm, ft);
-            d.maxCoulomb = std::max(d.maxCoulomb, ratio);
-          }
-          if (overlap > d.maxOverlap) {
-            d.maxOverlap = overlap;
-            d.i = static_cast<std::int64_t>(i);
-            d.j = -1;
-          }
-        });
-    s.force[i].z -= s.mass[i] * s.spec.gravity;
-    if constexpr (Advance) {
-      s.vel[i] += (half * s.invMass[i]) * s.force[i];
-      if constexpr (Friction) s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
+    finishParticle<Law, Friction, Damped, Advance>(s, c, i, threads, d, predicted);
+  }
+  s.threadPrediction[static_cast<std::size_t>(t)] = predicted;
+}
+
+/// One particle's opening half kick and drift, and its force cleared for the pair phase:
+/// State::kickDrift's arithmetic, one particle at a time.
+template <bool Friction>
+[[gnu::always_inline]] inline void kickDriftParticle(Simulation::State& s, std::size_t i, double dt, double half) {
+  s.vel[i] += (half * s.invMass[i]) * s.force[i];
+  s.pos[i] += dt * s.vel[i];
+  s.force[i] = V3{};
+  if constexpr (Friction) {
+    s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
+    s.torque[i] = V3{};
+  }
+}
+
+/// kickDriftParticle over [lo, hi).
+template <bool Friction>
+[[gnu::noinline]] void kickDriftRange(Simulation::State& s, std::size_t lo, std::size_t hi) {
+  const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
+  for (std::size_t i = lo; i < hi; ++i) kickDriftParticle<Friction>(s, i, dt, half);
+}
+
+/// finishParticle over [lo, hi) (a step); returns the largest predicted squared drift.
+template <class Law, bool Friction, bool Damped>
+[[gnu::noinline]] double finishRange(Simulation::State& s, const Coefficients& c, std::size_t lo,
+                                     std::size_t hi, int threads, Diagnostics& result) {
+  Diagnostics d = result;
+  double predicted = 0.0;
+  for (std::size_t i = lo; i < hi; ++i) {
+    finishParticle<Law, Friction, Damped, true, Reduce::None>(s, c, i, threads, d, predicted);
+  }
+  result = d;
+  return predicted;
+}
+
+/// The fused step's targets for thread t: its own particles (and, for thread 0, the frozen
+/// ones) in the main arrays, the rest in its buffer.
+Targets fusedTargets(Simulation::State& s, std::size_t t) {
+  Targets to{s.force.data(), s.torque.data(), s.force.data(), s.torque.data()};
+  if (s.threadForce.empty()) return to;  // one thread: it owns everything
+  to.otherForce = s.fusedForceBuffer(t);
+  to.otherTorque = s.fusedTorqueBuffer(t);
+  to.ownLo = static_cast<std::uint32_t>(s.chunk[t]);
+  to.ownSpan = static_cast<std::uint32_t>(s.chunk[t + 1] - s.chunk[t]);
+  if (t == 0) to.frozenFrom = static_cast<std::int32_t>(s.nMobile);
+  return to;
+}
+
+/// A step of thread t in one sweep over its rows (the fused step; see FusedSchedule): block by
+/// block, the kick + drift runs just ahead of the rows that read the particles, and the
+/// reduction + walls + closing kick just behind the last row that uses them, so each particle
+/// is brought into cache once per step instead of once per pass. Each particle's arithmetic is
+/// the phased step's, in the same order; only when it happens moves (bitwise the same result
+/// at 1 and 2 threads). A step that rebuilds the list is never fused (the rebuild needs every
+/// particle drifted). Part 1 of 3: the thread's buffer cleared where it writes, and its early
+/// particles (those other threads' rows use) kicked and drifted.
+template <bool Friction>
+void fusedEarlyT(Simulation::State& s, int t) {
+  const auto tt = static_cast<std::size_t>(t);
+  const Simulation::State::FusedSchedule& plan = s.fusedSchedule[tt];
+  const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
+  if (t == 0) {  // the frozen rows of the main arrays (their forces are never used)
+    std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.force.end(), V3{});
+    if constexpr (Friction) std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.torque.end(), V3{});
+  }
+  if (!s.threadForce.empty()) {
+    V3* force = s.fusedForceBuffer(tt);
+    V3* torque = s.fusedTorqueBuffer(tt);
+    for (const std::int32_t b : plan.touchBlocks) {
+      const std::size_t lo = static_cast<std::size_t>(b) * Simulation::State::kTouchBlock;
+      const std::size_t hi = std::min(s.nTotal, lo + Simulation::State::kTouchBlock);
+      std::fill(force + lo, force + hi, V3{});
+      if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
     }
   }
+  for (const std::int32_t i : plan.early) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
+}
+
+/// Part 2 of 3: the sweep (after every thread's part 1).
+template <class Law, bool Friction, bool Damped>
+void fusedSweepT(Simulation::State& s, int t) {
+  const Coefficients c = coefficientsOf(s.spec);
+  const auto tt = static_cast<std::size_t>(t);
+  const Simulation::State::FusedSchedule& plan = s.fusedSchedule[tt];
+  const int threads = static_cast<int>(s.chunk.size()) - 1;
+  const Targets to = fusedTargets(s, tt);
+  Diagnostics& d = s.wallDiagnostics[tt];
+  double predicted = 0.0;
+  // kick + drift up to `drift`, skipping the early particles; finish up to `finish`, skipping
+  // the deferred ones (both lists sorted)
+  auto drift = static_cast<std::size_t>(s.chunk[tt]);
+  auto finish = drift;
+  std::size_t nextEarly = 0, nextDeferred = 0;
+  auto driftTo = [&](std::size_t end) {
+    while (drift < end) {
+      const std::size_t stop = nextEarly < plan.early.size()
+                                   ? std::min(end, static_cast<std::size_t>(plan.early[nextEarly]))
+                                   : end;
+      if (drift < stop) {
+        kickDriftRange<Friction>(s, drift, stop);
+        drift = stop;
+      }
+      if (drift < end) {  // an early one (done in part 1)
+        ++drift;
+        ++nextEarly;
+      }
+    }
+  };
+  auto finishTo = [&](std::size_t end) {
+    while (finish < end) {
+      const std::size_t stop =
+          nextDeferred < plan.deferred.size()
+              ? std::min(end, static_cast<std::size_t>(plan.deferred[nextDeferred]))
+              : end;
+      if (finish < stop) {
+        predicted = std::max(predicted, finishRange<Law, Friction, Damped>(s, c, finish, stop, threads, d));
+        finish = stop;
+      }
+      if (finish < end) {  // a deferred one (part 3)
+        ++finish;
+        ++nextDeferred;
+      }
+    }
+  };
+  RowSweep<Law, Friction, Damped, true> sweep;
+  sweep.diag = s.threadDiagnostics[tt];
+  const std::size_t blocks = plan.blockRow.size() - 1;
+  std::size_t finished = 0;  // blocks whose rows are all written (their finishEnd is safe)
+  for (std::size_t k = 0; k < blocks; ++k) {
+    driftTo(static_cast<std::size_t>(plan.driftEnd[k]));
+    sweep.sweep(s, c, plan.blockRow[k], plan.blockRow[k + 1], to);
+    const std::int32_t done = sweep.completed(plan.blockRow[k + 1]);
+    while (finished <= k && plan.blockRow[finished + 1] <= done) ++finished;
+    if (finished > 0) finishTo(static_cast<std::size_t>(plan.finishEnd[finished - 1]));
+  }
+  sweep.finish(s, c, to);
+  s.threadDiagnostics[tt] = sweep.diag;
+  finishTo(static_cast<std::size_t>(s.chunk[tt + 1]));
+  s.threadPrediction[tt] = predicted;
+}
+
+/// Part 3 of 3 (after every thread's sweep): the deferred particles, with the other threads'
+/// buffers added.
+template <class Law, bool Friction, bool Damped>
+void fusedLateT(Simulation::State& s, int t) {
+  const Coefficients c = coefficientsOf(s.spec);
+  const auto tt = static_cast<std::size_t>(t);
+  const int threads = static_cast<int>(s.chunk.size()) - 1;
+  Diagnostics& d = s.wallDiagnostics[tt];
+  double predicted = s.threadPrediction[tt];
+  for (const std::int32_t i : s.fusedSchedule[tt].deferred) {
+    finishParticle<Law, Friction, Damped, true, Reduce::Fused>(s, c, static_cast<std::size_t>(i),
+                                                               threads, d, predicted, t);
+  }
+  s.threadPrediction[tt] = predicted;
 }
 
 /// Wraps a point into the periodic cell.
@@ -523,6 +758,9 @@ void select(Simulation::State& s) {
   s.kernelDamped = Damped;
   s.pairPhase = &pairPhaseT<Law, Friction, Damped, true>;
   s.finishKickPhase = &finishPhaseT<Law, Friction, Damped, true>;
+  s.fusedEarly = &fusedEarlyT<Friction>;
+  s.fusedSweep = &fusedSweepT<Law, Friction, Damped>;
+  s.fusedLate = &fusedLateT<Law, Friction, Damped>;
   s.setupPairPhase = &pairPhaseT<Law, Friction, Damped, false>;
   s.setupFinishPhase = &finishPhaseT<Law, Friction, Damped, false>;
   s.collectContacts = &collectContactsT<Law, Friction, Damped>;

@@ -38,6 +38,80 @@ void Simulation::State::computeTouchBlocks() {
   }
 }
 
+void Simulation::State::computeFusedSchedule() {
+  const auto threads = static_cast<std::size_t>(chunk.size()) - 1;
+  const std::size_t blocks = (nTotal + kTouchBlock - 1) / kTouchBlock;
+  fusedReady = false;
+  fusedSchedule.assign(threads, {});
+  fusedFlag.assign(nMobile, 0);
+  if (!spec.fusedSteps) return;
+  // a list restored from an older checkpoint may have frozen rows: phased steps until a rebuild
+  for (std::size_t i = nMobile; i < nTotal; ++i) {
+    if (list.start[i] != list.start[i + 1]) return;
+  }
+  // the last row of its own thread that uses each mobile particle (its own row, or a row that
+  // has it as a partner); a particle another thread's rows use is drifted early and finished
+  // late, and the other thread writes its pairs into its own buffer (buffers[t], below)
+  std::vector<std::int32_t> lastUse(nMobile);
+  for (std::size_t i = 0; i < nMobile; ++i) lastUse[i] = static_cast<std::int32_t>(i);
+  for (std::size_t t = 0; t < threads; ++t) {
+    FusedSchedule& plan = fusedSchedule[t];
+    plan.touchMask.assign(blocks, 0);
+    const std::int32_t a = chunk[t], b = chunk[t + 1];
+    for (std::int32_t r = a; r < b; ++r) {
+      for (std::int32_t k = list.start[static_cast<std::size_t>(r)]; k < list.start[static_cast<std::size_t>(r) + 1]; ++k) {
+        const std::int32_t j = list.j[static_cast<std::size_t>(k)];
+        const auto jj = static_cast<std::size_t>(j);
+        if (j >= a && j < b) {
+          lastUse[jj] = std::max(lastUse[jj], r);
+        } else if (jj < nMobile) {  // another thread's particle
+          plan.touchMask[jj / kTouchBlock] = 1;
+          fusedFlag[jj] |= kFusedEarly | kFusedDeferred;
+        } else if (t > 0) {  // a frozen one (thread 0 writes those in the main arrays)
+          plan.touchMask[jj / kTouchBlock] = 1;
+        }
+      }
+    }
+    for (std::size_t k = 0; k < blocks; ++k) {
+      if (plan.touchMask[k]) plan.touchBlocks.push_back(static_cast<std::int32_t>(k));
+    }
+  }
+  // a particle used more than a few blocks after its own row waits for the end of the sweep
+  // too (across the periodic wrap of the slowest axis: the first slab's partners in the last)
+  const std::int32_t patience = 4 * kFusedBlockRows;
+  for (std::size_t t = 0; t < threads; ++t) {
+    FusedSchedule& plan = fusedSchedule[t];
+    const std::int32_t a = chunk[t], b = chunk[t + 1];
+    for (std::int32_t i = a; i < b; ++i) {
+      std::uint8_t& f = fusedFlag[static_cast<std::size_t>(i)];
+      if (lastUse[static_cast<std::size_t>(i)] - i > patience) f |= kFusedDeferred;
+      if (f & kFusedEarly) plan.early.push_back(i);
+      if (f & kFusedDeferred) plan.deferred.push_back(i);
+    }
+    std::int32_t reach = a;  // one past the largest own partner of the rows so far
+    std::int32_t finish = a;
+    plan.blockRow.push_back(a);
+    for (std::int32_t r0 = a; r0 < b; r0 += kFusedBlockRows) {
+      const std::int32_t r1 = std::min(b, r0 + kFusedBlockRows);
+      for (std::int32_t r = r0; r < r1; ++r) {
+        reach = std::max(reach, r + 1);
+        for (std::int32_t k = list.start[static_cast<std::size_t>(r)]; k < list.start[static_cast<std::size_t>(r) + 1]; ++k) {
+          const std::int32_t j = list.j[static_cast<std::size_t>(k)];
+          if (j >= a && j < b) reach = std::max(reach, j + 1);
+        }
+      }
+      while (finish < b && ((fusedFlag[static_cast<std::size_t>(finish)] & kFusedDeferred) ||
+                            lastUse[static_cast<std::size_t>(finish)] < r1)) {
+        ++finish;
+      }
+      plan.blockRow.push_back(r1);
+      plan.driftEnd.push_back(reach);
+      plan.finishEnd.push_back(finish);
+    }
+  }
+  fusedReady = true;
+}
+
 void Simulation::State::wrapPositions() {
   for (std::size_t i = 0; i < nTotal; ++i) {
     double* c[3] = {&pos[i].x, &pos[i].y, &pos[i].z};
@@ -340,6 +414,7 @@ void Simulation::State::buildNeighbours() {
   chunk[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(nMobile);
   computeTouchBlocks();
   ensureThreadScratch();
+  computeFusedSchedule();
 
   referencePos = pos;
   ++builds;

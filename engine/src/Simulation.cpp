@@ -142,15 +142,19 @@ void Simulation::State::ensureThreadScratch() {
   threadDiagnostics.resize(nt);
   wallDiagnostics.resize(nt);
   threadDisplacement.resize(nt);
+  threadPrediction.resize(nt);
   if (particleSplit.size() != nt + 1 || particleSplit[nt] != nMobile) {
     particleSplit.resize(nt + 1);
     for (std::size_t t = 0; t <= nt; ++t) particleSplit[t] = nMobile * t / nt;
     particleSeconds.assign(nt, 0.0);
     particleRate.assign(nt, 0.0);
   }
-  if (threadForce.size() != nt - 1 || (nt > 1 && threadForce[0].size() != nTotal)) {
-    threadForce.assign(nt - 1, std::vector<V3>(nTotal));
-    threadTorque.assign(nt - 1, std::vector<V3>(nTotal));
+  // threads 1..T-1 of a phased step write their pairs into a buffer each; a fused step needs
+  // one more, for thread 0
+  const std::size_t buffers = nt == 1 ? 0 : (spec.fusedSteps ? nt : nt - 1);
+  if (threadForce.size() != buffers || (buffers > 0 && threadForce[0].size() != nTotal)) {
+    threadForce.assign(buffers, std::vector<V3>(nTotal));
+    threadTorque.assign(buffers, std::vector<V3>(nTotal));
   }
 }
 
@@ -404,21 +408,44 @@ void Simulation::State::endStep(bool monitor) {
   if (monitor) updateSettle();
 }
 
+double Simulation::State::predictedDrift() const {
+  const double dt = spec.dt, half = 0.5 * spec.dt;
+  double m2 = 0.0;
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    const V3 next = vel[i] + (half * invMass[i]) * force[i];
+    const V3 drift = (pos[i] + dt * next) - referencePos[i];
+    m2 = std::max(m2, dot(drift, drift));
+  }
+  return m2;
+}
+
 void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
   // velocity Verlet: half kick + drift, forces at the new positions, half kick
   const double trigger = 0.25 * spec.skin * spec.skin;  // some particle moved > skin/2
   const int nt = threadCount();
+  // a step that will rebuild the list (known ahead: the closing kick predicts the next
+  // drift) runs phase by phase; the others are fused
+  double predicted = predictedDrift();
   if (nt == 1) {
     for (std::int64_t k = 0; k < count && end == RunEnd::Running; ++k) {
-      if (kickDrift(0, nMobile) > trigger) buildNeighbours();
-      pairPhase(*this, 0);
-      finishKickPhase(*this, 0);
+      if (fusedReady && predicted <= trigger) {
+        fusedEarly(*this, 0);
+        fusedSweep(*this, 0);
+        fusedLate(*this, 0);
+        ++fusedStepCount;
+      } else {
+        if (kickDrift(0, nMobile) > trigger) buildNeighbours();
+        pairPhase(*this, 0);
+        finishKickPhase(*this, 0);
+      }
+      predicted = threadPrediction[0];
       endStep(monitor);
     }
     return;
   }
   // one parallel region for all the steps; the serial parts (list builds, bookkeeping) run
-  // in `single` blocks, and an exception there is carried out of the region
+  // in `single` blocks, and an exception there is carried out of the region. Every thread
+  // reads the same `predicted` and fusedReady (after a barrier), so all take the same branch.
   std::exception_ptr error;
   bool stop = end != RunEnd::Running;
 #pragma omp parallel num_threads(nt)
@@ -426,30 +453,44 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
     const int t = omp_get_thread_num();
     const auto tt = static_cast<std::size_t>(t);
     for (std::int64_t k = 0; k < count && !stop; ++k) {
-      const auto [lo, hi] = mobileRange(t);
-      double started = omp_get_wtime();
-      threadDisplacement[tt] = kickDrift(lo, hi);
-      particleSeconds[tt] = omp_get_wtime() - started;
+      const bool fused = fusedReady && predicted <= trigger;
+      if (fused) {
+        fusedEarly(*this, t);
 #pragma omp barrier
-      const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
-      if (moved > trigger) {
+        fusedSweep(*this, t);
+#pragma omp barrier
+        fusedLate(*this, t);
+      } else {
+        const auto [lo, hi] = mobileRange(t);
+        double started = omp_get_wtime();
+        threadDisplacement[tt] = kickDrift(lo, hi);
+        particleSeconds[tt] = omp_get_wtime() - started;
+#pragma omp barrier
+        const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
+        if (moved > trigger) {
 #pragma omp single
-        buildNeighbours();
-      }
-      pairPhase(*this, t);
+          buildNeighbours();
+        }
+        pairPhase(*this, t);
 #pragma omp barrier
-      started = omp_get_wtime();
-      finishKickPhase(*this, t);
-      particleSeconds[tt] += omp_get_wtime() - started;
+        started = omp_get_wtime();
+        finishKickPhase(*this, t);
+        particleSeconds[tt] += omp_get_wtime() - started;
+      }
 #pragma omp barrier
 #pragma omp single
       {
         try {
           endStep(monitor);
-          rebalanceParticles();
+          if (fused) {
+            ++fusedStepCount;
+          } else {
+            rebalanceParticles();
+          }
         } catch (...) {
           error = std::current_exception();
         }
+        predicted = *std::max_element(threadPrediction.begin(), threadPrediction.end());
         stop = error != nullptr || end != RunEnd::Running;
       }
     }
@@ -623,6 +664,7 @@ RunMetrics Simulation::metrics() const {
   m.end = s.end;
   m.time = s.time;
   m.neighbourBuilds = s.builds;
+  m.fusedSteps = s.fusedStepCount;
   return m;
 }
 

@@ -135,6 +135,37 @@ struct Simulation::State {
   std::vector<double> particleRate;     ///< per thread: smoothed seconds per particle
   /// Moves the particle split toward equal time per thread (called between steps).
   void rebalanceParticles();
+  /// Per thread: the largest squared drift from referencePos that the next step's kick + drift
+  /// will give (computed by the closing kick), so the rebuild test is known before that step.
+  std::vector<double> threadPrediction;
+
+  /// The fused step's plan for one thread (computeFusedSchedule). The thread owns the mobile
+  /// particles of its rows, chunk[t] to chunk[t+1]. Its rows go in blocks; before block k, its
+  /// particles below driftEnd[k] are kicked and drifted (every own partner the block reads);
+  /// after it, those below finishEnd[k] are finished (reduction, walls, closing kick), except
+  /// the deferred ones: the particles other threads' rows use as well (`early`: drifted before
+  /// any thread sweeps) and those a row far ahead still uses (the periodic wrap), finished
+  /// once every thread has swept. A pair's forces on a particle the thread does not own (or on
+  /// a frozen one) go into the thread's buffer, over touchBlocks (cleared before the sweep).
+  struct FusedSchedule {
+    std::vector<std::int32_t> blockRow, driftEnd, finishEnd;
+    std::vector<std::int32_t> early, deferred;  ///< own particles, sorted
+    std::vector<std::int32_t> touchBlocks;      ///< blocks of kTouchBlock indices it writes to
+    std::vector<std::uint8_t> touchMask;        ///< per block: in touchBlocks
+  };
+  static constexpr std::uint8_t kFusedEarly = 1;     ///< another thread's rows use it
+  static constexpr std::uint8_t kFusedDeferred = 2;  ///< finished after every thread swept
+  static constexpr std::int32_t kFusedBlockRows = 256;
+  std::vector<FusedSchedule> fusedSchedule;  ///< per thread
+  std::vector<std::uint8_t> fusedFlag;       ///< per mobile particle
+  bool fusedReady = false;                   ///< the plan matches the list (else: phased steps)
+  std::int64_t fusedStepCount = 0;           ///< steps run fused (a metric, not state)
+  /// Thread t's buffer in a fused step (threads > 1): the phased step's buffers of threads
+  /// 1..T-1 serve threads 1..T-1, and one more serves thread 0.
+  V3* fusedForceBuffer(std::size_t t) { return threadForce[t == 0 ? threadForce.size() - 1 : t - 1].data(); }
+  V3* fusedTorqueBuffer(std::size_t t) { return threadTorque[t == 0 ? threadTorque.size() - 1 : t - 1].data(); }
+  /// The plan from the list and the thread chunks (after every build and restore).
+  void computeFusedSchedule();
 
   /// The force kernels (chosen once per run by law, friction and damping): phase 1 (pairs
   /// into the thread's buffer) and phase 2 (reduction, walls, gravity), each for thread t.
@@ -143,6 +174,9 @@ struct Simulation::State {
   /// a step (springs advance; the mobile forces were cleared by kickDrift) and its phase 2
   /// with the closing half kick
   PhaseFn pairPhase = nullptr, finishKickPhase = nullptr;
+  /// a step without a list rebuild, fused (see FusedSchedule), in three parts with barriers
+  /// between them: the early particles kicked and drifted; the sweep; the deferred finished
+  PhaseFn fusedEarly = nullptr, fusedSweep = nullptr, fusedLate = nullptr;
   PhaseFn setupPairPhase = nullptr, setupFinishPhase = nullptr;  ///< springs only read
   ContactFn collectContacts = nullptr;
   bool kernelFriction = false, kernelDamped = false;  ///< what selectKernels chose
@@ -193,6 +227,9 @@ struct Simulation::State {
   /// iterated).
   void contactSignature(std::int64_t& count, std::uint64_t& hash, std::vector<char>& rattler) const;
   void resetEnergyBound();
+  /// The largest squared drift from referencePos that kickDrift would give now (a pass; the
+  /// steps compute it as they go).
+  double predictedDrift() const;
 };
 
 }  // namespace granular::engine

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 
@@ -43,7 +44,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::int64_t n = 8000, steps = 10000;
   double box = 20.0, mu = 0.5, maxTime = 200.0;
-  int threads = 1;
+  int threads = 1, fused = 1;
   std::uint64_t seed = 1;
   std::string out, data, law = "hooke";
   auto* pour = app.add_subcommand("pour", "pour and settle the scene, write a LAMMPS data file");
@@ -63,6 +64,7 @@ int main(int argc, char** argv) {
   run->add_option("--law", law, "hooke | hertz");
   double skin = 0.15;
   run->add_option("--skin", skin, "Verlet skin [d]");
+  run->add_option("--fused", fused, "1: fused steps (the default), 0: pass by pass");
   int repeat = 3;
   auto* simplify = app.add_subcommand("simplifications", "time each model simplification on a data file");
   simplify->add_option("data", data, "LAMMPS data file")->required();
@@ -142,14 +144,28 @@ int main(int argc, char** argv) {
   const engine::LammpsState state = engine::readLammpsData(file);
   engine::SceneSpec spec = benchSpec(box, mu, threads, law);
   spec.skin = skin;
+  spec.fusedSteps = fused != 0;
   engine::Simulation sim(spec, state.mobile, state.frozen);
   const auto t0 = std::chrono::steady_clock::now();
   sim.step(steps);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // FNV-1a over the bits of every particle's position, velocity and spin: equal hashes, the
+  // same final state to the last bit (to compare engine variants)
+  std::uint64_t hash = 1469598103934665603ull;
+  for (const schema::Particle& p : sim.packing().particles) {
+    for (const auto* v : {&p.position, &p.velocity, &p.spin}) {
+      for (const double x : *v) {
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, &x, sizeof bits);
+        for (int b = 0; b < 8; ++b) hash = (hash ^ ((bits >> (8 * b)) & 0xff)) * 1099511628211ull;
+      }
+    }
+  }
   std::printf("{\"particles\":%zu,\"steps\":%lld,\"threads\":%d,\"wall_s\":%.6f,"
-              "\"particle_steps_per_s\":%.6g,\"neighbour_builds\":%lld}\n",
+              "\"particle_steps_per_s\":%.6g,\"neighbour_builds\":%lld,\"fused_steps\":%lld,\"state_hash\":\"%016llx\"}\n",
               sim.mobileCount(), static_cast<long long>(steps), threads, seconds,
               static_cast<double>(sim.mobileCount()) * static_cast<double>(steps) / seconds,
-              static_cast<long long>(sim.metrics().neighbourBuilds));
+              static_cast<long long>(sim.metrics().neighbourBuilds),
+              static_cast<long long>(sim.metrics().fusedSteps), static_cast<unsigned long long>(hash));
   return 0;
 }

@@ -101,6 +101,31 @@ TEST(Determinism, SameSpecAndSeedGiveIdenticalPackings) {
   EXPECT_FALSE(samePacking(a.packing(), c.packing()));
 }
 
+TEST(Determinism, FusedStepsGiveThePhasedResultBitForBit) {
+  // the fused step only moves when each particle's arithmetic happens, so a pour (falling,
+  // colliding, list rebuilds: phased steps between fused ones) ends bitwise where the phased
+  // steps end; on a base wide enough that the sweep has many blocks and defers the particles
+  // the periodic wrap uses late. 1 and 2 threads (with 2, a particle that both threads' pairs
+  // touch adds the two threads' sums in the other order: the same bits, a + b = b + a).
+  for (double mu : {0.0, 0.5}) {
+    for (int threads : {1, 2}) {
+      SceneSpec spec = smallRough(mu, threads);
+      spec.lx = spec.ly = 14.0;
+      spec.n = 2000;
+      SceneSpec phasedSpec = spec;
+      phasedSpec.fusedSteps = false;
+      Simulation fused = Simulation::pour(spec), phased = Simulation::pour(phasedSpec);
+      fused.step(15000);
+      phased.step(15000);
+      EXPECT_GT(fused.metrics().neighbourBuilds, 5);
+      EXPECT_GT(fused.metrics().fusedSteps, 10000);  // most steps fused, some not
+      EXPECT_LT(fused.metrics().fusedSteps, 15000);
+      EXPECT_EQ(phased.metrics().fusedSteps, 0);
+      EXPECT_TRUE(samePacking(fused.packing(), phased.packing())) << "mu " << mu << " threads " << threads;
+    }
+  }
+}
+
 TEST(Checkpoint, RestoredRunEndsBitwiseIdentical) {
   const auto dir = std::filesystem::temp_directory_path() / ("granular-ckpt-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

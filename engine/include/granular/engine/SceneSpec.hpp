@@ -45,6 +45,10 @@ struct SceneSpec {
   double overlapBound = 0.05;  ///< a run stops when any overlap exceeds this [d]
   int checkInterval = 100;     ///< steps between invariant checks (NaN, overlap, energy)
   int sortEvery = 20;          ///< renumber particles in cell order every this many list builds (0: never)
+  /// A step that does not rebuild the list runs as one sweep (kick + drift just ahead of the
+  /// pair rows, the closing kick just behind); false: pass by pass. A speed setting only: the
+  /// result is bitwise the same.
+  bool fusedSteps = true;
   /// Probes only (the stability map, tests): accept dt at or above criticalTimeStep so that
   /// the instability itself and the runtime guards can be measured. Never set for a job.
   bool allowUnstableTimeStep = false;

@@ -65,6 +65,7 @@ struct RunMetrics {
   RunEnd end = RunEnd::Running;
   double time = 0.0;
   std::int64_t neighbourBuilds = 0;
+  std::int64_t fusedSteps = 0;  ///< steps run as one sweep (SceneSpec::fusedSteps), this process
 };
 
 /// The model a simulation integrates, as the engine selected it at construction (the
