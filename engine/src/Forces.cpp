@@ -213,7 +213,7 @@ struct Targets {
 };
 
 /// Passes 1b-3 for the `count` touching pairs collected in `b`.
-template <class Law, bool Friction, bool Damped, bool Advance>
+template <class Law, bool Friction, bool Damped, bool Advance, bool Split>
 [[gnu::noinline]] void flushBatch(Simulation::State& s, const Coefficients& c, PairBatch& b,
                                   int count, const Targets& to, RowSums& rowSums,
                                   Diagnostics& diagnostics) {
@@ -267,7 +267,7 @@ template <class Law, bool Friction, bool Damped, bool Advance>
     }
     const V3 total{b.fx[m], b.fy[m], b.fz[m]};
     sums.f += total;
-    const bool own = to.owns(j);
+    const bool own = !Split || to.owns(j);  // Split: the partner may be another thread's
     (own ? force : to.otherForce)[j] -= total;
     if constexpr (Friction) {
       const V3 lever{b.lx[m], b.ly[m], b.lz[m]};
@@ -289,7 +289,7 @@ template <class Law, bool Friction, bool Damped, bool Advance>
 /// The pair loop over rows, resumable: sweep() may be called for consecutive row ranges (the
 /// batch and the running row sum carry over, so where the ranges are cut changes nothing),
 /// and finish() writes what is pending. Rows below completed() have all their forces written.
-template <class Law, bool Friction, bool Damped, bool Advance>
+template <class Law, bool Friction, bool Damped, bool Advance, bool Split = false>
 struct RowSweep {
   PairBatch b;
   RowSums sums;
@@ -333,7 +333,7 @@ struct RowSweep {
         }
         slot += touching ? 1 : 0;
         if (slot == kBatch) {
-          flushBatch<Law, Friction, Damped, Advance>(s, c, b, slot, to, sums, diag);
+          flushBatch<Law, Friction, Damped, Advance, Split>(s, c, b, slot, to, sums, diag);
           slot = 0;
         }
       }
@@ -349,7 +349,7 @@ struct RowSweep {
   }
 
   void finish(Simulation::State& s, const Coefficients& c, const Targets& to) {
-    flushBatch<Law, Friction, Damped, Advance>(s, c, b, m, to, sums, diag);
+    flushBatch<Law, Friction, Damped, Advance, Split>(s, c, b, m, to, sums, diag);
     m = 0;
     if (sums.row >= 0) {
       to.force[sums.row] += sums.f;
@@ -596,8 +596,9 @@ void fusedEarlyT(Simulation::State& s, int t) {
   for (const std::int32_t i : plan.early) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
 }
 
-/// Part 2 of 3: the sweep (after every thread's part 1).
-template <class Law, bool Friction, bool Damped>
+/// Part 2 of 3: the sweep (after every thread's part 1). Split: more than one thread (a
+/// partner may be another thread's).
+template <class Law, bool Friction, bool Damped, bool Split>
 void fusedSweepT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const auto tt = static_cast<std::size_t>(t);
@@ -642,7 +643,7 @@ void fusedSweepT(Simulation::State& s, int t) {
       }
     }
   };
-  RowSweep<Law, Friction, Damped, true> sweep;
+  RowSweep<Law, Friction, Damped, true, Split> sweep;
   sweep.diag = s.threadDiagnostics[tt];
   const std::size_t blocks = plan.blockRow.size() - 1;
   std::size_t finished = 0;  // blocks whose rows are all written (their finishEnd is safe)
@@ -759,7 +760,8 @@ void select(Simulation::State& s) {
   s.pairPhase = &pairPhaseT<Law, Friction, Damped, true>;
   s.finishKickPhase = &finishPhaseT<Law, Friction, Damped, true>;
   s.fusedEarly = &fusedEarlyT<Friction>;
-  s.fusedSweep = &fusedSweepT<Law, Friction, Damped>;
+  s.fusedSweep = s.threadCount() > 1 ? &fusedSweepT<Law, Friction, Damped, true>
+                                     : &fusedSweepT<Law, Friction, Damped, false>;
   s.fusedLate = &fusedLateT<Law, Friction, Damped>;
   s.setupPairPhase = &pairPhaseT<Law, Friction, Damped, false>;
   s.setupFinishPhase = &finishPhaseT<Law, Friction, Damped, false>;
