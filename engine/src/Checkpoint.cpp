@@ -201,8 +201,17 @@ Simulation Simulation::restore(const std::string& path, const std::string& finge
   state->rng.setState(rngState);
   state->setupGeometry();
   state->ensureThreadScratch();
-  state->computeTouchBlocks();
-  state->computeFusedSchedule();
+  // a list from an older version may have frozen rows (and no row costs): built anew
+  bool frozenRows = false;
+  for (std::size_t i = state->nMobile; i < state->nTotal; ++i) {
+    frozenRows = frozenRows || state->list.start[i] != state->list.start[i + 1];
+  }
+  if (frozenRows || state->chunk.size() != static_cast<std::size_t>(state->threadCount()) + 1) {
+    state->buildNeighbours();
+  } else {
+    state->rebuildRowCosts();
+    state->computeFusedSchedule();
+  }
   state->end = RunEnd::Running;
   return Simulation(std::move(state));
 }

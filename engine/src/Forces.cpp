@@ -196,29 +196,46 @@ struct RowSums {
   V3 f{}, t{};
 };
 
-/// Where a thread's pair forces go: a row's own sum and a partner j it owns into force/torque,
-/// any other partner into otherForce/otherTorque. A phased step owns every partner (thread 0
-/// writes the main arrays, the others their buffers); a fused step owns its mobile particles
-/// (and thread 0 the frozen ones), the rest going to its buffer.
+/// Where a thread's pair forces go. On one thread (Split false), all into the main arrays. On
+/// several, the contributions to a shared particle (fusedFlag kFusedEarly) that this thread's
+/// rows do not use first go to its log (State::SharedEntry), the rest into the main arrays;
+/// a frozen particle's force is never used: thread 0 keeps it in the main arrays (it clears
+/// them), the others drop it.
 struct Targets {
-  V3* force;
-  V3* torque;
-  V3* otherForce;
-  V3* otherTorque;
-  std::uint32_t ownLo = 0, ownSpan = ~std::uint32_t{0};
-  std::int32_t frozenFrom = std::numeric_limits<std::int32_t>::max();  ///< owned from here up
-  bool owns(std::int32_t j) const {
-    return static_cast<std::uint32_t>(j) - ownLo < ownSpan || j >= frozenFrom;
-  }
+  const std::uint8_t* flag = nullptr;  ///< fusedFlag, per mobile particle
+  const std::int32_t* firstUser = nullptr;  ///< per mobile particle
+  std::int32_t thread = 0;
+  std::int32_t nMobile = 0;
+  bool frozenToMain = true;
+  std::vector<Simulation::State::SharedEntry>* log = nullptr;
 };
+
+/// a -= r * l, rounded once (the same bits in the main arrays and in the log's fold)
+inline void subtractScaled(V3& a, double r, const V3& l) {
+  a.x = std::fma(-r, l.x, a.x);
+  a.y = std::fma(-r, l.y, a.y);
+  a.z = std::fma(-r, l.z, a.z);
+}
+
+/// A row's sum, at the end of the row (i's own row: its place in i's sum is here).
+template <bool Friction, bool Split>
+inline void addRowSum(const Targets& to, V3* force, V3* torque, const RowSums& sums) {
+  if (Split && (to.flag[sums.row] & Simulation::State::kFusedEarly) &&
+      to.firstUser[sums.row] != to.thread) {
+    to.log->push_back({sums.row, 0, sums.f, sums.t, 0.0});
+    return;
+  }
+  force[sums.row] += sums.f;
+  if constexpr (Friction) torque[sums.row] += sums.t;
+}
 
 /// Passes 1b-3 for the `count` touching pairs collected in `b`.
 template <class Law, bool Friction, bool Damped, bool Advance, bool Split>
 [[gnu::noinline]] void flushBatch(Simulation::State& s, const Coefficients& c, PairBatch& b,
                                   int count, const Targets& to, RowSums& rowSums,
                                   Diagnostics& diagnostics) {
-  V3* force = to.force;
-  V3* torque = to.torque;
+  V3* force = s.force.data();
+  V3* torque = s.torque.data();
   RowSums sums = rowSums;  // locals, kept in registers (not re-read through the references)
   Diagnostics diag = diagnostics;
   const V3* vel = s.vel.data();
@@ -259,20 +276,26 @@ template <class Law, bool Friction, bool Damped, bool Advance, bool Split>
   for (int m = 0; m < count; ++m) {  // 3: write back in row order
     const std::int32_t i = b.row[m], j = b.j[m];
     if (i != sums.row) {
-      if (sums.row >= 0) {
-        force[sums.row] += sums.f;
-        if constexpr (Friction) torque[sums.row] += sums.t;
-      }
+      if (sums.row >= 0) addRowSum<Friction, Split>(to, force, torque, sums);
       sums = RowSums{i, {}, {}};
     }
     const V3 total{b.fx[m], b.fy[m], b.fz[m]};
     sums.f += total;
-    const bool own = !Split || to.owns(j);  // Split: the partner may be another thread's
-    (own ? force : to.otherForce)[j] -= total;
+    const V3 lever = Friction ? V3{b.lx[m], b.ly[m], b.lz[m]} : V3{};
+    if (Split && (j >= to.nMobile || (to.flag[j] & Simulation::State::kFusedEarly))) {
+      // rare: a shared partner (logged unless this thread uses it first) or a frozen one
+      if (j < to.nMobile && to.firstUser[j] != to.thread) {
+        to.log->push_back({j, 1, total, lever, radius[j]});
+      } else if (j < to.nMobile || to.frozenToMain) {
+        force[j] -= total;
+        if constexpr (Friction) subtractScaled(torque[j], radius[j], lever);
+      }
+    } else {
+      force[j] -= total;
+      if constexpr (Friction) subtractScaled(torque[j], radius[j], lever);
+    }
     if constexpr (Friction) {
-      const V3 lever{b.lx[m], b.ly[m], b.lz[m]};
       sums.t -= radius[i] * lever;
-      (own ? torque : to.otherTorque)[j] -= radius[j] * lever;
       if constexpr (Advance) spring[b.k[m]] = {b.sx[m], b.sy[m], b.sz[m]};
       diag.maxCoulomb = std::max(diag.maxCoulomb, b.ratio[m]);
     }
@@ -351,20 +374,17 @@ struct RowSweep {
   void finish(Simulation::State& s, const Coefficients& c, const Targets& to) {
     flushBatch<Law, Friction, Damped, Advance, Split>(s, c, b, m, to, sums, diag);
     m = 0;
-    if (sums.row >= 0) {
-      to.force[sums.row] += sums.f;
-      if constexpr (Friction) to.torque[sums.row] += sums.t;
-    }
+    if (sums.row >= 0) addRowSum<Friction, Split>(to, s.force.data(), s.torque.data(), sums);
     sums = RowSums{};
   }
 };
 
 template <class Law, bool Friction, bool Damped, bool Advance>
 void pairRows(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
-              std::int32_t rowEnd, V3* force, V3* torque, Diagnostics& result) {
+              std::int32_t rowEnd, Diagnostics& result) {
   RowSweep<Law, Friction, Damped, Advance> sweep;
   sweep.diag = result;  // a local copy, written back once: threads never share a line
-  const Targets to{force, torque, force, torque};
+  const Targets to;
   sweep.sweep(s, c, rowBegin, rowEnd, to);
   sweep.finish(s, c, to);
   result = sweep.diag;
@@ -412,73 +432,30 @@ template <class Law, bool Friction, bool Damped, bool Advance, class Sink>
   }
 }
 
-/// Phase 1 of a force evaluation, run by thread t of nt (or in turn by one thread): clears
-/// the thread's force buffer over the range its pairs touch (thread 0 clears the main arrays)
-/// and accumulates the pairs of its rows. With Advance the springs are integrated (a time
-/// step); without, they are only read (the setup evaluation before the first step, as LAMMPS
-/// does it, so that a run started from a state matches LAMMPS from step 1).
+/// Phase 1 of a force evaluation on one thread (a step on one thread, and the setup
+/// evaluation on any): the pairs of every row into the main arrays. With Advance the springs
+/// are integrated (a time step; kickDrift has cleared the mobile forces); without, they are
+/// only read (the setup evaluation before the first step, as LAMMPS does it, so that a run
+/// started from a state matches LAMMPS from step 1).
 template <class Law, bool Friction, bool Damped, bool Advance>
-void pairPhaseT(Simulation::State& s, int t) {
+void pairPhaseT(Simulation::State& s, int) {
   const Coefficients c = coefficientsOf(s.spec);
-  const auto tt = static_cast<std::size_t>(t);
-  V3* force = t == 0 ? s.force.data() : s.threadForce[tt - 1].data();
-  V3* torque = t == 0 ? s.torque.data() : s.threadTorque[tt - 1].data();
-  // thread 0 writes into the main arrays: in a step kickDrift has cleared their mobile rows
-  // (each thread its own, so that the clearing is shared), and only the frozen rows are left;
-  // the others clear their buffers over the index blocks their pairs write
-  if (t == 0) {
-    const std::size_t lo = Advance ? s.nMobile : 0;
-    std::fill(force + lo, force + s.nTotal, V3{});
-    if constexpr (Friction) std::fill(torque + lo, torque + s.nTotal, V3{});
-  } else {
-    for (const std::int32_t b : s.touchBlocks[tt]) {
-      const std::size_t lo = static_cast<std::size_t>(b) * Simulation::State::kTouchBlock;
-      const std::size_t hi = std::min(s.nTotal, lo + Simulation::State::kTouchBlock);
-      std::fill(force + lo, force + hi, V3{});
-      if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
-    }
-  }
-  pairRows<Law, Friction, Damped, Advance>(s, c, s.chunk[tt], s.chunk[tt + 1], force, torque,
-                                           s.threadDiagnostics[tt]);
-  if (t == 0 && s.nTotal > s.nMobile) {
-    // the frozen particles' rows: empty in a list built now (a mobile-frozen pair is in the
-    // mobile row), but a list restored from an older checkpoint keeps them until its rebuild
-    pairRows<Law, Friction, Damped, Advance>(s, c, static_cast<std::int32_t>(s.nMobile),
-                                             static_cast<std::int32_t>(s.nTotal), force, torque,
-                                             s.threadDiagnostics[tt]);
-  }
+  const std::size_t lo = Advance ? s.nMobile : 0;
+  std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(lo), s.force.end(), V3{});
+  if constexpr (Friction) std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(lo), s.torque.end(), V3{});
+  pairRows<Law, Friction, Damped, Advance>(s, c, 0, static_cast<std::int32_t>(s.nMobile),
+                                           s.threadDiagnostics[0]);
 }
 
-/// Phase 2 for one mobile particle i: adds the other threads' buffers in thread order
-/// (deterministic), the wall contacts and gravity; with Advance (a step), also the step's
-/// closing half kick, and the squared drift from the list's reference position that the next
-/// step's kick + drift will give (State::kickDrift's arithmetic), folded into `predicted`: the
-/// list-rebuild test is known before the next step starts (the fused step needs it).
-/// What finishParticle adds to a particle's own sums first: nothing (no other thread wrote
-/// to it), the phased step's buffers (threads 1..T-1), or the fused step's (every thread but
-/// the owner), in thread order either way.
-enum class Reduce { None, Phased, Fused };
-
-template <class Law, bool Friction, bool Damped, bool Advance, Reduce From = Reduce::Phased>
+/// Phase 2 for one mobile particle i, its pair sums complete: the wall contacts and gravity;
+/// with Advance (a step), also the step's closing half kick, and the squared drift from the
+/// list's reference position that the next step's kick + drift will give (State::kickDrift's
+/// arithmetic), folded into `predicted`: the list-rebuild test is known before the next step
+/// starts (a fused step needs it).
+template <class Law, bool Friction, bool Damped, bool Advance>
 [[gnu::always_inline]] inline void finishParticle(Simulation::State& s, const Coefficients& c,
-                                                  std::size_t i, int threads, Diagnostics& d,
-                                                  double& predicted, int owner = 0) {
-  const std::size_t block = i / Simulation::State::kTouchBlock;
-  if constexpr (From == Reduce::Phased) {
-    for (int u = 1; u < threads; ++u) {
-      const auto uu = static_cast<std::size_t>(u);
-      if (!s.touchMask[uu][block]) continue;
-      s.force[i] += s.threadForce[uu - 1][i];
-      if constexpr (Friction) s.torque[i] += s.threadTorque[uu - 1][i];
-    }
-  } else if constexpr (From == Reduce::Fused) {
-    for (int u = 0; u < threads; ++u) {
-      const auto uu = static_cast<std::size_t>(u);
-      if (u == owner || !s.fusedSchedule[uu].touchMask[block]) continue;
-      s.force[i] += s.fusedForceBuffer(uu)[i];
-      if constexpr (Friction) s.torque[i] += s.fusedTorqueBuffer(uu)[i];
-    }
-  }
+                                                  std::size_t i, Diagnostics& d,
+                                                  double& predicted) {
   wallContacts<Law, Friction, Damped, Advance>(
       s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
       [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
@@ -505,19 +482,17 @@ template <class Law, bool Friction, bool Damped, bool Advance, Reduce From = Red
   }
 }
 
-/// Phase 2, after every thread finished phase 1, for the mobile particles of thread t (the
-/// closing half kick while the particle's force is in cache: one pass over the particles less).
+/// Phase 2 on one thread, after phase 1, for every mobile particle (the closing half kick
+/// while the particle's force is in cache: one pass over the particles less).
 template <class Law, bool Friction, bool Damped, bool Advance>
-void finishPhaseT(Simulation::State& s, int t) {
+void finishPhaseT(Simulation::State& s, int) {
   const Coefficients c = coefficientsOf(s.spec);
-  const int threads = static_cast<int>(s.chunk.size()) - 1;
-  Diagnostics& d = s.wallDiagnostics[static_cast<std::size_t>(t)];
-  const auto [lo, hi] = s.mobileRange(t);
+  Diagnostics& d = s.wallDiagnostics[0];
   double predicted = 0.0;
-  for (std::size_t i = lo; i < hi; ++i) {
-    finishParticle<Law, Friction, Damped, Advance>(s, c, i, threads, d, predicted);
+  for (std::size_t i = 0; i < s.nMobile; ++i) {
+    finishParticle<Law, Friction, Damped, Advance>(s, c, i, d, predicted);
   }
-  s.threadPrediction[static_cast<std::size_t>(t)] = predicted;
+  s.threadPrediction[0] = predicted;
 }
 
 /// One particle's opening half kick and drift, and its force cleared for the pair phase:
@@ -543,74 +518,55 @@ template <bool Friction>
 /// finishParticle over [lo, hi) (a step); returns the largest predicted squared drift.
 template <class Law, bool Friction, bool Damped>
 [[gnu::noinline]] double finishRange(Simulation::State& s, const Coefficients& c, std::size_t lo,
-                                     std::size_t hi, int threads, Diagnostics& result) {
+                                     std::size_t hi, Diagnostics& result) {
   Diagnostics d = result;
   double predicted = 0.0;
-  for (std::size_t i = lo; i < hi; ++i) {
-    finishParticle<Law, Friction, Damped, true, Reduce::None>(s, c, i, threads, d, predicted);
-  }
+  for (std::size_t i = lo; i < hi; ++i) finishParticle<Law, Friction, Damped, true>(s, c, i, d, predicted);
   result = d;
   return predicted;
 }
 
-/// The fused step's targets for thread t: its own particles (and, for thread 0, the frozen
-/// ones) in the main arrays, the rest in its buffer.
-Targets fusedTargets(Simulation::State& s, std::size_t t) {
-  Targets to{s.force.data(), s.torque.data(), s.force.data(), s.torque.data()};
-  if (s.threadForce.empty()) return to;  // one thread: it owns everything
-  to.otherForce = s.fusedForceBuffer(t);
-  to.otherTorque = s.fusedTorqueBuffer(t);
-  to.ownLo = static_cast<std::uint32_t>(s.chunk[t]);
-  to.ownSpan = static_cast<std::uint32_t>(s.chunk[t + 1] - s.chunk[t]);
-  if (t == 0) to.frozenFrom = static_cast<std::int32_t>(s.nMobile);
-  return to;
-}
-
 /// A step of thread t in one sweep over its rows (the fused step; see FusedSchedule): block by
 /// block, the kick + drift runs just ahead of the rows that read the particles, and the
-/// reduction + walls + closing kick just behind the last row that uses them, so each particle
-/// is brought into cache once per step instead of once per pass. Each particle's arithmetic is
-/// the phased step's, in the same order; only when it happens moves (bitwise the same result
-/// at 1 and 2 threads). A step that rebuilds the list is never fused (the rebuild needs every
-/// particle drifted). Part 1 of 3: the thread's buffer cleared where it writes, and its early
-/// particles (those other threads' rows use) kicked and drifted.
+/// walls + closing kick just behind the last row that uses them, so each particle is brought
+/// into cache once per step instead of once per pass. Each particle's arithmetic is the
+/// phased step's on one thread, in the same order; only when it happens moves (bitwise the
+/// same result, on any number of threads). A step that rebuilds the list sweeps too, after
+/// every particle was kicked and drifted (sweepDrifts false). Part 1 of 3: the thread's log
+/// emptied, and its shared particles kicked and drifted.
 template <bool Friction>
 void fusedEarlyT(Simulation::State& s, int t) {
   const auto tt = static_cast<std::size_t>(t);
-  const Simulation::State::FusedSchedule& plan = s.fusedSchedule[tt];
-  const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
   if (t == 0) {  // the frozen rows of the main arrays (their forces are never used)
     std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.force.end(), V3{});
     if constexpr (Friction) std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.torque.end(), V3{});
   }
-  if (!s.threadForce.empty()) {
-    V3* force = s.fusedForceBuffer(tt);
-    V3* torque = s.fusedTorqueBuffer(tt);
-    for (const std::int32_t b : plan.touchBlocks) {
-      const std::size_t lo = static_cast<std::size_t>(b) * Simulation::State::kTouchBlock;
-      const std::size_t hi = std::min(s.nTotal, lo + Simulation::State::kTouchBlock);
-      std::fill(force + lo, force + hi, V3{});
-      if constexpr (Friction) std::fill(torque + lo, torque + hi, V3{});
-    }
-  }
-  for (const std::int32_t i : plan.early) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
+  s.sharedLog[tt].clear();
+  if (!s.sweepDrifts) return;
+  const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
+  for (const std::int32_t i : s.fusedSchedule[tt].early) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
 }
 
-/// Part 2 of 3: the sweep (after every thread's part 1). Split: more than one thread (a
-/// partner may be another thread's).
+/// Part 2 of 3: the sweep (after every thread's part 1). Split: more than one thread.
 template <class Law, bool Friction, bool Damped, bool Split>
 void fusedSweepT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const auto tt = static_cast<std::size_t>(t);
   const Simulation::State::FusedSchedule& plan = s.fusedSchedule[tt];
-  const int threads = static_cast<int>(s.chunk.size()) - 1;
-  const Targets to = fusedTargets(s, tt);
+  Targets to;
+  to.flag = s.fusedFlag.data();
+  to.firstUser = s.firstUser.data();
+  to.thread = t;
+  to.nMobile = static_cast<std::int32_t>(s.nMobile);
+  to.frozenToMain = t == 0;
+  to.log = &s.sharedLog[tt];
   Diagnostics& d = s.wallDiagnostics[tt];
   double predicted = 0.0;
   // kick + drift up to `drift`, skipping the early particles; finish up to `finish`, skipping
   // the deferred ones (both lists sorted)
   auto drift = static_cast<std::size_t>(s.chunk[tt]);
-  auto finish = drift;
+  if (!s.sweepDrifts) drift = static_cast<std::size_t>(s.chunk[tt + 1]);
+  auto finish = static_cast<std::size_t>(s.chunk[tt]);
   std::size_t nextEarly = 0, nextDeferred = 0;
   auto driftTo = [&](std::size_t end) {
     while (drift < end) {
@@ -634,7 +590,7 @@ void fusedSweepT(Simulation::State& s, int t) {
               ? std::min(end, static_cast<std::size_t>(plan.deferred[nextDeferred]))
               : end;
       if (finish < stop) {
-        predicted = std::max(predicted, finishRange<Law, Friction, Damped>(s, c, finish, stop, threads, d));
+        predicted = std::max(predicted, finishRange<Law, Friction, Damped>(s, c, finish, stop, d));
         finish = stop;
       }
       if (finish < end) {  // a deferred one (part 3)
@@ -660,18 +616,40 @@ void fusedSweepT(Simulation::State& s, int t) {
   s.threadPrediction[tt] = predicted;
 }
 
-/// Part 3 of 3 (after every thread's sweep): the deferred particles, with the other threads'
-/// buffers added.
+/// Part 3 of 3 (after every thread's sweep): the shared particles this thread's rows use first
+/// get the later threads' logs folded onto the sums it made, in thread order (row order, as
+/// on one thread), and are finished; then its other deferred particles.
 template <class Law, bool Friction, bool Damped>
 void fusedLateT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const auto tt = static_cast<std::size_t>(t);
-  const int threads = static_cast<int>(s.chunk.size()) - 1;
+  const Simulation::State::FusedSchedule& plan = s.fusedSchedule[tt];
   Diagnostics& d = s.wallDiagnostics[tt];
   double predicted = s.threadPrediction[tt];
-  for (const std::int32_t i : s.fusedSchedule[tt].deferred) {
-    finishParticle<Law, Friction, Damped, true, Reduce::Fused>(s, c, static_cast<std::size_t>(i),
-                                                               threads, d, predicted, t);
+  if (!plan.firstUsed.empty()) {
+    V3* force = s.force.data();
+    V3* torque = s.torque.data();
+    const std::int32_t* first = s.firstUser.data();
+    for (std::size_t u = tt + 1; u < s.sharedLog.size(); ++u) {
+      for (const Simulation::State::SharedEntry& e : s.sharedLog[u]) {
+        if (first[e.i] != t) continue;
+        if (e.pair) {
+          force[e.i] -= e.f;
+          if constexpr (Friction) subtractScaled(torque[e.i], e.r, e.t);
+        } else {
+          force[e.i] += e.f;
+          if constexpr (Friction) torque[e.i] += e.t;
+        }
+      }
+    }
+    for (const std::int32_t i : plan.firstUsed) {
+      finishParticle<Law, Friction, Damped, true>(s, c, static_cast<std::size_t>(i), d, predicted);
+    }
+  }
+  const std::uint8_t* flag = s.fusedFlag.data();
+  for (const std::int32_t i : plan.deferred) {
+    if (flag[i] & Simulation::State::kFusedEarly) continue;  // shared: its first user's
+    finishParticle<Law, Friction, Damped, true>(s, c, static_cast<std::size_t>(i), d, predicted);
   }
   s.threadPrediction[tt] = predicted;
 }

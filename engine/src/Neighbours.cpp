@@ -13,50 +13,20 @@
 
 namespace granular::engine {
 
-void Simulation::State::computeTouchBlocks() {
-  // the index blocks each thread's pairs write to (its buffer is cleared and reduced there only)
-  const auto threads = static_cast<std::size_t>(chunk.size()) - 1;
-  const std::size_t blocks = (nTotal + kTouchBlock - 1) / kTouchBlock;
-  touchMask.assign(threads, std::vector<std::uint8_t>(blocks, 0));
-  touchBlocks.assign(threads, {});
-  for (std::size_t t = 0; t < threads; ++t) {
-    std::vector<std::uint8_t>& mask = touchMask[t];
-    auto rows = [&](std::size_t rowBegin, std::size_t rowEnd) {
-      for (std::size_t i = rowBegin; i < rowEnd; ++i) {
-        if (list.start[i] == list.start[i + 1]) continue;
-        mask[i / kTouchBlock] = 1;
-        for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
-          mask[static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]) / kTouchBlock] = 1;
-        }
-      }
-    };
-    rows(static_cast<std::size_t>(chunk[t]), static_cast<std::size_t>(chunk[t + 1]));
-    if (t == 0) rows(nMobile, nTotal);
-    for (std::size_t b = 0; b < blocks; ++b) {
-      if (mask[b]) touchBlocks[t].push_back(static_cast<std::int32_t>(b));
-    }
-  }
-}
-
 void Simulation::State::computeFusedSchedule() {
   const auto threads = static_cast<std::size_t>(chunk.size()) - 1;
-  const std::size_t blocks = (nTotal + kTouchBlock - 1) / kTouchBlock;
-  fusedReady = false;
   fusedSchedule.assign(threads, {});
   fusedFlag.assign(nMobile, 0);
-  if (!spec.fusedSteps) return;
-  // a list restored from an older checkpoint may have frozen rows: phased steps until a rebuild
-  for (std::size_t i = nMobile; i < nTotal; ++i) {
-    if (list.start[i] != list.start[i + 1]) return;
+  firstUser.assign(nMobile, 0);
+  for (std::size_t t = 0; t < threads; ++t) {
+    for (std::int32_t i = chunk[t]; i < chunk[t + 1]; ++i) firstUser[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(t);
   }
   // the last row of its own thread that uses each mobile particle (its own row, or a row that
-  // has it as a partner); a particle another thread's rows use is drifted early and finished
-  // late, and the other thread writes its pairs into its own buffer (buffers[t], below)
+  // has it as a partner); a particle another thread's rows use too is shared: drifted early,
+  // its pair sums logged (every thread's, its owner's too), finished late
   std::vector<std::int32_t> lastUse(nMobile);
   for (std::size_t i = 0; i < nMobile; ++i) lastUse[i] = static_cast<std::int32_t>(i);
   for (std::size_t t = 0; t < threads; ++t) {
-    FusedSchedule& plan = fusedSchedule[t];
-    plan.touchMask.assign(blocks, 0);
     const std::int32_t a = chunk[t], b = chunk[t + 1];
     for (std::int32_t r = a; r < b; ++r) {
       for (std::int32_t k = list.start[static_cast<std::size_t>(r)]; k < list.start[static_cast<std::size_t>(r) + 1]; ++k) {
@@ -65,15 +35,10 @@ void Simulation::State::computeFusedSchedule() {
         if (j >= a && j < b) {
           lastUse[jj] = std::max(lastUse[jj], r);
         } else if (jj < nMobile) {  // another thread's particle
-          plan.touchMask[jj / kTouchBlock] = 1;
           fusedFlag[jj] |= kFusedEarly | kFusedDeferred;
-        } else if (t > 0) {  // a frozen one (thread 0 writes those in the main arrays)
-          plan.touchMask[jj / kTouchBlock] = 1;
+          firstUser[jj] = std::min(firstUser[jj], static_cast<std::int32_t>(t));
         }
       }
-    }
-    for (std::size_t k = 0; k < blocks; ++k) {
-      if (plan.touchMask[k]) plan.touchBlocks.push_back(static_cast<std::int32_t>(k));
     }
   }
   // a particle used more than a few blocks after its own row waits for the end of the sweep
@@ -85,7 +50,10 @@ void Simulation::State::computeFusedSchedule() {
     for (std::int32_t i = a; i < b; ++i) {
       std::uint8_t& f = fusedFlag[static_cast<std::size_t>(i)];
       if (lastUse[static_cast<std::size_t>(i)] - i > patience) f |= kFusedDeferred;
-      if (f & kFusedEarly) plan.early.push_back(i);
+      if (f & kFusedEarly) {
+        plan.early.push_back(i);
+        fusedSchedule[static_cast<std::size_t>(firstUser[static_cast<std::size_t>(i)])].firstUsed.push_back(i);
+      }
       if (f & kFusedDeferred) plan.deferred.push_back(i);
     }
     std::int32_t reach = a;  // one past the largest own partner of the rows so far
@@ -109,7 +77,67 @@ void Simulation::State::computeFusedSchedule() {
       plan.finishEnd.push_back(finish);
     }
   }
-  fusedReady = true;
+}
+
+void Simulation::State::rebuildRowCosts() {
+  rowCostPrefix.assign(nMobile + 1, 0.0);
+  for (std::size_t i = 0; i < nMobile; ++i) {
+    double c = 1.0;
+    for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
+      const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
+      const double rs = radius[i] + radius[j];
+      c += dot(d, d) < rs * rs ? 2.0 : 1.0;
+    }
+    rowCostPrefix[i + 1] = rowCostPrefix[i] + c;
+  }
+}
+
+void Simulation::State::splitRows(const std::vector<double>& share) {
+  const std::size_t threads = share.size();
+  chunk.assign(threads + 1, 0);
+  chunk[threads] = static_cast<std::int32_t>(nMobile);
+  double sum = 0.0;
+  for (const double x : share) sum += x;
+  const double total = rowCostPrefix.empty() ? 0.0 : rowCostPrefix.back();
+  std::size_t row = 0;
+  double before = 0.0;
+  for (std::size_t t = 1; t < threads; ++t) {
+    before += share[t - 1];
+    const double target = total * before / sum;
+    while (row < nMobile && rowCostPrefix[row] < target) ++row;
+    chunk[t] = static_cast<std::int32_t>(row);
+  }
+}
+
+void Simulation::State::rebalanceRows() {
+  stepsSinceRebalance = 0;
+  const std::size_t threads = threadClock.size();
+  if (threads < 2) return;
+  double slowest = 0.0, mean = 0.0;
+  for (const ThreadClock& c : threadClock) {
+    slowest = std::max(slowest, c.seconds);
+    mean += c.seconds / static_cast<double>(threads);
+  }
+  // each thread's speed (cost of its rows per second, smoothed over the windows: a moment's
+  // hiccup moves the split a little) sets its share of the next split
+  std::vector<double> share(threads);
+  bool measured = true;
+  for (std::size_t t = 0; t < threads; ++t) {
+    ThreadClock& c = threadClock[t];
+    const double cost = rowCostPrefix[static_cast<std::size_t>(chunk[t + 1])] -
+                        rowCostPrefix[static_cast<std::size_t>(chunk[t])];
+    if (c.seconds > 0.0 && cost > 0.0) {
+      const double speed = cost / c.seconds;
+      c.speed = c.speed > 0.0 ? 0.7 * c.speed + 0.3 * speed : speed;
+    }
+    c.seconds = 0.0;
+    share[t] = c.speed;
+    measured = measured && c.speed > 0.0;
+  }
+  if (!measured || mean <= 0.0 || slowest < 1.02 * mean) return;  // balanced enough: keep the plan
+  splitRows(share);
+  computeFusedSchedule();
 }
 
 void Simulation::State::wrapPositions() {
@@ -383,36 +411,14 @@ void Simulation::State::buildNeighbours() {
     }
   }
 
-  // balance the threads' rows by their cost: a row, each pair (the sweep) and each touching
-  // pair once more (gather, contact law, write-back), as the list finds them now; the mobile
-  // rows go in chunks (thread 0 would take frozen rows too, which lists built now leave empty)
-  const int threads = std::max(1, spec.threads);
-  chunk.assign(static_cast<std::size_t>(threads) + 1, 0);
-  if (threads > 1) {
-    auto rowCost = [&](std::size_t i) {
-      double c = 1.0;
-      for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
-        const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
-        const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
-        const double rs = radius[i] + radius[j];
-        c += dot(d, d) < rs * rs ? 2.0 : 1.0;
-      }
-      return c;
-    };
-    double frozenCost = 0.0;
-    for (std::size_t i = nMobile; i < nTotal; ++i) frozenCost += rowCost(i);
-    std::vector<double> cost(nMobile + 1, 0.0);  // cumulative over the mobile rows
-    for (std::size_t i = 0; i < nMobile; ++i) cost[i + 1] = cost[i] + rowCost(i);
-    const double total = cost[nMobile] + frozenCost;
-    std::size_t row = 0;
-    for (int t = 1; t < threads; ++t) {
-      const double target = total * t / threads - frozenCost;
-      while (row < nMobile && cost[row] < target) ++row;
-      chunk[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(row);
-    }
-  }
-  chunk[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(nMobile);
-  computeTouchBlocks();
+  // split the threads' rows by their cost: a row, each pair (the sweep) and each touching
+  // pair once more (gather, contact law, write-back), as the list finds them now; later
+  // rebalanceRows moves the split by the threads' measured speed (no result depends on it)
+  const auto threads = static_cast<std::size_t>(std::max(1, spec.threads));
+  rebuildRowCosts();
+  splitRows(std::vector<double>(threads, 1.0));
+  for (ThreadClock& c : threadClock) c.seconds = 0.0;  // the speeds carry over
+  stepsSinceRebalance = 0;
   ensureThreadScratch();
   computeFusedSchedule();
 

@@ -143,25 +143,13 @@ void Simulation::State::ensureThreadScratch() {
   wallDiagnostics.resize(nt);
   threadDisplacement.resize(nt);
   threadPrediction.resize(nt);
-  if (particleSplit.size() != nt + 1 || particleSplit[nt] != nMobile) {
-    particleSplit.resize(nt + 1);
-    for (std::size_t t = 0; t <= nt; ++t) particleSplit[t] = nMobile * t / nt;
-    particleSeconds.assign(nt, 0.0);
-    particleRate.assign(nt, 0.0);
-  }
-  // threads 1..T-1 of a phased step write their pairs into a buffer each; a fused step needs
-  // one more, for thread 0
-  const std::size_t buffers = nt == 1 ? 0 : (spec.fusedSteps ? nt : nt - 1);
-  if (threadForce.size() != buffers || (buffers > 0 && threadForce[0].size() != nTotal)) {
-    threadForce.assign(buffers, std::vector<V3>(nTotal));
-    threadTorque.assign(buffers, std::vector<V3>(nTotal));
-  }
+  sharedLog.resize(nt);
+  threadClock.resize(nt);
 }
 
 void Simulation::State::evaluateForces() {
-  const int nt = threadCount();
-  for (int t = 0; t < nt; ++t) setupPairPhase(*this, t);
-  for (int t = 0; t < nt; ++t) setupFinishPhase(*this, t);
+  setupPairPhase(*this, 0);
+  setupFinishPhase(*this, 0);
   mergeDiagnostics();
 }
 
@@ -187,29 +175,6 @@ void Simulation::State::mergeDiagnostics() {
     maxOverlapJ = best.j >= 0 ? tag[static_cast<std::size_t>(best.j)] : -1;
   }
   lastStepMaxOverlap = best.maxOverlap;
-}
-
-void Simulation::State::rebalanceParticles() {
-  const std::size_t nt = particleSeconds.size();
-  if (nt < 2 || nMobile < 64 * nt) return;
-  // smoothed seconds per particle of each thread; shares in proportion to speed
-  double speedSum = 0.0;
-  for (std::size_t t = 0; t < nt; ++t) {
-    const double count = static_cast<double>(std::max<std::size_t>(1, particleSplit[t + 1] - particleSplit[t]));
-    const double rate = particleSeconds[t] / count;
-    particleRate[t] = particleRate[t] > 0.0 ? 0.8 * particleRate[t] + 0.2 * rate : rate;
-    particleSeconds[t] = 0.0;
-    speedSum += 1.0 / std::max(particleRate[t], 1e-15);
-  }
-  double share = 0.0;
-  for (std::size_t t = 1; t < nt; ++t) {
-    share += 1.0 / std::max(particleRate[t - 1], 1e-15) / speedSum;
-    // a thread keeps at least a 16th of an equal share; splits move by whole cache lines
-    const double floor = static_cast<double>(t) / static_cast<double>(nt * 16);
-    const double ceiling = 1.0 - static_cast<double>(nt - t) / static_cast<double>(nt * 16);
-    const double f = std::clamp(share, floor, ceiling);
-    particleSplit[t] = static_cast<std::size_t>(f * static_cast<double>(nMobile)) & ~std::size_t{7};
-  }
 }
 
 double Simulation::State::kineticEnergy() const {
@@ -428,7 +393,7 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
   double predicted = predictedDrift();
   if (nt == 1) {
     for (std::int64_t k = 0; k < count && end == RunEnd::Running; ++k) {
-      if (fusedReady && predicted <= trigger) {
+      if (spec.fusedSteps && predicted <= trigger) {
         fusedEarly(*this, 0);
         fusedSweep(*this, 0);
         fusedLate(*this, 0);
@@ -445,7 +410,9 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
   }
   // one parallel region for all the steps; the serial parts (list builds, bookkeeping) run
   // in `single` blocks, and an exception there is carried out of the region. Every thread
-  // reads the same `predicted` and fusedReady (after a barrier), so all take the same branch.
+  // reads the same `predicted` (after a barrier), so all take the same branch. Either branch
+  // sweeps with the shared particles' sums logged (SharedEntry): the result is the one-thread
+  // result, whatever the split, so the split may follow the threads' measured speed.
   std::exception_ptr error;
   bool stop = end != RunEnd::Running;
 #pragma omp parallel num_threads(nt)
@@ -453,39 +420,45 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
     const int t = omp_get_thread_num();
     const auto tt = static_cast<std::size_t>(t);
     for (std::int64_t k = 0; k < count && !stop; ++k) {
-      const bool fused = fusedReady && predicted <= trigger;
+      const bool fused = spec.fusedSteps && predicted <= trigger;
       if (fused) {
+        const double started = omp_get_wtime();
+        fusedEarly(*this, t);
+        double worked = omp_get_wtime() - started;
+#pragma omp barrier
+        double resumed = omp_get_wtime();
+        fusedSweep(*this, t);
+        worked += omp_get_wtime() - resumed;
+#pragma omp barrier
+        resumed = omp_get_wtime();
+        fusedLate(*this, t);
+        threadClock[tt].seconds += worked + (omp_get_wtime() - resumed);
+      } else {
+        // kick + drift everything, rebuild if needed, then the same sweep without its drift
+        const auto [lo, hi] = mobileRange(t);
+        threadDisplacement[tt] = kickDrift(lo, hi);
+#pragma omp barrier
+        const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
+#pragma omp single
+        {
+          if (moved > trigger) buildNeighbours();
+          sweepDrifts = false;
+        }
         fusedEarly(*this, t);
 #pragma omp barrier
         fusedSweep(*this, t);
 #pragma omp barrier
         fusedLate(*this, t);
-      } else {
-        const auto [lo, hi] = mobileRange(t);
-        double started = omp_get_wtime();
-        threadDisplacement[tt] = kickDrift(lo, hi);
-        particleSeconds[tt] = omp_get_wtime() - started;
-#pragma omp barrier
-        const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
-        if (moved > trigger) {
-#pragma omp single
-          buildNeighbours();
-        }
-        pairPhase(*this, t);
-#pragma omp barrier
-        started = omp_get_wtime();
-        finishKickPhase(*this, t);
-        particleSeconds[tt] += omp_get_wtime() - started;
       }
 #pragma omp barrier
 #pragma omp single
       {
+        sweepDrifts = true;
         try {
           endStep(monitor);
           if (fused) {
             ++fusedStepCount;
-          } else {
-            rebalanceParticles();
+            if (++stepsSinceRebalance >= kRebalanceSteps) rebalanceRows();
           }
         } catch (...) {
           error = std::current_exception();

@@ -82,13 +82,15 @@ struct Simulation::State {
   NeighbourList list;
   std::vector<V3> referencePos;  ///< positions at the last build
   double maxRadius = 0.5;
-  std::vector<std::int32_t> chunk;  ///< per-thread mobile row ranges, balanced by pair cost
+  /// Per-thread mobile row ranges: thread t sweeps rows, and owns the particles, chunk[t] to
+  /// chunk[t+1]. Split by the rows' cost, then by each thread's measured speed (rebalanceRows):
+  /// no result depends on it (see SharedEntry).
+  std::vector<std::int32_t> chunk;
+  std::vector<double> rowCostPrefix;  ///< cumulative cost of the mobile rows (from the build)
 
   // wall springs, per mobile particle
   std::vector<V3> baseSpring, cylinderSpring;
 
-  // per-thread scratch (not state: rebuilt on demand)
-  std::vector<std::vector<V3>> threadForce, threadTorque;
 
   // counters
   std::int64_t step = 0;
@@ -117,24 +119,37 @@ struct Simulation::State {
   };
   std::vector<ForceDiagnostics> threadDiagnostics;  ///< per thread: its pairs
   std::vector<ForceDiagnostics> wallDiagnostics;    ///< per thread: its particles' walls
-  /// Per thread: the blocks of kTouchBlock indices its pairs write (a list, and a flag per
-  /// block): its buffer is cleared and reduced there only. Blocks, not one range: across a
-  /// periodic wrap a thread's rows write at both ends of the index range.
-  static constexpr std::size_t kTouchBlock = 64;
-  std::vector<std::vector<std::int32_t>> touchBlocks;
-  std::vector<std::vector<std::uint8_t>> touchMask;
   std::vector<double> threadDisplacement;      ///< per thread: largest squared drift
+  /// One contribution to a shared particle's force (one more than one thread's rows use), in
+  /// a thread's log: a pair's force on partner i (pair: subtract f, and r x lever from the
+  /// torque) or the sum of i's own row (add f and t). The first thread whose rows use i sums
+  /// its own contributions in the main arrays as it goes, then folds the later threads' logs
+  /// onto them in thread order: all in row order, as on one thread, so no result depends on
+  /// the thread count or the split.
+  struct SharedEntry {
+    std::int32_t i;
+    std::int32_t pair;
+    V3 f, t;
+    double r;
+  };
+  std::vector<std::vector<SharedEntry>> sharedLog;  ///< per thread, this step's
+  struct alignas(64) ThreadClock {
+    double seconds = 0.0;  ///< in its fused steps' work since the last rebalance (no waits)
+    double speed = 0.0;    ///< smoothed row cost per second
+  };
+  std::vector<ThreadClock> threadClock;
+  std::int64_t stepsSinceRebalance = 0;
+  /// Moves the chunk boundaries toward equal time per thread (between steps; every
+  /// kRebalanceSteps fused steps, when the threads' times differ by more than 2 %).
+  void rebalanceRows();
+  static constexpr std::int64_t kRebalanceSteps = 64;
+  /// The chunks from rowCostPrefix, thread t taking a share[t] of the cost.
+  void splitRows(const std::vector<double>& share);
+  /// rowCostPrefix from the list and the positions: a row, each pair (the sweep) and each
+  /// touching pair once more (gather, contact law, write-back).
+  void rebuildRowCosts();
+  bool sweepDrifts = true;  ///< the sweep kicks and drifts (false: a phased step did already)
 
-  /// The split of the mobile particles among the threads for the per-particle phases (kick +
-  /// drift, reduction + walls + closing kick): [particleSplit[t], particleSplit[t+1]) is
-  /// thread t's, shares following each thread's measured speed (the vCPUs of a shared machine
-  /// are not equally fast). Unlike the pair rows (chunk), this split changes no result: each
-  /// particle's arithmetic is the same whoever does it. Not state: never checkpointed.
-  std::vector<std::size_t> particleSplit;
-  std::vector<double> particleSeconds;  ///< per thread: its per-particle phases, this step
-  std::vector<double> particleRate;     ///< per thread: smoothed seconds per particle
-  /// Moves the particle split toward equal time per thread (called between steps).
-  void rebalanceParticles();
   /// Per thread: the largest squared drift from referencePos that the next step's kick + drift
   /// will give (computed by the closing kick), so the rebuild test is known before that step.
   std::vector<double> threadPrediction;
@@ -143,32 +158,29 @@ struct Simulation::State {
   /// particles of its rows, chunk[t] to chunk[t+1]. Its rows go in blocks; before block k, its
   /// particles below driftEnd[k] are kicked and drifted (every own partner the block reads);
   /// after it, those below finishEnd[k] are finished (reduction, walls, closing kick), except
-  /// the deferred ones: the particles other threads' rows use as well (`early`: drifted before
-  /// any thread sweeps) and those a row far ahead still uses (the periodic wrap), finished
-  /// once every thread has swept. A pair's forces on a particle the thread does not own (or on
-  /// a frozen one) go into the thread's buffer, over touchBlocks (cleared before the sweep).
+  /// the deferred ones: the shared particles, which other threads' rows use as well (`early`:
+  /// drifted before any thread sweeps; their pair forces go to the logs, see SharedEntry),
+  /// and those a row far ahead still uses (the periodic wrap), finished once every thread has
+  /// swept. The sweep is a step's work of one thread, so these are the only hand-overs.
   struct FusedSchedule {
     std::vector<std::int32_t> blockRow, driftEnd, finishEnd;
-    std::vector<std::int32_t> early, deferred;  ///< own particles, sorted
-    std::vector<std::int32_t> touchBlocks;      ///< blocks of kTouchBlock indices it writes to
-    std::vector<std::uint8_t> touchMask;        ///< per block: in touchBlocks
+    std::vector<std::int32_t> early, deferred;  ///< own particles, sorted (early ⊂ deferred)
+    /// shared particles this thread's rows use first (any owner): it folds and finishes them
+    std::vector<std::int32_t> firstUsed;
   };
-  static constexpr std::uint8_t kFusedEarly = 1;     ///< another thread's rows use it
+  static constexpr std::uint8_t kFusedEarly = 1;     ///< shared: another thread's rows use it
   static constexpr std::uint8_t kFusedDeferred = 2;  ///< finished after every thread swept
   static constexpr std::int32_t kFusedBlockRows = 256;
   std::vector<FusedSchedule> fusedSchedule;  ///< per thread
   std::vector<std::uint8_t> fusedFlag;       ///< per mobile particle
-  bool fusedReady = false;                   ///< the plan matches the list (else: phased steps)
+  std::vector<std::int32_t> firstUser;       ///< per mobile particle: the first thread using it
   std::int64_t fusedStepCount = 0;           ///< steps run fused (a metric, not state)
-  /// Thread t's buffer in a fused step (threads > 1): the phased step's buffers of threads
-  /// 1..T-1 serve threads 1..T-1, and one more serves thread 0.
-  V3* fusedForceBuffer(std::size_t t) { return threadForce[t == 0 ? threadForce.size() - 1 : t - 1].data(); }
-  V3* fusedTorqueBuffer(std::size_t t) { return threadTorque[t == 0 ? threadTorque.size() - 1 : t - 1].data(); }
-  /// The plan from the list and the thread chunks (after every build and restore).
+  /// The plan from the list and the thread chunks (after every build, restore and rebalance;
+  /// the list has no frozen rows).
   void computeFusedSchedule();
 
-  /// The force kernels (chosen once per run by law, friction and damping): phase 1 (pairs
-  /// into the thread's buffer) and phase 2 (reduction, walls, gravity), each for thread t.
+  /// The force kernels (chosen once per run by law, friction and damping). On one thread (and
+  /// for the setup evaluation on any): phase 1 (pairs) and phase 2 (walls, gravity, kick).
   using PhaseFn = void (*)(State&, int t);
   using ContactFn = void (*)(const State&, std::vector<schema::Contact>&);
   /// a step (springs advance; the mobile forces were cleared by kickDrift) and its phase 2
@@ -182,18 +194,14 @@ struct Simulation::State {
   bool kernelFriction = false, kernelDamped = false;  ///< what selectKernels chose
 
   int threadCount() const { return std::max(1, spec.threads); }
-  /// The mobile particles integrated (and reduced) by thread t.
+  /// The mobile particles thread t owns (kicks, drifts and finishes).
   std::pair<std::size_t, std::size_t> mobileRange(int t) const {
     const auto tt = static_cast<std::size_t>(t);
-    return {particleSplit[tt], particleSplit[tt + 1]};  // sized by ensureThreadScratch
+    return {static_cast<std::size_t>(chunk[tt]), static_cast<std::size_t>(chunk[tt + 1])};
   }
   /// Sizes the per-thread scratch (outside the step loop).
   void ensureThreadScratch();
-  /// touchBlocks/touchMask from the list and the thread chunks.
-  void computeTouchBlocks();
-  /// The setup force evaluation (springs only read) by the calling thread, phases run for
-  /// every t in turn (the same arithmetic as the parallel step, so results do not depend on
-  /// who runs it).
+  /// The setup force evaluation (springs only read) by the calling thread, as on one thread.
   void evaluateForces();
   /// Folds the threads' diagnostics into maxOverlap, maxCoulombRatio, lastStepMaxOverlap.
   void mergeDiagnostics();

@@ -3,7 +3,7 @@
 //   granular-scene-bench pour --n N --box L --mu MU --out FILE.data [--seed S] [--threads T]
 //       pours on a rough L x L base until settled (default criteria) and writes a LAMMPS
 //       data file (type 1 mobile, type 2 frozen)
-//   granular-scene-bench run FILE.data --box L --mu MU --steps K [--threads T] [--law hooke|hertz]
+//   granular-scene-bench run FILE.data --box L --mu MU --steps K [--threads T] [--law hooke|hertz] [--fused 0|1] [--hash]
 //       reads the data file, runs K steps, prints one JSON line with particle_steps_per_s
 //   granular-scene-bench simplifications FILE.data --box L --steps K [--threads T] [--repeat R]
 //       the same state under each model simplification (issue [6]): Hertz or Hooke, with
@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   std::int64_t n = 8000, steps = 10000;
   double box = 20.0, mu = 0.5, maxTime = 200.0;
   int threads = 1, fused = 1;
+  bool wantHash = false;
   std::uint64_t seed = 1;
   std::string out, data, law = "hooke";
   auto* pour = app.add_subcommand("pour", "pour and settle the scene, write a LAMMPS data file");
@@ -65,6 +66,7 @@ int main(int argc, char** argv) {
   double skin = 0.15;
   run->add_option("--skin", skin, "Verlet skin [d]");
   run->add_option("--fused", fused, "1: fused steps (the default), 0: pass by pass");
+  run->add_flag("--hash", wantHash, "print a hash of the final state (state_hash)");
   int repeat = 3;
   auto* simplify = app.add_subcommand("simplifications", "time each model simplification on a data file");
   simplify->add_option("data", data, "LAMMPS data file")->required();
@@ -149,15 +151,19 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   sim.step(steps);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  // FNV-1a over the bits of every particle's position, velocity and spin: equal hashes, the
-  // same final state to the last bit (to compare engine variants)
-  std::uint64_t hash = 1469598103934665603ull;
-  for (const schema::Particle& p : sim.packing().particles) {
-    for (const auto* v : {&p.position, &p.velocity, &p.spin}) {
-      for (const double x : *v) {
-        std::uint64_t bits = 0;
-        std::memcpy(&bits, &x, sizeof bits);
-        for (int b = 0; b < 8; ++b) hash = (hash ^ ((bits >> (8 * b)) & 0xff)) * 1099511628211ull;
+  // --hash: FNV-1a over the bits of every particle's position, velocity and spin (equal
+  // hashes: the same final state to the last bit, to compare engine variants); off by default
+  // (the packing it reads holds the contacts too, which would count in a memory measurement)
+  std::uint64_t hash = 0;
+  if (wantHash) {
+    hash = 1469598103934665603ull;
+    for (const schema::Particle& p : sim.packing().particles) {
+      for (const auto* v : {&p.position, &p.velocity, &p.spin}) {
+        for (const double x : *v) {
+          std::uint64_t bits = 0;
+          std::memcpy(&bits, &x, sizeof bits);
+          for (int b = 0; b < 8; ++b) hash = (hash ^ ((bits >> (8 * b)) & 0xff)) * 1099511628211ull;
+        }
       }
     }
   }

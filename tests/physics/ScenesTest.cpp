@@ -101,27 +101,37 @@ TEST(Determinism, SameSpecAndSeedGiveIdenticalPackings) {
   EXPECT_FALSE(samePacking(a.packing(), c.packing()));
 }
 
-TEST(Determinism, FusedStepsGiveThePhasedResultBitForBit) {
-  // the fused step only moves when each particle's arithmetic happens, so a pour (falling,
-  // colliding, list rebuilds: phased steps between fused ones) ends bitwise where the phased
-  // steps end; on a base wide enough that the sweep has many blocks and defers the particles
-  // the periodic wrap uses late. 1 and 2 threads (with 2, a particle that both threads' pairs
-  // touch adds the two threads' sums in the other order: the same bits, a + b = b + a).
+TEST(Determinism, ThreadCountAndFusedStepsDoNotChangeTheResult) {
+  // a pour (falling, colliding, list rebuilds: phased steps between fused ones) on a base wide
+  // enough that the sweep has many blocks and defers the particles the periodic wrap uses
+  // late: on 2 and 3 threads, fused or phased, it ends bitwise where one thread's phased steps
+  // end (the shared particles' sums are folded in one-thread order); the rows' split follows
+  // the threads' measured speed, which therefore changes nothing either
   for (double mu : {0.0, 0.5}) {
-    for (int threads : {1, 2}) {
-      SceneSpec spec = smallRough(mu, threads);
-      spec.lx = spec.ly = 14.0;
-      spec.n = 2000;
-      SceneSpec phasedSpec = spec;
-      phasedSpec.fusedSteps = false;
-      Simulation fused = Simulation::pour(spec), phased = Simulation::pour(phasedSpec);
-      fused.step(15000);
-      phased.step(15000);
-      EXPECT_GT(fused.metrics().neighbourBuilds, 5);
-      EXPECT_GT(fused.metrics().fusedSteps, 10000);  // most steps fused, some not
-      EXPECT_LT(fused.metrics().fusedSteps, 15000);
-      EXPECT_EQ(phased.metrics().fusedSteps, 0);
-      EXPECT_TRUE(samePacking(fused.packing(), phased.packing())) << "mu " << mu << " threads " << threads;
+    SceneSpec spec = smallRough(mu, 1);
+    spec.lx = spec.ly = 14.0;
+    spec.n = 2000;
+    SceneSpec phasedSpec = spec;
+    phasedSpec.fusedSteps = false;
+    Simulation reference = Simulation::pour(phasedSpec);
+    reference.step(15000);
+    EXPECT_GT(reference.metrics().neighbourBuilds, 5);
+    EXPECT_EQ(reference.metrics().fusedSteps, 0);
+    for (int threads : {1, 2, 3}) {
+      for (bool fused : {true, false}) {
+        if (threads == 1 && !fused) continue;
+        SceneSpec other = spec;
+        other.threads = threads;
+        other.fusedSteps = fused;
+        Simulation sim = Simulation::pour(other);
+        sim.step(15000);
+        if (fused) {
+          EXPECT_GT(sim.metrics().fusedSteps, 10000);  // most steps fused, some not
+          EXPECT_LT(sim.metrics().fusedSteps, 15000);
+        }
+        EXPECT_TRUE(samePacking(reference.packing(), sim.packing()))
+            << "mu " << mu << " threads " << threads << (fused ? " fused" : " phased");
+      }
     }
   }
 }
