@@ -544,7 +544,7 @@ void fusedEarlyT(Simulation::State& s, int t) {
   s.sharedLog[tt].clear();
   if (!s.sweepDrifts) return;
   const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
-  for (const std::int32_t i : s.fusedSchedule[tt].early) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
+  for (const std::int32_t i : s.fusedSchedule[tt].kicks) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
 }
 
 /// Part 2 of 3: the sweep (after every thread's part 1). Split: more than one thread.
@@ -616,39 +616,32 @@ void fusedSweepT(Simulation::State& s, int t) {
   s.threadPrediction[tt] = predicted;
 }
 
-/// Part 3 of 3 (after every thread's sweep): the shared particles this thread's rows use first
-/// get the later threads' logs folded onto the sums it made, in thread order (row order, as
-/// on one thread), and are finished; then its other deferred particles.
+/// Part 3 of 3 (after every thread's sweep): the thread's share of the deferred particles.
+/// A shared one gets the logs of the threads after its first user folded onto the sums that
+/// thread made, in thread order (row order, as on one thread); then each is finished.
 template <class Law, bool Friction, bool Damped>
 void fusedLateT(Simulation::State& s, int t) {
   const Coefficients c = coefficientsOf(s.spec);
   const auto tt = static_cast<std::size_t>(t);
   const Simulation::State::FusedSchedule& plan = s.fusedSchedule[tt];
-  Diagnostics& d = s.wallDiagnostics[tt];
-  double predicted = s.threadPrediction[tt];
-  if (!plan.firstUsed.empty()) {
-    V3* force = s.force.data();
-    V3* torque = s.torque.data();
-    const std::int32_t* first = s.firstUser.data();
-    for (std::size_t u = tt + 1; u < s.sharedLog.size(); ++u) {
-      for (const Simulation::State::SharedEntry& e : s.sharedLog[u]) {
-        if (first[e.i] != t) continue;
-        if (e.pair) {
-          force[e.i] -= e.f;
-          if constexpr (Friction) subtractScaled(torque[e.i], e.r, e.t);
-        } else {
-          force[e.i] += e.f;
-          if constexpr (Friction) torque[e.i] += e.t;
-        }
+  V3* force = s.force.data();
+  V3* torque = s.torque.data();
+  const std::int32_t* finisher = s.finisher.data();
+  for (const std::vector<Simulation::State::SharedEntry>& log : s.sharedLog) {
+    for (const Simulation::State::SharedEntry& e : log) {
+      if (finisher[e.i] != t) continue;
+      if (e.pair) {
+        force[e.i] -= e.f;
+        if constexpr (Friction) subtractScaled(torque[e.i], e.r, e.t);
+      } else {
+        force[e.i] += e.f;
+        if constexpr (Friction) torque[e.i] += e.t;
       }
     }
-    for (const std::int32_t i : plan.firstUsed) {
-      finishParticle<Law, Friction, Damped, true>(s, c, static_cast<std::size_t>(i), d, predicted);
-    }
   }
-  const std::uint8_t* flag = s.fusedFlag.data();
-  for (const std::int32_t i : plan.deferred) {
-    if (flag[i] & Simulation::State::kFusedEarly) continue;  // shared: its first user's
+  Diagnostics& d = s.wallDiagnostics[tt];
+  double predicted = s.threadPrediction[tt];
+  for (const std::int32_t i : plan.finishes) {
     finishParticle<Law, Friction, Damped, true>(s, c, static_cast<std::size_t>(i), d, predicted);
   }
   s.threadPrediction[tt] = predicted;

@@ -50,10 +50,7 @@ void Simulation::State::computeFusedSchedule() {
     for (std::int32_t i = a; i < b; ++i) {
       std::uint8_t& f = fusedFlag[static_cast<std::size_t>(i)];
       if (lastUse[static_cast<std::size_t>(i)] - i > patience) f |= kFusedDeferred;
-      if (f & kFusedEarly) {
-        plan.early.push_back(i);
-        fusedSchedule[static_cast<std::size_t>(firstUser[static_cast<std::size_t>(i)])].firstUsed.push_back(i);
-      }
+      if (f & kFusedEarly) plan.early.push_back(i);
       if (f & kFusedDeferred) plan.deferred.push_back(i);
     }
     std::int32_t reach = a;  // one past the largest own partner of the rows so far
@@ -76,6 +73,21 @@ void Simulation::State::computeFusedSchedule() {
       plan.driftEnd.push_back(reach);
       plan.finishEnd.push_back(finish);
     }
+  }
+  // the early and deferred particles of all threads, dealt out evenly in index order
+  std::vector<std::int32_t> early, deferred;
+  for (const FusedSchedule& plan : fusedSchedule) {
+    early.insert(early.end(), plan.early.begin(), plan.early.end());
+    deferred.insert(deferred.end(), plan.deferred.begin(), plan.deferred.end());
+  }
+  finisher.assign(nMobile, -1);
+  for (std::size_t t = 0; t < threads; ++t) {
+    FusedSchedule& plan = fusedSchedule[t];
+    plan.kicks.assign(early.begin() + static_cast<std::ptrdiff_t>(early.size() * t / threads),
+                      early.begin() + static_cast<std::ptrdiff_t>(early.size() * (t + 1) / threads));
+    plan.finishes.assign(deferred.begin() + static_cast<std::ptrdiff_t>(deferred.size() * t / threads),
+                         deferred.begin() + static_cast<std::ptrdiff_t>(deferred.size() * (t + 1) / threads));
+    for (const std::int32_t i : plan.finishes) finisher[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(t);
   }
 }
 

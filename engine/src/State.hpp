@@ -123,9 +123,9 @@ struct Simulation::State {
   /// One contribution to a shared particle's force (one more than one thread's rows use), in
   /// a thread's log: a pair's force on partner i (pair: subtract f, and r x lever from the
   /// torque) or the sum of i's own row (add f and t). The first thread whose rows use i sums
-  /// its own contributions in the main arrays as it goes, then folds the later threads' logs
-  /// onto them in thread order: all in row order, as on one thread, so no result depends on
-  /// the thread count or the split.
+  /// its own contributions in the main arrays as it goes; after the sweeps the later threads'
+  /// logs are folded onto them in thread order: all in row order, as on one thread, so no
+  /// result depends on the thread count or the split.
   struct SharedEntry {
     std::int32_t i;
     std::int32_t pair;
@@ -165,8 +165,10 @@ struct Simulation::State {
   struct FusedSchedule {
     std::vector<std::int32_t> blockRow, driftEnd, finishEnd;
     std::vector<std::int32_t> early, deferred;  ///< own particles, sorted (early ⊂ deferred)
-    /// shared particles this thread's rows use first (any owner): it folds and finishes them
-    std::vector<std::int32_t> firstUsed;
+    /// its share of every thread's early particles (kicked in part 1) and of the deferred ones
+    /// (folded and finished in part 3): any thread may do them (the same arithmetic), so they
+    /// are dealt out evenly, and no thread waits for another at those barriers
+    std::vector<std::int32_t> kicks, finishes;
   };
   static constexpr std::uint8_t kFusedEarly = 1;     ///< shared: another thread's rows use it
   static constexpr std::uint8_t kFusedDeferred = 2;  ///< finished after every thread swept
@@ -174,6 +176,7 @@ struct Simulation::State {
   std::vector<FusedSchedule> fusedSchedule;  ///< per thread
   std::vector<std::uint8_t> fusedFlag;       ///< per mobile particle
   std::vector<std::int32_t> firstUser;       ///< per mobile particle: the first thread using it
+  std::vector<std::int32_t> finisher;        ///< per deferred particle: who finishes it
   std::int64_t fusedStepCount = 0;           ///< steps run fused (a metric, not state)
   /// The plan from the list and the thread chunks (after every build, restore and rebalance;
   /// the list has no frozen rows).
