@@ -23,7 +23,8 @@ void Simulation::State::computeFusedSchedule() {
   }
   // the last row of its own thread that uses each mobile particle (its own row, or a row that
   // has it as a partner); a particle another thread's rows use too is shared: drifted early,
-  // its pair sums logged (every thread's, its owner's too), finished late
+  // summed in place by the first thread that uses it and logged by the later ones, finished
+  // late (SharedEntry)
   std::vector<std::int32_t> lastUse(nMobile);
   for (std::size_t i = 0; i < nMobile; ++i) lastUse[i] = static_cast<std::int32_t>(i);
   for (std::size_t t = 0; t < threads; ++t) {
@@ -199,6 +200,7 @@ bool previousSpring(const NeighbourList& old, std::int32_t i, std::int32_t j, V3
 }  // namespace
 
 void Simulation::State::buildNeighbours() {
+  predictionStep = -1;
   wrapPositions();
   const double cutoff = 2.0 * maxRadius + spec.skin;
 

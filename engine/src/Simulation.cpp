@@ -148,6 +148,7 @@ void Simulation::State::ensureThreadScratch() {
 }
 
 void Simulation::State::evaluateForces() {
+  predictionStep = -1;
   setupPairPhase(*this, 0);
   setupFinishPhase(*this, 0);
   mergeDiagnostics();
@@ -390,7 +391,7 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
   const int nt = threadCount();
   // a step that will rebuild the list (known ahead: the closing kick predicts the next
   // drift) runs phase by phase; the others are fused
-  double predicted = predictedDrift();
+  double predicted = predictionStep == step ? prediction : predictedDrift();
   if (nt == 1) {
     for (std::int64_t k = 0; k < count && end == RunEnd::Running; ++k) {
       if (spec.fusedSteps && predicted <= trigger) {
@@ -406,6 +407,8 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
       predicted = threadPrediction[0];
       endStep(monitor);
     }
+    prediction = predicted;  // the next call starts from it (a pass less for step(1))
+    predictionStep = step;
     return;
   }
   // one parallel region for all the steps; the serial parts (list builds, bookkeeping) run
@@ -469,6 +472,8 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
     }
   }
   if (error) std::rethrow_exception(error);
+  prediction = predicted;
+  predictionStep = step;
 }
 
 void Simulation::step(std::int64_t steps) {
@@ -584,10 +589,12 @@ V3 Simulation::force(std::int64_t id) const {
 void Simulation::setVelocity(std::int64_t id, const V3& v) {
   m_state->vel[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])] = v;
   m_state->resetEnergyBound();
+  m_state->predictionStep = -1;
 }
 void Simulation::setSpin(std::int64_t id, const V3& w) {
   m_state->spin[static_cast<std::size_t>(m_state->index[static_cast<std::size_t>(id)])] = w;
   m_state->resetEnergyBound();
+  m_state->predictionStep = -1;
 }
 std::int64_t Simulation::stepCount() const { return m_state->step; }
 double Simulation::time() const { return m_state->time; }

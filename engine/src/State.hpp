@@ -153,6 +153,10 @@ struct Simulation::State {
   /// Per thread: the largest squared drift from referencePos that the next step's kick + drift
   /// will give (computed by the closing kick), so the rebuild test is known before that step.
   std::vector<double> threadPrediction;
+  /// The largest of them after the last step, valid while predictionStep == step (a list
+  /// build, a force evaluation or a changed velocity invalidates it: -1).
+  double prediction = 0.0;
+  std::int64_t predictionStep = -1;
 
   /// The fused step's plan for one thread (computeFusedSchedule). The thread owns the mobile
   /// particles of its rows, chunk[t] to chunk[t+1]. Its rows go in blocks; before block k, its
