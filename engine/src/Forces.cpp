@@ -207,7 +207,8 @@ struct Targets {
   std::int32_t thread = 0;
   std::int32_t nMobile = 0;
   bool frozenToMain = true;
-  std::vector<Simulation::State::SharedEntry>* log = nullptr;
+  std::vector<Simulation::State::SharedEntry>* logs = nullptr;  ///< this thread's, by finisher
+  const std::int32_t* finisher = nullptr;  ///< per deferred particle
 };
 
 /// a -= r * l, rounded once (the same bits in the main arrays and in the log's fold)
@@ -222,7 +223,7 @@ template <bool Friction, bool Split>
 inline void addRowSum(const Targets& to, V3* force, V3* torque, const RowSums& sums) {
   if (Split && (to.flag[sums.row] & Simulation::State::kFusedEarly) &&
       to.firstUser[sums.row] != to.thread) {
-    to.log->push_back({sums.row, 0, sums.f, sums.t, 0.0});
+    to.logs[to.finisher[sums.row]].push_back({sums.row, 0, sums.f, sums.t, 0.0});
     return;
   }
   force[sums.row] += sums.f;
@@ -285,7 +286,7 @@ template <class Law, bool Friction, bool Damped, bool Advance, bool Split>
     if (Split && (j >= to.nMobile || (to.flag[j] & Simulation::State::kFusedEarly))) {
       // rare: a shared partner (logged unless this thread uses it first) or a frozen one
       if (j < to.nMobile && to.firstUser[j] != to.thread) {
-        to.log->push_back({j, 1, total, lever, radius[j]});
+        to.logs[to.finisher[j]].push_back({j, 1, total, lever, radius[j]});
       } else if (j < to.nMobile || to.frozenToMain) {
         force[j] -= total;
         if constexpr (Friction) subtractScaled(torque[j], radius[j], lever);
@@ -541,7 +542,8 @@ void fusedEarlyT(Simulation::State& s, int t) {
     std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.force.end(), V3{});
     if constexpr (Friction) std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.torque.end(), V3{});
   }
-  s.sharedLog[tt].clear();
+  const std::size_t threads = s.chunk.size() - 1;
+  for (std::size_t f = 0; f < threads; ++f) s.sharedLog[tt * threads + f].clear();
   if (!s.sweepDrifts) return;
   const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
   for (const std::int32_t i : s.fusedSchedule[tt].kicks) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
@@ -559,7 +561,8 @@ void fusedSweepT(Simulation::State& s, int t) {
   to.thread = t;
   to.nMobile = static_cast<std::int32_t>(s.nMobile);
   to.frozenToMain = t == 0;
-  to.log = &s.sharedLog[tt];
+  to.logs = &s.sharedLog[tt * (s.chunk.size() - 1)];
+  to.finisher = s.finisher.data();
   Diagnostics& d = s.wallDiagnostics[tt];
   double predicted = 0.0;
   // kick + drift up to `drift`, skipping the early particles; finish up to `finish`, skipping
@@ -626,10 +629,9 @@ void fusedLateT(Simulation::State& s, int t) {
   const Simulation::State::FusedSchedule& plan = s.fusedSchedule[tt];
   V3* force = s.force.data();
   V3* torque = s.torque.data();
-  const std::int32_t* finisher = s.finisher.data();
-  for (const std::vector<Simulation::State::SharedEntry>& log : s.sharedLog) {
-    for (const Simulation::State::SharedEntry& e : log) {
-      if (finisher[e.i] != t) continue;
+  const std::size_t threads = s.chunk.size() - 1;
+  for (std::size_t u = 0; u < threads; ++u) {  // writers in thread order
+    for (const Simulation::State::SharedEntry& e : s.sharedLog[u * threads + tt]) {
       if (e.pair) {
         force[e.i] -= e.f;
         if constexpr (Friction) subtractScaled(torque[e.i], e.r, e.t);

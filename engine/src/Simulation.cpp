@@ -143,7 +143,7 @@ void Simulation::State::ensureThreadScratch() {
   wallDiagnostics.resize(nt);
   threadDisplacement.resize(nt);
   threadPrediction.resize(nt);
-  sharedLog.resize(nt);
+  sharedLog.resize(nt * nt);
   threadClock.resize(nt);
 }
 

@@ -132,7 +132,8 @@ struct Simulation::State {
     V3 f, t;
     double r;
   };
-  std::vector<std::vector<SharedEntry>> sharedLog;  ///< per thread, this step's
+  /// this step's, per writing thread u and finishing thread f: sharedLog[u * T + f]
+  std::vector<std::vector<SharedEntry>> sharedLog;
   struct alignas(64) ThreadClock {
     double seconds = 0.0;  ///< in its fused steps' work since the last rebalance (no waits)
     double speed = 0.0;    ///< smoothed row cost per second
