@@ -477,9 +477,7 @@ template <class Law, bool Friction, bool Damped, bool Advance>
     const double half = 0.5 * c.dt;
     s.vel[i] += (half * s.invMass[i]) * s.force[i];
     if constexpr (Friction) s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
-    const V3 next = s.vel[i] + (half * s.invMass[i]) * s.force[i];
-    const V3 drift = (s.pos[i] + c.dt * next) - s.referencePos[i];
-    predicted = std::max(predicted, dot(drift, drift));
+    predicted = std::max(predicted, s.nextDrift2(i, c.dt, half));
   }
 }
 
@@ -496,24 +494,11 @@ void finishPhaseT(Simulation::State& s, int) {
   s.threadPrediction[0] = predicted;
 }
 
-/// One particle's opening half kick and drift, and its force cleared for the pair phase:
-/// State::kickDrift's arithmetic, one particle at a time.
-template <bool Friction>
-[[gnu::always_inline]] inline void kickDriftParticle(Simulation::State& s, std::size_t i, double dt, double half) {
-  s.vel[i] += (half * s.invMass[i]) * s.force[i];
-  s.pos[i] += dt * s.vel[i];
-  s.force[i] = V3{};
-  if constexpr (Friction) {
-    s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
-    s.torque[i] = V3{};
-  }
-}
-
-/// kickDriftParticle over [lo, hi).
+/// State::kickDriftParticle over [lo, hi).
 template <bool Friction>
 [[gnu::noinline]] void kickDriftRange(Simulation::State& s, std::size_t lo, std::size_t hi) {
   const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
-  for (std::size_t i = lo; i < hi; ++i) kickDriftParticle<Friction>(s, i, dt, half);
+  for (std::size_t i = lo; i < hi; ++i) s.kickDriftParticle<Friction>(i, dt, half);
 }
 
 /// finishParticle over [lo, hi) (a step); returns the largest predicted squared drift.
@@ -546,7 +531,7 @@ void fusedEarlyT(Simulation::State& s, int t) {
   for (std::size_t f = 0; f < threads; ++f) s.sharedLog[tt * threads + f].clear();
   if (!s.sweepDrifts) return;
   const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
-  for (const std::int32_t i : s.fusedSchedule[tt].kicks) kickDriftParticle<Friction>(s, static_cast<std::size_t>(i), dt, half);
+  for (const std::int32_t i : s.fusedSchedule[tt].kicks) s.kickDriftParticle<Friction>(static_cast<std::size_t>(i), dt, half);
 }
 
 /// Part 2 of 3: the sweep (after every thread's part 1). Split: more than one thread.

@@ -124,12 +124,10 @@ double Simulation::State::kickDrift(std::size_t lo, std::size_t hi) {
   const bool rotate = spec.mu > 0.0;
   double m2 = 0.0;
   for (std::size_t i = lo; i < hi; ++i) {
-    vel[i] += (half * invMass[i]) * force[i];
-    pos[i] += dt * vel[i];
-    force[i] = V3{};  // cleared here for the pair phase (in cache; each thread its own rows)
     if (rotate) {
-      spin[i] += (half * invInertia[i]) * torque[i];
-      torque[i] = V3{};
+      kickDriftParticle<true>(i, dt, half);
+    } else {
+      kickDriftParticle<false>(i, dt, half);
     }
     const V3 d = pos[i] - referencePos[i];
     m2 = std::max(m2, dot(d, d));
@@ -377,11 +375,7 @@ void Simulation::State::endStep(bool monitor) {
 double Simulation::State::predictedDrift() const {
   const double dt = spec.dt, half = 0.5 * spec.dt;
   double m2 = 0.0;
-  for (std::size_t i = 0; i < nMobile; ++i) {
-    const V3 next = vel[i] + (half * invMass[i]) * force[i];
-    const V3 drift = (pos[i] + dt * next) - referencePos[i];
-    m2 = std::max(m2, dot(drift, drift));
-  }
+  for (std::size_t i = 0; i < nMobile; ++i) m2 = std::max(m2, nextDrift2(i, dt, half));
   return m2;
 }
 

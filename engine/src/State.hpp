@@ -227,6 +227,31 @@ struct Simulation::State {
   /// Velocity Verlet, first half kick and drift of mobile particles [lo, hi); returns the
   /// largest squared displacement since the last list build.
   double kickDrift(std::size_t lo, std::size_t hi);
+  /// a + s b, rounded once: written out, so that every translation unit that kicks or drifts
+  /// gets the same bits (the compiler's own contraction of a += s * b may differ between
+  /// call sites, and the phased and fused steps must agree to the bit)
+  static V3 fusedMultiplyAdd(double s, const V3& b, const V3& a) {
+    return {std::fma(s, b.x, a.x), std::fma(s, b.y, a.y), std::fma(s, b.z, a.z)};
+  }
+  /// One particle's opening half kick and drift, its force (and torque) cleared for the pair
+  /// phase: the one arithmetic of every kick + drift (phased and fused steps alike).
+  template <bool Rotate>
+  void kickDriftParticle(std::size_t i, double dt, double half) {
+    vel[i] = fusedMultiplyAdd(half * invMass[i], force[i], vel[i]);
+    pos[i] = fusedMultiplyAdd(dt, vel[i], pos[i]);
+    force[i] = V3{};
+    if constexpr (Rotate) {
+      spin[i] = fusedMultiplyAdd(half * invInertia[i], torque[i], spin[i]);
+      torque[i] = V3{};
+    }
+  }
+  /// The squared drift from referencePos that particle i's next kick + drift will give (its
+  /// arithmetic, without the writes): the rebuild test ahead of the step.
+  double nextDrift2(std::size_t i, double dt, double half) const {
+    const V3 next = fusedMultiplyAdd(half * invMass[i], force[i], vel[i]);
+    const V3 drift = fusedMultiplyAdd(dt, next, pos[i]) - referencePos[i];
+    return dot(drift, drift);
+  }
   /// Step bookkeeping after the forces: counters, invariant checks, the settle monitor.
   void endStep(bool monitor);
   double kineticEnergy() const;
