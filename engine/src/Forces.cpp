@@ -475,8 +475,11 @@ template <class Law, bool Friction, bool Damped, bool Advance>
   s.force[i].z -= s.mass[i] * s.spec.gravity;
   if constexpr (Advance) {
     const double half = 0.5 * c.dt;
-    s.vel[i] += (half * s.invMass[i]) * s.force[i];
-    if constexpr (Friction) s.spin[i] += (half * s.invInertia[i]) * s.torque[i];
+    // written out as fma (State::fusedMultiplyAdd): the same bits wherever this is inlined
+    s.vel[i] = Simulation::State::fusedMultiplyAdd(half * s.invMass[i], s.force[i], s.vel[i]);
+    if constexpr (Friction) {
+      s.spin[i] = Simulation::State::fusedMultiplyAdd(half * s.invInertia[i], s.torque[i], s.spin[i]);
+    }
     predicted = std::max(predicted, s.nextDrift2(i, c.dt, half));
   }
 }
