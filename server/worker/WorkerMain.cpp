@@ -133,7 +133,8 @@ json::object runBlock(const engine::RunMetrics& m) {
           {"threads", m.threads},
           {"engine_version", GRANULAR_ENGINE_VERSION},
           {"engine", "granular"},
-          {"neighbour_builds", m.neighbourBuilds}};
+          {"neighbour_builds", m.neighbourBuilds},
+          {"fused_steps", m.fusedSteps}};
 }
 
 int runJob(const std::string& specPath, const std::string& outDir, const std::string& analysisPath,

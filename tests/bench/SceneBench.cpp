@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
   run->add_option("--law", law, "hooke | hertz");
   double skin = 0.15;
   run->add_option("--skin", skin, "Verlet skin [d]");
+  double boxY = 0.0;
+  run->add_option("--box-y", boxY, "base side in y [d], if not --box (a rectangular base)");
   run->add_option("--fused", fused, "1: fused steps (the default), 0: pass by pass");
   run->add_flag("--hash", wantHash, "print a hash of the final state (state_hash)");
   int repeat = 3;
@@ -145,6 +147,7 @@ int main(int argc, char** argv) {
   }
   const engine::LammpsState state = engine::readLammpsData(file);
   engine::SceneSpec spec = benchSpec(box, mu, threads, law);
+  if (boxY > 0.0) spec.ly = boxY;
   spec.skin = skin;
   spec.fusedSteps = fused != 0;
   engine::Simulation sim(spec, state.mobile, state.frozen);

@@ -48,8 +48,12 @@ class WorkerTest(unittest.TestCase):
         for key in ["n", "phi_bulk", "z_mean", "z_mean_no_rattlers", "height", "contacts",
                     "wall_contacts", "coulomb_fraction", "settled", "time"]:
             self.assertIn(key, result["packing"])
-        for key in ["steps", "wall_s", "particle_steps_per_s", "threads", "engine_version"]:
+        for key in ["steps", "wall_s", "particle_steps_per_s", "threads", "engine_version",
+                    "neighbour_builds", "fused_steps"]:
             self.assertIn(key, result["run"])
+        # most steps of a pour do not rebuild the list, and run fused
+        self.assertGreater(result["run"]["fused_steps"], result["run"]["steps"] // 2)
+        self.assertLessEqual(result["run"]["fused_steps"], result["run"]["steps"])
         self.assertEqual(result["params"]["mu"], 0.5)
         self.assertAlmostEqual(result["params"]["kt"], 2e5 * 2 / 7)
         with open(os.path.join(out, "contacts.csv")) as f:
