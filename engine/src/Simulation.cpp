@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "State.hpp"
+#include "StepBarrier.hpp"
 #include "granular/engine/Errors.hpp"
 
 namespace granular::engine {
@@ -406,27 +407,32 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
     return;
   }
   // one parallel region for all the steps; the serial parts (list builds, bookkeeping) run
-  // in `single` blocks, and an exception there is carried out of the region. Every thread
+  // on thread 0 between barriers, and an exception there is carried out of the region. Every thread
   // reads the same `predicted` (after a barrier), so all take the same branch. Either branch
   // sweeps with the shared particles' sums logged (SharedEntry): the result is the one-thread
   // result, whatever the split, so the split may follow the threads' measured speed.
   std::exception_ptr error;
   bool stop = end != RunEnd::Running;
+  StepBarrier barrier(nt);  // not OpenMP's: it sleeps soon (see StepBarrier)
+  bool teamShort = false;
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_get_thread_num();
+    // the barrier and the row chunks are for nt threads: with fewer, none steps
+    const bool team = omp_get_num_threads() == nt;
+    if (!team && t == 0) teamShort = true;
     const auto tt = static_cast<std::size_t>(t);
-    for (std::int64_t k = 0; k < count && !stop; ++k) {
+    for (std::int64_t k = 0; team && k < count && !stop; ++k) {
       const bool fused = spec.fusedSteps && predicted <= trigger;
       if (fused) {
         const double started = omp_get_wtime();
         fusedEarly(*this, t);
         double worked = omp_get_wtime() - started;
-#pragma omp barrier
+        barrier.arriveAndWait();
         double resumed = omp_get_wtime();
         fusedSweep(*this, t);
         worked += omp_get_wtime() - resumed;
-#pragma omp barrier
+        barrier.arriveAndWait();
         resumed = omp_get_wtime();
         fusedLate(*this, t);
         threadClock[tt].seconds += worked + (omp_get_wtime() - resumed);
@@ -434,22 +440,21 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
         // kick + drift everything, rebuild if needed, then the same sweep without its drift
         const auto [lo, hi] = mobileRange(t);
         threadDisplacement[tt] = kickDrift(lo, hi);
-#pragma omp barrier
+        barrier.arriveAndWait();
         const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
-#pragma omp single
-        {
+        if (t == 0) {  // serial parts on thread 0, the others wait at the next barrier
           if (moved > trigger) buildNeighbours();
           sweepDrifts = false;
         }
+        barrier.arriveAndWait();
         fusedEarly(*this, t);
-#pragma omp barrier
+        barrier.arriveAndWait();
         fusedSweep(*this, t);
-#pragma omp barrier
+        barrier.arriveAndWait();
         fusedLate(*this, t);
       }
-#pragma omp barrier
-#pragma omp single
-      {
+      barrier.arriveAndWait();
+      if (t == 0) {
         sweepDrifts = true;
         try {
           endStep(monitor);
@@ -463,7 +468,12 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
         predicted = *std::max_element(threadPrediction.begin(), threadPrediction.end());
         stop = error != nullptr || end != RunEnd::Running;
       }
+      barrier.arriveAndWait();
     }
+  }
+  if (teamShort) {
+    throw std::runtime_error("the OpenMP runtime gave fewer than the " + std::to_string(nt) +
+                             " engine threads asked for (OMP_THREAD_LIMIT?)");
   }
   if (error) std::rethrow_exception(error);
   prediction = predicted;
