@@ -1,0 +1,8 @@
+# Unit tests of the engine's internals (engine/src headers).
+find_package(Threads REQUIRED)
+add_executable(engine_unit_tests StepBarrierTest.cpp)
+target_link_libraries(engine_unit_tests PRIVATE GTest::gtest_main Threads::Threads)
+target_include_directories(engine_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+granular_warnings(engine_unit_tests)
+# a broken barrier hangs: fail in a minute, not at the suite's 15
+gtest_discover_tests(engine_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
