@@ -1,0 +1,55 @@
+#!/usr/bin/env python3
+"""Runs sharing cores: COPIES granular runs of T threads each started at once, against one run
+alone, on the same settled scene (what granulard --jobs N --threads T does when N x T exceeds
+the cores). Prints the wall time of the steps alone and of each copy together, medians over the
+rounds, and the ratio to running the copies one after the other (1.0: sharing costs nothing
+over taking turns). Usage:
+
+    tests/bench/shared_cores.py [--bench build/tests/bench/granular-scene-bench]
+        [--threads 2] [--copies 2] [--steps 1500] [--rounds 3] [--workdir bench-work]
+
+The scene is the side-by-side script's bench-work/scene-8000.data (run side_by_side.py once to
+make it).
+"""
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+
+
+def wall(out):
+    return float(re.search(r'"wall_s":([0-9.e+-]+)', out).group(1))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--bench", default="build/tests/bench/granular-scene-bench")
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--copies", type=int, default=2)
+    p.add_argument("--steps", type=int, default=1500)
+    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--workdir", default="bench-work")
+    args = p.parse_args()
+    data = os.path.join(args.workdir, "scene-8000.data")
+    if not os.path.exists(data):
+        sys.exit("missing %s: run tests/bench/side_by_side.py first" % data)
+    cmd = [args.bench, "run", data, "--box", "20", "--steps", str(args.steps),
+           "--threads", str(args.threads)]
+    alone, together = [], []
+    for _ in range(args.rounds):
+        alone.append(wall(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout))
+        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(args.copies)]
+        outs = [pr.communicate()[0] for pr in procs]
+        if any(pr.returncode != 0 for pr in procs):
+            sys.exit("a run failed")
+        together.append(max(wall(o) for o in outs))
+    a, t = statistics.median(alone), statistics.median(together)
+    print("%d threads, %d steps: alone %.3f s; %d at once %.3f s each (%s)" % (
+        args.threads, args.steps, a, args.copies, t, " ".join("%.3f" % x for x in together)))
+    print("at once / one after the other: %.2f" % (t / (args.copies * a)))
+
+
+if __name__ == "__main__":
+    main()
