@@ -15,7 +15,7 @@ granular_physics_test(physics_scenes ScenesTest.cpp)
 add_executable(physics_pour_validation PourValidationTest.cpp)
 target_link_libraries(physics_pour_validation PRIVATE granular_engine granular_analysis GTest::gtest_main)
 granular_warnings(physics_pour_validation)
-# RUN_SERIAL: a pour is the longest test; OpenMP threads on oversubscribed cores slow badly
+# RUN_SERIAL: a pour is the longest test, and the speed it prints is that of free cores
 gtest_discover_tests(physics_pour_validation PROPERTIES LABELS validation TIMEOUT 900 RUN_SERIAL TRUE
                      DISCOVERY_TIMEOUT 60)
 granular_physics_test(physics_stability StabilityTest.cpp)
