@@ -8,6 +8,12 @@ over taking turns). Usage:
     tests/bench/shared_cores.py [--bench build/tests/bench/granular-scene-bench]
         [--threads 2] [--copies 2] [--steps 1500] [--rounds 3] [--workdir bench-work]
 
+With --ceiling it measures instead what the machine gives two threads at all: per round, one
+1-thread run alone, COPIES 1-thread runs at once (independent processes: no shared data, no
+barriers) and one COPIES-thread run, and prints the throughput of the copies and of the
+threaded run over the one alone. The first is the most a COPIES-thread speed-up can be on this
+machine at that time (a shared VM's vCPUs may share a physical core or its memory bandwidth).
+
 The scene is the side-by-side script's bench-work/scene-8000.data (run side_by_side.py once to
 make it).
 """
@@ -31,10 +37,15 @@ def main():
     p.add_argument("--steps", type=int, default=1500)
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--workdir", default="bench-work")
+    p.add_argument("--ceiling", action="store_true",
+                   help="the machine's ceiling for a COPIES-thread speed-up (see above)")
     args = p.parse_args()
     data = os.path.join(args.workdir, "scene-8000.data")
     if not os.path.exists(data):
         sys.exit("missing %s: run tests/bench/side_by_side.py first" % data)
+    if args.ceiling:
+        ceiling(args, data)
+        return
     cmd = [args.bench, "run", data, "--box", "20", "--steps", str(args.steps),
            "--threads", str(args.threads)]
     alone, together = [], []
@@ -49,6 +60,29 @@ def main():
     print("%d threads, %d steps: alone %.3f s; %d at once %.3f s each (%s)" % (
         args.threads, args.steps, a, args.copies, t, " ".join("%.3f" % x for x in together)))
     print("at once / one after the other: %.2f" % (t / (args.copies * a)))
+
+
+def rate(out):
+    return float(re.search(r'"particle_steps_per_s":([0-9.e+-]+)', out).group(1))
+
+
+def ceiling(args, data):
+    def cmd(threads):
+        return [args.bench, "run", data, "--box", "20", "--steps", str(args.steps),
+                "--threads", str(threads)]
+    copies_over_one, threaded_over_one = [], []
+    for _ in range(args.rounds):
+        one = rate(subprocess.run(cmd(1), capture_output=True, text=True, check=True).stdout)
+        procs = [subprocess.Popen(cmd(1), stdout=subprocess.PIPE, text=True) for _ in range(args.copies)]
+        together = sum(rate(pr.communicate()[0]) for pr in procs)
+        threaded = rate(subprocess.run(cmd(args.copies), capture_output=True, text=True, check=True).stdout)
+        copies_over_one.append(together / one)
+        threaded_over_one.append(threaded / one)
+        print("round: 1 thread %.3g p-s/s; %d at once %.2fx; %d threads %.2fx" % (
+            one, args.copies, together / one, args.copies, threaded / one))
+    print("medians: %d independent 1-thread runs give %.2fx one alone; %d threads give %.2fx" % (
+        args.copies, statistics.median(copies_over_one), args.copies,
+        statistics.median(threaded_over_one)))
 
 
 if __name__ == "__main__":
