@@ -443,10 +443,15 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
         barrier.arriveAndWait();
         const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
         if (t == 0) {  // serial parts on thread 0, the others wait at the next barrier
-          if (moved > trigger) buildNeighbours();
+          try {
+            if (moved > trigger) buildNeighbours();
+          } catch (...) {
+            error = std::current_exception();
+          }
           sweepDrifts = false;
         }
         barrier.arriveAndWait();
+        if (error) break;  // every thread sees it after the barrier: all leave together
         fusedEarly(*this, t);
         barrier.arriveAndWait();
         fusedSweep(*this, t);
@@ -475,6 +480,7 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
     throw std::runtime_error("the OpenMP runtime gave fewer than the " + std::to_string(nt) +
                              " engine threads asked for (OMP_THREAD_LIMIT?)");
   }
+  sweepDrifts = true;
   if (error) std::rethrow_exception(error);
   prediction = predicted;
   predictionStep = step;
