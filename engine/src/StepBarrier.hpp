@@ -15,7 +15,8 @@ namespace granular::engine {
 /// (std::atomic::wait, a futex on Linux), so a thread that waits for one that lost its core
 /// does not hold a core itself. OpenMP's own barrier (GNU libgomp) spins some 300 000 times
 /// before it sleeps: two 2-thread runs sharing 2 cores (granulard --jobs 2 --threads 2 on a
-/// 2-core machine, or two tests at once) each took 4-16x as long as alone, against 2x with this.
+/// 2-core machine, or two tests at once) each took 4-16x as long as alone; with this, 2.6x
+/// (taking turns would be 2x).
 /// Every thread's writes before its arrival are seen by every thread after the barrier.
 class StepBarrier {
  public:
