@@ -82,16 +82,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   ::signal(SIGPIPE, SIG_IGN);
-  if (const unsigned cores = std::thread::hardware_concurrency();
-      config->executor == "local" && cores > 0 &&
-      static_cast<long>(config->jobs) * config->threads > static_cast<long>(cores)) {
+  if (const unsigned cores = std::thread::hardware_concurrency(); config->executor == "local") {
     // allowed (the engine's threads sleep soon at its barriers), but each job runs slower
-    logLine("note: --jobs " + std::to_string(config->jobs) + " x --threads " +
-            std::to_string(config->threads) + " = " +
-            std::to_string(static_cast<long>(config->jobs) * config->threads) +
-            " engine threads on " + std::to_string(cores) +
-            " cores: local jobs will share cores (each runs slower); jobs x threads = cores is "
-            "fastest");
+    const long engineThreads = static_cast<long>(config->jobs) * config->threads;
+    if (cores > 0 && engineThreads > static_cast<long>(cores)) {
+      logLine("note: --jobs " + std::to_string(config->jobs) + " x --threads " +
+              std::to_string(config->threads) + " = " + std::to_string(engineThreads) +
+              " engine threads on " + std::to_string(cores) +
+              " cores: local jobs will share cores (each runs slower); jobs x threads = cores "
+              "is fastest");
+    }
   }
   try {
     fs::create_directories(config->dataDir / "jobs");

@@ -25,8 +25,14 @@ import subprocess
 import sys
 
 
-def wall(out):
-    return float(re.search(r'"wall_s":([0-9.e+-]+)', out).group(1))
+def field(out, name):
+    """A number of granular-scene-bench run's JSON line."""
+    return float(re.search(r'"%s":([0-9.e+-]+)' % name, out).group(1))
+
+
+def bench_cmd(args, data, threads):
+    return [args.bench, "run", data, "--box", "20", "--steps", str(args.steps),
+            "--threads", str(threads)]
 
 
 def main():
@@ -46,30 +52,27 @@ def main():
     if args.ceiling:
         ceiling(args, data)
         return
-    cmd = [args.bench, "run", data, "--box", "20", "--steps", str(args.steps),
-           "--threads", str(args.threads)]
+    cmd = bench_cmd(args, data, args.threads)
     alone, together = [], []
     for _ in range(args.rounds):
-        alone.append(wall(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout))
+        alone.append(field(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout, "wall_s"))
         procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(args.copies)]
         outs = [pr.communicate()[0] for pr in procs]
         if any(pr.returncode != 0 for pr in procs):
             sys.exit("a run failed")
-        together.append(max(wall(o) for o in outs))
+        together.append(max(field(o, "wall_s") for o in outs))
     a, t = statistics.median(alone), statistics.median(together)
     print("%d threads, %d steps: alone %.3f s; %d at once %.3f s each (%s)" % (
         args.threads, args.steps, a, args.copies, t, " ".join("%.3f" % x for x in together)))
     print("at once / one after the other: %.2f" % (t / (args.copies * a)))
 
 
-def rate(out):
-    return float(re.search(r'"particle_steps_per_s":([0-9.e+-]+)', out).group(1))
-
-
 def ceiling(args, data):
     def cmd(threads):
-        return [args.bench, "run", data, "--box", "20", "--steps", str(args.steps),
-                "--threads", str(threads)]
+        return bench_cmd(args, data, threads)
+
+    def rate(out):
+        return field(out, "particle_steps_per_s")
     copies_over_one, threaded_over_one = [], []
     for _ in range(args.rounds):
         one = rate(subprocess.run(cmd(1), capture_output=True, text=True, check=True).stdout)

@@ -3,6 +3,7 @@
 // gone to sleep waiting for a late thread.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -57,10 +58,8 @@ TEST(StepBarrier, SleepingThreadsAreWokenByALateOne) {
   EXPECT_GE(seconds, 0.02);  // ten late arrivals of 2 ms happened
 }
 
-TEST(StepBarrier, OneThreadNeverWaits) {
-  StepBarrier barrier(1);
-  for (int r = 0; r < 1000; ++r) barrier.arriveAndWait();
-  SUCCEED();
+TEST(StepBarrier, OneThreadPassesAlone) {
+  EXPECT_EQ(staleReads(1, 1000, std::chrono::microseconds(0)), 0);
 }
 
 }  // namespace
