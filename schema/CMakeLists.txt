@@ -1,9 +1,11 @@
 # schema/: the contract. Three targets so that each user links only what it needs:
-#   granular_schema       value types (Packing, JobSpec, Statistics) and their validation; no I/O
+#   granular_schema       value types (Packing, JobSpec, Statistics), their validation and LAMMPS text
+#                         formats; no I/O
 #   granular_schema_json  their JSON mapping (Boost.JSON)
 #   granular_store        the SQLite store and migrations (see schema/sql/)
 add_library(granular_schema
   src/Packing.cpp
+  src/LammpsFormat.cpp
   src/JobSpec.cpp)
 target_include_directories(granular_schema PUBLIC include)
 granular_warnings(granular_schema)

@@ -723,8 +723,12 @@ int fetchResultsCommand(Context& ctx, const FetchResultsOptions& options) {
 
 int fetchTableCommand(Context& ctx, const FetchTableOptions& options) {
   requireId(options.id);
-  if (options.format != "csv" && options.format != "json") {
-    throw usageError("--format must be csv or json, not " + options.format);
+  const bool particles = options.table == "particles";
+  if (options.format != "csv" && options.format != "json" && options.format != "lammps" &&
+      !(particles && options.format == "lammps-data")) {
+    throw usageError((particles ? "--format must be csv, json, lammps or lammps-data, not "
+                                : "--format must be csv, json or lammps, not ") +
+                     options.format);
   }
   const std::string target =
       "/v1/jobs/" + pathSegment(options.id) + "/" + options.table + "?format=" + options.format;

@@ -142,10 +142,12 @@ int run(int argc, char** argv) {
       fetchApp->add_subcommand("contacts",
                                "a job's contacts (i,j,kind,fnx..ftz,cx..cz,overlap,...), streamed"),
       "  granctl fetch contacts JOB_ID -o contacts.csv\n"
-      "  granctl fetch contacts JOB_ID --format json | jq '.contacts | length'");
+      "  granctl fetch contacts JOB_ID --format json | jq '.contacts | length'\n"
+      "  granctl fetch contacts JOB_ID --format lammps -o contacts.dump   # OVITO: dump local");
   contactsApp->add_option("ID", contacts.id, "job ID")->required();
-  contactsApp->add_option("--format", contacts.format, "csv (default) or json")
-      ->check(CLI::IsMember({"csv", "json"}));
+  contactsApp->add_option("--format", contacts.format,
+                          "csv (default), json, or lammps (a LAMMPS dump local frame)")
+      ->check(CLI::IsMember({"csv", "json", "lammps"}));
   contactsApp->add_option("-o,--out", contacts.outFile, "write to FILE (default stdout)");
   contactsApp->callback([&] { verb = [&](Context& c) { return fetchTableCommand(c, contacts); }; });
 
@@ -154,10 +156,16 @@ int run(int argc, char** argv) {
   auto* particlesApp =
       withExample(fetchApp->add_subcommand(
                       "particles", "a job's particles (id,x,y,z,vx..wz,radius,frozen), streamed"),
-                  "  granctl fetch particles JOB_ID -o particles.csv");
+                  "  granctl fetch particles JOB_ID -o particles.csv\n"
+                  "  granctl fetch particles JOB_ID --format lammps -o particles.dump\n"
+                  "  granctl fetch particles JOB_ID --format lammps-data -o packing.data   "
+                  "# LAMMPS read_data");
   particlesApp->add_option("ID", particles.id, "job ID")->required();
-  particlesApp->add_option("--format", particles.format, "csv (default) or json")
-      ->check(CLI::IsMember({"csv", "json"}));
+  particlesApp
+      ->add_option("--format", particles.format,
+                   "csv (default), json, lammps (a LAMMPS dump custom frame) or lammps-data (a "
+                   "LAMMPS data file, atom_style sphere)")
+      ->check(CLI::IsMember({"csv", "json", "lammps", "lammps-data"}));
   particlesApp->add_option("-o,--out", particles.outFile, "write to FILE (default stdout)");
   particlesApp->callback(
       [&] { verb = [&](Context& c) { return fetchTableCommand(c, particles); }; });

@@ -1,5 +1,7 @@
 #include "granular/engine/LammpsIO.hpp"
 
+#include "granular/schema/LammpsFormat.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <istream>
@@ -12,50 +14,25 @@
 namespace granular::engine {
 namespace {
 
-std::string num(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
-/// The horizontal box of a packing's cell.
-void horizontalBox(const schema::Packing& p, double& xlo, double& xhi, double& ylo, double& yhi) {
-  if (p.cell.scene == schema::SceneKind::Cylinder) {
-    const double r = 0.5 * p.cell.cylinderDiameter;
-    xlo = ylo = -r;
-    xhi = yhi = r;
-  } else {
-    xlo = ylo = 0.0;
-    xhi = p.cell.lx;
-    yhi = p.cell.ly;
-  }
+/// The top of the highest particle: the dump box's zhi.
+double lammpsTop(const schema::Packing& packing) {
+  double top = packing.cell.baseZ;
+  for (const auto& q : packing.particles) top = std::max(top, q.position[2] + q.radius);
+  return top;
 }
 
 }  // namespace
 
 void writeLammpsData(const schema::Packing& packing, std::ostream& out, double zlo, double zhi) {
-  double xlo, xhi, ylo, yhi;
-  horizontalBox(packing, xlo, xhi, ylo, yhi);
   const bool hasFrozen = std::any_of(packing.particles.begin(), packing.particles.end(),
                                      [](const schema::Particle& q) { return q.frozen; });
-  out << "granular packing (atom_style sphere; type 1 mobile, type 2 frozen)\n\n"
-      << packing.particles.size() << " atoms\n" << (hasFrozen ? 2 : 1) << " atom types\n\n"
-      << num(xlo) << ' ' << num(xhi) << " xlo xhi\n"
-      << num(ylo) << ' ' << num(yhi) << " ylo yhi\n"
-      << num(zlo) << ' ' << num(zhi) << " zlo zhi\n\nAtoms # sphere\n\n";
-  for (const schema::Particle& q : packing.particles) {
-    const double diameter = 2.0 * q.radius;
-    const double density = q.mass / (std::numbers::pi / 6.0 * diameter * diameter * diameter);
-    out << q.id + 1 << ' ' << (q.frozen ? 2 : 1) << ' ' << num(diameter) << ' ' << num(density)
-        << ' ' << num(q.position[0]) << ' ' << num(q.position[1]) << ' ' << num(q.position[2]) << '\n';
-  }
-  out << "\nVelocities\n\n";
-  for (const schema::Particle& q : packing.particles) {
-    out << q.id + 1;
-    for (double v : q.velocity) out << ' ' << num(v);
-    for (double w : q.spin) out << ' ' << num(w);
-    out << '\n';
-  }
+  std::string text;
+  schema::appendLammpsDataHeader(text, schema::lammpsBox(packing.cell, zlo, zhi),
+                                 packing.particles.size(), hasFrozen);
+  for (const schema::Particle& q : packing.particles) schema::appendLammpsDataAtom(text, q);
+  schema::appendLammpsDataVelocitiesHeader(text);
+  for (const schema::Particle& q : packing.particles) schema::appendLammpsDataVelocity(text, q);
+  out << text;
 }
 
 LammpsState readLammpsData(std::istream& in) {
@@ -143,45 +120,22 @@ LammpsState readLammpsData(std::istream& in) {
   return state;
 }
 
-namespace {
-
-/// The lines every dump frame starts with: timestep, count, box bounds.
-void writeDumpHeader(const schema::Packing& packing, std::int64_t step, const char* countItem,
-                     std::size_t count, std::ostream& out) {
-  double xlo, xhi, ylo, yhi, zhi = 0.0;
-  horizontalBox(packing, xlo, xhi, ylo, yhi);
-  for (const auto& q : packing.particles) zhi = std::max(zhi, q.position[2] + q.radius);
-  const bool periodic = packing.cell.scene != schema::SceneKind::Cylinder;
-  out << "ITEM: TIMESTEP\n" << step << "\nITEM: " << countItem << '\n' << count
-      << "\nITEM: BOX BOUNDS " << (periodic ? "pp pp fm" : "fm fm fm") << '\n'
-      << num(xlo) << ' ' << num(xhi) << '\n' << num(ylo) << ' ' << num(yhi) << '\n'
-      << num(packing.cell.baseZ) << ' ' << num(zhi) << '\n';
-}
-
-}  // namespace
-
 void writeLammpsAtomsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out) {
-  writeDumpHeader(packing, step, "NUMBER OF ATOMS", packing.particles.size(), out);
-  out << "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius\n";
-  for (const auto& q : packing.particles) {
-    out << q.id + 1 << ' ' << (q.frozen ? 2 : 1);
-    for (const auto* v : {&q.position, &q.velocity, &q.spin}) {
-      for (double c : *v) out << ' ' << num(c);
-    }
-    out << ' ' << num(q.radius) << '\n';
-  }
+  std::string text;
+  schema::appendLammpsDumpHeader(
+      text, schema::lammpsBox(packing.cell, packing.cell.baseZ, lammpsTop(packing)), step, false,
+      packing.particles.size());
+  for (const auto& q : packing.particles) schema::appendLammpsDumpAtom(text, q);
+  out << text;
 }
 
 void writeLammpsContactsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out) {
-  writeDumpHeader(packing, step, "NUMBER OF ENTRIES", packing.contacts.size(), out);
-  out << "ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap\n";
-  for (const auto& c : packing.contacts) {
-    out << c.i + 1 << ' ' << (c.j >= 0 ? c.j + 1 : 0) << ' ' << schema::contactKindName(c.kind);
-    for (const auto* v : {&c.normalForce, &c.tangentialForce, &c.point}) {
-      for (double x : *v) out << ' ' << num(x);
-    }
-    out << ' ' << num(c.overlap) << '\n';
-  }
+  std::string text;
+  schema::appendLammpsDumpHeader(
+      text, schema::lammpsBox(packing.cell, packing.cell.baseZ, lammpsTop(packing)), step, true,
+      packing.contacts.size());
+  for (const auto& c : packing.contacts) schema::appendLammpsDumpContact(text, c);
+  out << text;
 }
 
 }  // namespace granular::engine

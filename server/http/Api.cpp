@@ -17,6 +17,7 @@
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/StatisticsJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
+#include "granular/schema/LammpsFormat.hpp"
 #include "jobs/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/StudyPlanner.hpp"
@@ -249,16 +250,66 @@ std::optional<HttpResponse> rejectUnknownParameters(const HttpRequest& request,
   return std::nullopt;
 }
 
-/// Parses ?format=json|csv (default json).
-std::optional<HttpResponse> parseFormat(const HttpRequest& request, bool& csv) {
+/// Parses ?format= of a table download: json (default), csv, lammps (a dump frame: `dump local`
+/// for the contacts, `dump custom` for the particles) and, for the particles, lammps-data (a
+/// data file of atom_style sphere).
+std::optional<HttpResponse> parseFormat(const HttpRequest& request, bool particles,
+                                        TableFormat& format) {
   const auto it = request.query.find("format");
-  csv = false;
+  format = TableFormat::Json;
   if (it == request.query.end() || it->second == "json") return std::nullopt;
   if (it->second == "csv") {
-    csv = true;
+    format = TableFormat::Csv;
     return std::nullopt;
   }
-  return errorResponse(400, "invalid_parameter", "format must be json or csv", "format");
+  if (it->second == "lammps") {
+    format = TableFormat::Lammps;
+    return std::nullopt;
+  }
+  if (particles && it->second == "lammps-data") {
+    format = TableFormat::LammpsData;
+    return std::nullopt;
+  }
+  return errorResponse(400, "invalid_parameter",
+                       particles ? "format must be json, csv, lammps or lammps-data"
+                                 : "format must be json, csv or lammps",
+                       "format");
+}
+
+/// A streamed body made of parts in turn; a part appends a piece and returns true while it has
+/// more (kRowsPerChunk rows a piece for the rows of a cursor).
+using BodyPart = std::function<bool(std::string& out)>;
+
+BodyProducer sequence(std::vector<BodyPart> parts) {
+  auto next = std::make_shared<std::size_t>(0);
+  auto shared = std::make_shared<std::vector<BodyPart>>(std::move(parts));
+  return [next, shared](std::string& out) {
+    while (*next < shared->size()) {
+      if ((*shared)[*next](out)) return true;
+      ++*next;
+      if (!out.empty()) return *next < shared->size();
+    }
+    return false;
+  };
+}
+
+BodyPart textPart(std::string text) {
+  return [text = std::move(text)](std::string& out) {
+    out += text;
+    return false;
+  };
+}
+
+template <class Cursor, class Row>
+BodyPart rowsPart(std::shared_ptr<Cursor> cursor, void (*append)(std::string&, const Row&)) {
+  return [cursor, append](std::string& out) {
+    Row row;
+    for (int k = 0; k < Api::kRowsPerChunk; ++k) {
+      if (!cursor->next(row)) return false;
+      append(out, row);
+    }
+    return true;
+  };
 }
 
 std::optional<HttpResponse> parseLimit(const HttpRequest& request, int& limit) {
@@ -700,23 +751,69 @@ HttpResponse Api::jobResults(const std::string& id) const {
 }
 
 std::optional<HttpResponse> Api::checkTableRequest(const HttpRequest& request,
-                                                   const std::string& id, bool& csv) const {
+                                                   const std::string& id, bool particles,
+                                                   TableFormat& format,
+                                                   JobRecord& job) const {
   if (auto bad = rejectUnknownParameters(request, {"format"})) return bad;
-  if (auto bad = parseFormat(request, csv)) return bad;
-  const auto job = m_store.job(id);
-  if (!job) return jobNotFound(id);
-  if (job->state != JobState::Succeeded) {
+  if (auto bad = parseFormat(request, particles, format)) return bad;
+  auto found = m_store.job(id);
+  if (!found) return jobNotFound(id);
+  if (found->state != JobState::Succeeded) {
     return errorResponse(409, "not_ready",
-                         "job " + id + " is " + schema::jobStateName(job->state));
+                         "job " + id + " is " + schema::jobStateName(found->state));
   }
+  job = std::move(*found);
   return std::nullopt;
 }
 
+Api::LammpsFrame Api::lammpsFrame(const JobRecord& job, bool countContacts) const {
+  const schema::JobSpec spec = schema::jobSpecFromJsonText(job.params);
+  schema::Cell cell;
+  cell.scene = spec.scene;
+  cell.lx = spec.box[0];
+  cell.ly = spec.box[1];
+  cell.cylinderDiameter = spec.diameter;
+  cell.baseZ = 0.0;  // the engine's flat base plane (under a rough base, its backstop)
+  LammpsFrame frame;
+  double top = cell.baseZ;
+  Particle p;
+  for (auto cursor = m_store.particles(job.id); cursor->next(p);) {
+    ++frame.particles;
+    frame.frozen = frame.frozen || p.frozen;
+    top = std::max(top, p.position[2] + p.radius);
+  }
+  if (countContacts) {
+    Contact c;
+    for (auto cursor = m_store.contacts(job.id); cursor->next(c);) ++frame.contacts;
+  }
+  frame.box = schema::lammpsBox(cell, cell.baseZ, top);
+  if (const auto result = m_store.result(job.id)) {
+    const json::value run = parseStored(result->run);
+    if (const json::value* steps = run.is_object() ? run.as_object().if_contains("steps") : nullptr) {
+      if (steps->is_int64()) frame.step = steps->as_int64();
+    }
+  }
+  return frame;
+}
+
 HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id) const {
-  bool csv = false;
-  if (auto bad = checkTableRequest(request, id, csv)) return *bad;
-  std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
+  TableFormat format = TableFormat::Json;
+  JobRecord job;
+  if (auto bad = checkTableRequest(request, id, false, format, job)) return *bad;
   HttpResponse response;
+  if (format == TableFormat::Lammps) {
+    const LammpsFrame frame = lammpsFrame(job, true);
+    std::string header;
+    schema::appendLammpsDumpHeader(header, frame.box, frame.step, true, frame.contacts);
+    std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
+    response.contentType = "text/plain";
+    response.stream = sequence({textPart(std::move(header)),
+                                rowsPart<schema::ContactCursor, Contact>(
+                                    cursor, schema::appendLammpsDumpContact)});
+    return response;
+  }
+  const bool csv = format == TableFormat::Csv;
+  std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
   response.contentType = csv ? "text/csv" : "application/json";
   response.stream = tableProducer<schema::ContactCursor, Contact>(
       cursor, csv, header(kContactColumns, std::size(kContactColumns)),
@@ -725,10 +822,36 @@ HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id)
 }
 
 HttpResponse Api::jobParticles(const HttpRequest& request, const std::string& id) const {
-  bool csv = false;
-  if (auto bad = checkTableRequest(request, id, csv)) return *bad;
-  std::shared_ptr<schema::ParticleCursor> cursor = m_store.particles(id);
+  TableFormat format = TableFormat::Json;
+  JobRecord job;
+  if (auto bad = checkTableRequest(request, id, true, format, job)) return *bad;
   HttpResponse response;
+  if (format == TableFormat::Lammps || format == TableFormat::LammpsData) {
+    const LammpsFrame frame = lammpsFrame(job, false);
+    std::string header;
+    std::vector<BodyPart> parts;
+    if (format == TableFormat::Lammps) {
+      schema::appendLammpsDumpHeader(header, frame.box, frame.step, false, frame.particles);
+      parts.push_back(textPart(std::move(header)));
+      parts.push_back(rowsPart<schema::ParticleCursor, Particle>(m_store.particles(id),
+                                                                 schema::appendLammpsDumpAtom));
+    } else {
+      schema::appendLammpsDataHeader(header, frame.box, frame.particles, frame.frozen);
+      parts.push_back(textPart(std::move(header)));
+      parts.push_back(rowsPart<schema::ParticleCursor, Particle>(m_store.particles(id),
+                                                                 schema::appendLammpsDataAtom));
+      std::string between;
+      schema::appendLammpsDataVelocitiesHeader(between);
+      parts.push_back(textPart(std::move(between)));
+      parts.push_back(rowsPart<schema::ParticleCursor, Particle>(
+          m_store.particles(id), schema::appendLammpsDataVelocity));
+    }
+    response.contentType = "text/plain";
+    response.stream = sequence(std::move(parts));
+    return response;
+  }
+  const bool csv = format == TableFormat::Csv;
+  std::shared_ptr<schema::ParticleCursor> cursor = m_store.particles(id);
   response.contentType = csv ? "text/csv" : "application/json";
   response.stream = tableProducer<schema::ParticleCursor, Particle>(
       cursor, csv, header(kParticleColumns, std::size(kParticleColumns)),

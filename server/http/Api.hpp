@@ -12,11 +12,15 @@
 #include "HttpTypes.hpp"
 #include "Metrics.hpp"
 #include "Router.hpp"
+#include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/Store.hpp"
 #include "jobs/JobManager.hpp"
 #include "jobs/StudyPlanner.hpp"
 
 namespace granular::server {
+
+/// ?format= of GET /v1/jobs/{id}/contacts and /particles (lammps-data: the particles only).
+enum class TableFormat { Json, Csv, Lammps, LammpsData };
 
 /// Settings of the API.
 struct ApiConfig {
@@ -65,9 +69,21 @@ class Api {
   HttpResponse studyPlot(const std::string& id, const std::string& name) const;
 
   /// The checks a table download shares: known parameters, the format, a succeeded job.
-  /// Returns the error response, or nothing (and sets csv) when the table can be streamed.
+  /// Returns the error response, or nothing (and sets format and job) when the table can be
+  /// streamed.
   std::optional<HttpResponse> checkTableRequest(const HttpRequest& request, const std::string& id,
-                                                bool& csv) const;
+                                                bool particles, TableFormat& format,
+                                                schema::JobRecord& job) const;
+  /// What a LAMMPS file of a succeeded job's packing declares before its first row: the box
+  /// (the job's cell, from the base plane to the highest particle top), the counts and the
+  /// step (the run's steps). Reads the particles once (and the contacts with countContacts).
+  struct LammpsFrame {
+    schema::LammpsBox box;
+    std::size_t particles = 0, contacts = 0;
+    bool frozen = false;
+    std::int64_t step = 0;
+  };
+  LammpsFrame lammpsFrame(const schema::JobRecord& job, bool countContacts) const;
   HttpResponse jobContacts(const HttpRequest& request, const std::string& id) const;
   HttpResponse jobParticles(const HttpRequest& request, const std::string& id) const;
   HttpResponse jobPlot(const std::string& id, const std::string& name) const;

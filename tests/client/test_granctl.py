@@ -292,6 +292,104 @@ class Results(DaemonTestCase):
         self.assertEqual(particles.returncode, 0, particles.stderr.decode())
         self.assertTrue(particles.stdout.startswith(b"id,x,y,z,"))
 
+    def test_fetch_lammps_formats(self):
+        """The LAMMPS dump and data files carry the stored numbers exactly, and LAMMPS reads them."""
+        job = self.job_ids[1]
+        params = json.loads(self.granctl("fetch", "results", job).stdout)
+        steps, diameter = params["run"]["steps"], params["params"]["diameter"]
+
+        def fetch(table, fmt):
+            path = os.path.join(self.work, f"{table}.{fmt}")
+            result = self.granctl("fetch", table, job, "--format", fmt, "-o", path)
+            self.assertEqual(result.returncode, 0, result.stderr.decode())
+            with open(path) as f:
+                return path, f.read()
+
+        csv_particles = [l.split(",") for l in self.granctl(
+            "fetch", "particles", job).stdout.decode().splitlines()[1:]]
+        csv_contacts = [l.split(",") for l in self.granctl(
+            "fetch", "contacts", job).stdout.decode().splitlines()[1:]]
+        top = max(float(p[3]) + float(p[10]) for p in csv_particles)
+        box = [[-diameter / 2, diameter / 2], [-diameter / 2, diameter / 2], [0.0, top]]
+
+        def frame(text, count_item, columns):
+            lines = text.splitlines()
+            self.assertEqual(lines[0:2], ["ITEM: TIMESTEP", str(steps)])
+            self.assertEqual(lines[2], "ITEM: NUMBER OF " + count_item)
+            self.assertEqual(lines[4], "ITEM: BOX BOUNDS fm fm fm")  # the cylinder
+            self.assertEqual([[float(v) for v in l.split()] for l in lines[5:8]], box)
+            self.assertEqual(lines[8], columns)
+            rows = [l.split() for l in lines[9:]]
+            self.assertEqual(len(rows), int(lines[3]))
+            return rows
+
+        _, dump = fetch("particles", "lammps")
+        atoms = frame(dump, "ATOMS",
+                      "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius")
+        self.assertEqual(len(atoms), len(csv_particles))
+        for a, c in zip(atoms, csv_particles):  # id+1; type 1 mobile, 2 frozen; the same doubles
+            self.assertEqual(int(a[0]), int(c[0]) + 1)
+            self.assertEqual(a[1], "2" if c[11] == "1" else "1")
+            self.assertEqual([float(v) for v in a[2:]], [float(v) for v in c[1:11]])
+
+        _, local = fetch("contacts", "lammps")
+        entries = frame(local, "ENTRIES",
+                        "ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap")
+        self.assertEqual(len(entries), len(csv_contacts))
+        kinds = {("pp", ""): "1", ("pf", ""): "2", ("pw", "base"): "3", ("pw", "cylinder"): "4"}
+        for e, c in zip(entries, csv_contacts):
+            self.assertEqual(int(e[0]), int(c[0]) + 1)
+            self.assertEqual(int(e[1]), int(c[1]) + 1 if c[1] else 0)
+            self.assertEqual(e[2], kinds[(c[2], c[16])])
+            self.assertEqual([float(v) for v in e[3:]], [float(v) for v in c[3:13]])
+        self.assertEqual({e[2] for e in entries}, {"1", "3", "4"})  # the cylinder's walls too
+
+        data_path, data = fetch("particles", "lammps-data")
+        head, rest = data.split("\nAtoms # sphere\n\n")
+        atom_lines, velocity_lines = rest.split("\nVelocities\n\n")
+        self.assertIn(f"\n{len(csv_particles)} atoms\n", head)
+        for line, c in zip(atom_lines.splitlines(), csv_particles):
+            f = line.split()
+            self.assertEqual([int(f[0]), float(f[2])], [int(c[0]) + 1, 2 * float(c[10])])
+            self.assertAlmostEqual(float(f[3]) * 3.141592653589793 / 6 * float(f[2]) ** 3, 1.0,
+                                   places=12)  # unit mass
+            self.assertEqual([float(v) for v in f[4:7]], [float(v) for v in c[1:4]])
+        self.assertEqual([[float(v) for v in l.split()[1:]] for l in velocity_lines.splitlines()],
+                         [[float(v) for v in c[4:10]] for c in csv_particles])
+
+        bad = self.granctl("fetch", "contacts", job, "--format", "lammps-data")
+        self.assertEqual(bad.returncode, 2, bad.stderr.decode())
+        status, body = self.http_get(f"/v1/jobs/{job}/contacts?format=lammps-data")
+        self.assertEqual(status, 400)
+        self.assertEqual(json.loads(body)["error"]["field"], "format")
+        self.assertIn("json, csv or lammps", json.loads(body)["error"]["message"])
+
+        lmp = shutil.which(os.environ.get("GRANULAR_LMP", "lmp"))
+        if lmp is None:
+            print("lmp not installed: LAMMPS's reading of the files not checked", file=sys.stderr)
+            return
+        # LAMMPS reads the data file, its velocities zeroed, then the dump's back in; it writes
+        # what it holds at full precision: the stored doubles again (and unit masses)
+        deck = os.path.join(self.work, "in.read")
+        out = os.path.join(self.work, "lammps.dump")
+        with open(deck, "w") as f:
+            f.write(f"units lj\natom_style sphere\nboundary fm fm fm\nread_data {data_path}\n"
+                    "velocity all set 0 0 0\n"
+                    f"read_dump {os.path.join(self.work, 'particles.lammps')} {steps} "
+                    "x y z vx vy vz box no\n"
+                    f"write_dump all custom {out} id type x y z vx vy vz mass "
+                    "modify sort id format float %.17g\n")
+        run = subprocess.run([lmp, "-in", deck, "-log", "none", "-screen", "none"],
+                             cwd=self.work, capture_output=True, timeout=120)
+        self.assertEqual(run.returncode, 0, run.stdout.decode()[-2000:] + run.stderr.decode())
+        with open(out) as f:
+            back = [l.split() for l in f.read().split("mass\n", 1)[1].splitlines()]
+        self.assertEqual(len(back), len(csv_particles))
+        for b, c in zip(back, csv_particles):
+            self.assertEqual(int(b[0]), int(c[0]) + 1)
+            self.assertEqual([float(v) for v in b[2:8]], [float(v) for v in c[1:7]])
+            self.assertAlmostEqual(float(b[8]), 1.0, places=12)
+
     def test_fetch_plot(self):
         job = self.job_ids[0]
         listing = json.loads(self.granctl("-o", "json", "fetch", "plot", job).stdout)

@@ -192,6 +192,13 @@ def test_lifecycle(tmp):
             status, _, pcsv = d.request("GET", "/v1/jobs/%s/particles?format=csv" % jid)
             check(status == 200 and pcsv.decode().startswith(
                 "id,x,y,z,vx,vy,vz,wx,wy,wz,radius,frozen\n"), "particles csv")
+            # the LAMMPS dump frame: the periodic cell of the spec (box [6, 6]), every particle
+            status, headers, dump = d.request("GET", "/v1/jobs/%s/particles?format=lammps" % jid)
+            lines = dump.decode().splitlines()
+            check(status == 200 and headers.get("Content-Type") == "text/plain" and
+                  lines[4:7] == ["ITEM: BOX BOUNDS pp pp fm", "0 6", "0 6"] and
+                  int(lines[3]) == len(p["particles"]) == len(lines) - 9,
+                  "particles?format=lammps: %s" % lines[:9])
             plots = d.json("GET", "/v1/jobs/%s/plots" % jid)["plots"]
             check("pfn" in plots, "no pfn plot: %s" % plots)
             status, headers, svg = d.request("GET", "/v1/jobs/%s/plots/pfn.svg" % jid)

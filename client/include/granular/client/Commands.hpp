@@ -47,7 +47,7 @@ struct FetchResultsOptions {
 };
 int fetchResultsCommand(Context& ctx, const FetchResultsOptions& options);
 
-/// `granctl fetch contacts|particles ID [--format csv|json] [-o FILE]`.
+/// `granctl fetch contacts|particles ID [--format csv|json|lammps|lammps-data] [-o FILE]`.
 struct FetchTableOptions {
   std::string table;  ///< "contacts" or "particles"
   std::string id;

@@ -4,7 +4,9 @@
 /// - data files of atom_style sphere (Atoms: id type diameter density x y z; Velocities:
 ///   id vx vy vz wx wy wz), type 1 = mobile, type 2 = frozen;
 /// - dump files: atoms (`ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius`) and
-///   contacts as `dump local` (`ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap`).
+///   contacts as `dump local` (`ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap`,
+///   kind as schema::lammpsContactKind numbers it).
+/// The text of each is schema/LammpsFormat's (the HTTP API streams the same lines).
 /// Facts from the LAMMPS manual (read_data, dump, dump local formats); no LAMMPS code.
 
 #include <iosfwd>
@@ -34,7 +36,8 @@ LammpsState readLammpsData(std::istream& in);
 /// Writes one `ITEM: TIMESTEP` frame of the particles (dump custom style).
 void writeLammpsAtomsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out);
 
-/// Writes one frame of the contacts (dump local style); wall contacts have j = 0.
+/// Writes one frame of the contacts (dump local style); wall contacts have j = 0. The box of
+/// both dumps spans [cell.baseZ, the highest particle top] in z.
 void writeLammpsContactsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out);
 
 }  // namespace granular::engine
