@@ -1,27 +1,16 @@
 #include "granular/schema/LammpsFormat.hpp"
 
-#include <charconv>
 #include <numbers>
+
+#include "granular/schema/NumberText.hpp"
 
 namespace granular::schema {
 namespace {
 
-void appendNumber(std::string& out, double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
-
-void appendInteger(std::string& out, std::int64_t v) {
-  char buf[24];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
-
 void appendValues(std::string& out, const Vec3& v) {
   for (double c : v) {
     out += ' ';
-    appendNumber(out, c);
+    appendShortest(out, c);
   }
 }
 
@@ -58,9 +47,9 @@ void appendLammpsDataHeader(std::string& out, const LammpsBox& box, std::size_t 
   out += " atoms\n";
   out += frozenType ? "2 atom types\n\n" : "1 atom types\n\n";
   for (int k = 0; k < 3; ++k) {
-    appendNumber(out, box.lo[k]);
+    appendShortest(out, box.lo[k]);
     out += ' ';
-    appendNumber(out, box.hi[k]);
+    appendShortest(out, box.hi[k]);
     out += std::string(" ") + kAxes[k] + "lo " + kAxes[k] + "hi\n";
   }
   out += "\nAtoms # sphere\n\n";
@@ -71,9 +60,9 @@ void appendLammpsDataAtom(std::string& out, const Particle& p) {
   const double density = p.mass / (std::numbers::pi / 6.0 * diameter * diameter * diameter);
   appendInteger(out, p.id + 1);
   out += p.frozen ? " 2 " : " 1 ";
-  appendNumber(out, diameter);
+  appendShortest(out, diameter);
   out += ' ';
-  appendNumber(out, density);
+  appendShortest(out, density);
   appendValues(out, p.position);
   out += '\n';
 }
@@ -95,9 +84,9 @@ void appendLammpsDumpHeader(std::string& out, const LammpsBox& box, std::int64_t
   appendInteger(out, static_cast<std::int64_t>(count));
   out += box.periodic ? "\nITEM: BOX BOUNDS pp pp fm\n" : "\nITEM: BOX BOUNDS fm fm fm\n";
   for (int k = 0; k < 3; ++k) {
-    appendNumber(out, box.lo[k]);
+    appendShortest(out, box.lo[k]);
     out += ' ';
-    appendNumber(out, box.hi[k]);
+    appendShortest(out, box.hi[k]);
     out += '\n';
   }
   out += contacts ? "ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap\n"
@@ -111,7 +100,7 @@ void appendLammpsDumpAtom(std::string& out, const Particle& p) {
   appendValues(out, p.velocity);
   appendValues(out, p.spin);
   out += ' ';
-  appendNumber(out, p.radius);
+  appendShortest(out, p.radius);
   out += '\n';
 }
 
@@ -125,7 +114,7 @@ void appendLammpsDumpContact(std::string& out, const Contact& c) {
   appendValues(out, c.tangentialForce);
   appendValues(out, c.point);
   out += ' ';
-  appendNumber(out, c.overlap);
+  appendShortest(out, c.overlap);
   out += '\n';
 }
 

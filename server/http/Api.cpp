@@ -18,6 +18,7 @@
 #include "granular/schema/StatisticsJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
+#include "granular/schema/NumberText.hpp"
 #include "jobs/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/StudyPlanner.hpp"
@@ -101,16 +102,10 @@ void appendNumber(std::string& out, double v) {
     out += "null";
     return;
   }
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
+  schema::appendShortest(out, v);
 }
 
-void appendInteger(std::string& out, std::int64_t v) {
-  char buf[24];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
+using schema::appendInteger;
 
 /// CSV numbers: shortest round-trip form; non-finite values as "nan"/"inf".
 void appendCsvNumber(std::string& out, double v) {
