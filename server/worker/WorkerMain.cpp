@@ -1,5 +1,7 @@
 // granular-worker: runs one job (DESIGN §5 "Worker").
-//   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS]
+//   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS] [--lammps]
+// writes DIR/result.json, DIR/particles.csv, DIR/contacts.csv, DIR/plots/ (with --lammps also
+// DIR/packing.data, DIR/particles.dump, DIR/contacts.dump).
 // Exit codes: 0 done, 1 run failed (diagnostic on stderr and in result.json), 2 bad spec or
 // usage (a scene LAMMPS cannot model included), 3 interrupted by SIGTERM/SIGINT after writing a
 // checkpoint (resumable; a LAMMPS job restarts from the beginning).
@@ -25,6 +27,7 @@
 #include "granular/analysis/Analysis.hpp"
 #include "granular/analysis/Plots.hpp"
 #include "granular/engine/Errors.hpp"
+#include "granular/engine/LammpsIO.hpp"
 #include "granular/engine/Simulation.hpp"
 #include "granular/lammps/LammpsBackend.hpp"
 #include "granular/lammps/LammpsModel.hpp"
@@ -137,8 +140,27 @@ json::object runBlock(const engine::RunMetrics& m) {
           {"fused_steps", m.fusedSteps}};
 }
 
+/// The result tables (with --lammps, its LAMMPS files too); none is left by a failed run.
+constexpr const char* kTableFiles[] = {"particles.csv", "contacts.csv", "packing.data",
+                                       "particles.dump", "contacts.dump"};
+
+/// --lammps: the packing as LAMMPS and OVITO read it (the lines the HTTP API serves for
+/// ?format=lammps|lammps-data): a data file whose box reaches the highest particle top, and one
+/// dump frame each of the particles and the contacts at the run's last step.
+void writeLammpsFiles(const schema::Packing& packing, std::int64_t step, const std::string& outDir) {
+  double top = packing.cell.baseZ;
+  for (const schema::Particle& q : packing.particles) top = std::max(top, q.position[2] + q.radius);
+  std::ostringstream data, atoms, contacts;
+  engine::writeLammpsData(packing, data, packing.cell.baseZ, top);
+  engine::writeLammpsAtomsDump(packing, step, atoms);
+  engine::writeLammpsContactsDump(packing, step, contacts);
+  server::writeFileAtomically((fs::path(outDir) / "packing.data").string(), data.str());
+  server::writeFileAtomically((fs::path(outDir) / "particles.dump").string(), atoms.str());
+  server::writeFileAtomically((fs::path(outDir) / "contacts.dump").string(), contacts.str());
+}
+
 int runJob(const std::string& specPath, const std::string& outDir, const std::string& analysisPath,
-           double checkpointSeconds) {
+           double checkpointSeconds, bool lammpsFiles) {
   schema::JobSpec job;
   analysis::AnalysisConfig config;
   engine::SceneSpec scene;
@@ -176,7 +198,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     if (step >= 0) error["step"] = step;
     if (particle >= 0) error["particle"] = particle;
     json::object result{{"state", "failed"}, {"params", params}, {"error", error}};
-    for (const char* name : {"particles.csv", "contacts.csv"}) fs::remove(fs::path(outDir) / name);
+    for (const char* name : kTableFiles) fs::remove(fs::path(outDir) / name);
     server::writeFileAtomically((fs::path(outDir) / "result.json").string(), json::serialize(result));
     emit({{"event", "done"}, {"state", "failed"}});
     return kExitFailed;
@@ -190,6 +212,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     const schema::Statistics stats = analysis::analyse(packing, config);
     server::writeParticlesCsv(packing, (fs::path(outDir) / "particles.csv").string());
     server::writeContactsCsv(packing, (fs::path(outDir) / "contacts.csv").string());
+    if (lammpsFiles) writeLammpsFiles(packing, steps, outDir);
     analysis::renderPlots(packing, stats, (fs::path(outDir) / "plots").string(), config);
 
     json::object packingBlock = schema::toJson(stats.packing);
@@ -361,12 +384,16 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::string spec, out, analysisFile;
   double checkpointSeconds = 30.0;
+  bool lammpsFiles = false;
   CLI::App* run = app.add_subcommand("run", "pour, settle and analyse one job")->fallthrough();
   run->add_option("spec", spec, "job spec JSON (a study's base block with sweep values)")->required();
   run->add_option("--out", out, "job directory (results, checkpoint)")->required();
   run->add_option("--analysis", analysisFile, "analysis options JSON (a study's analysis block)");
   run->add_option("--checkpoint-every", checkpointSeconds, "seconds between checkpoints (0: only on signal)")
       ->check(CLI::NonNegativeNumber);
+  run->add_flag("--lammps", lammpsFiles,
+                "also write the packing for LAMMPS and OVITO: packing.data (read_data, atom_style "
+                "sphere), particles.dump (dump custom) and contacts.dump (dump local)");
   run->footer("Example: granular-worker run spec.json --out jobs/1\n"
               "Exit codes: 0 done, 1 run failed, 2 bad spec, 3 interrupted (checkpoint written)");
   try {
@@ -375,7 +402,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadSpec;
   }
-  const int code = runJob(spec, out, analysisFile, checkpointSeconds);
+  const int code = runJob(spec, out, analysisFile, checkpointSeconds, lammpsFiles);
   const char* state = code == 0                  ? "succeeded"
                       : code == kExitFailed      ? "failed"
                       : code == kExitBadSpec     ? "bad_spec"

@@ -66,6 +66,40 @@ class WorkerTest(unittest.TestCase):
             self.assertGreaterEqual(len(f.readlines()), 200)
         self.assertTrue(os.path.exists(os.path.join(out, "plots", "pfn.svg")))
         self.assertFalse(os.path.exists(os.path.join(out, "checkpoint.bin")))
+        self.assertFalse(os.path.exists(os.path.join(out, "packing.data")))  # only with --lammps
+
+    def test_lammps_flag_writes_the_packing_for_lammps_and_ovito(self):
+        out = os.path.join(self.dir, "job")
+        spec = dict(SMALL, settle={"max_time": 1})
+        r = run_worker(spec, out, ["--lammps"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "particles.csv")) as f:
+            particles = [l.strip().split(",") for l in f.readlines()[1:]]
+        with open(os.path.join(out, "contacts.csv")) as f:
+            contacts = [l.strip().split(",") for l in f.readlines()[1:]]
+        with open(os.path.join(out, "result.json")) as f:
+            steps = json.load(f)["run"]["steps"]
+        top = max(float(p[3]) + float(p[10]) for p in particles)
+        for name, item, rows in (("particles.dump", "ATOMS", particles),
+                                 ("contacts.dump", "ENTRIES", contacts)):
+            with open(os.path.join(out, name)) as f:
+                lines = f.read().splitlines()
+            self.assertEqual(lines[:4], ["ITEM: TIMESTEP", str(steps), "ITEM: NUMBER OF " + item,
+                                         str(len(rows))], name)
+            self.assertEqual(lines[4:7], ["ITEM: BOX BOUNDS pp pp fm", "0 5", "0 5"], name)
+            self.assertEqual(float(lines[7].split()[1]), top, name)
+            self.assertEqual(len(lines), 9 + len(rows), name)
+        with open(os.path.join(out, "particles.dump")) as f:
+            first = f.read().splitlines()[9].split()
+        self.assertEqual([float(v) for v in first[2:]], [float(v) for v in particles[0][1:11]])
+        with open(os.path.join(out, "packing.data")) as f:
+            data = f.read()
+        self.assertIn("\n%d atoms\n2 atom types\n" % len(particles), data)  # the rough base: type 2
+        self.assertIn("\n0 %r zlo zhi\n" % top, data)
+        atoms, velocities = data.split("\nAtoms # sphere\n\n")[1].split("\nVelocities\n\n")
+        self.assertEqual(len(atoms.splitlines()), len(particles))
+        self.assertEqual([[float(v) for v in l.split()[1:]] for l in velocities.splitlines()],
+                         [[float(v) for v in p[4:10]] for p in particles])
 
     def test_bad_specs_exit_2_naming_the_field(self):
         cases = [({"n": -5}, "n"), ({"mu": -0.1}, "mu"), ({"scene": "box"}, "scene"),
