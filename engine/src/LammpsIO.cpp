@@ -12,17 +12,6 @@
 #include <stdexcept>
 
 namespace granular::engine {
-namespace {
-
-/// The top of the highest particle: the dump box's zhi.
-double lammpsTop(const schema::Packing& packing) {
-  double top = packing.cell.baseZ;
-  for (const auto& q : packing.particles) top = std::max(top, q.position[2] + q.radius);
-  return top;
-}
-
-}  // namespace
-
 void writeLammpsData(const schema::Packing& packing, std::ostream& out, double zlo, double zhi) {
   const bool hasFrozen = std::any_of(packing.particles.begin(), packing.particles.end(),
                                      [](const schema::Particle& q) { return q.frozen; });
@@ -120,20 +109,25 @@ LammpsState readLammpsData(std::istream& in) {
   return state;
 }
 
+namespace {
+
+/// Both dumps' box: the cell, from the base plane to the highest particle top.
+schema::LammpsBox dumpBox(const schema::Packing& packing) {
+  return schema::lammpsBox(packing.cell, packing.cell.baseZ, schema::lammpsTop(packing));
+}
+
+}  // namespace
+
 void writeLammpsAtomsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out) {
   std::string text;
-  schema::appendLammpsDumpHeader(
-      text, schema::lammpsBox(packing.cell, packing.cell.baseZ, lammpsTop(packing)), step, false,
-      packing.particles.size());
+  schema::appendLammpsDumpHeader(text, dumpBox(packing), step, false, packing.particles.size());
   for (const auto& q : packing.particles) schema::appendLammpsDumpAtom(text, q);
   out << text;
 }
 
 void writeLammpsContactsDump(const schema::Packing& packing, std::int64_t step, std::ostream& out) {
   std::string text;
-  schema::appendLammpsDumpHeader(
-      text, schema::lammpsBox(packing.cell, packing.cell.baseZ, lammpsTop(packing)), step, true,
-      packing.contacts.size());
+  schema::appendLammpsDumpHeader(text, dumpBox(packing), step, true, packing.contacts.size());
   for (const auto& c : packing.contacts) schema::appendLammpsDumpContact(text, c);
   out << text;
 }

@@ -1,5 +1,6 @@
 #include "granular/schema/LammpsFormat.hpp"
 
+#include <algorithm>
 #include <numbers>
 
 #include "granular/schema/NumberText.hpp"
@@ -14,7 +15,20 @@ void appendValues(std::string& out, const Vec3& v) {
   }
 }
 
+/// "lo hi" of axis k (and the data file's "xlo xhi" names after them).
+void appendBounds(std::string& out, const LammpsBox& box, int k) {
+  appendShortest(out, box.lo[k]);
+  out += ' ';
+  appendShortest(out, box.hi[k]);
+}
+
 }  // namespace
+
+double lammpsTop(const Packing& packing) {
+  double top = packing.cell.baseZ;
+  for (const Particle& q : packing.particles) top = std::max(top, q.position[2] + q.radius);
+  return top;
+}
 
 LammpsBox lammpsBox(const Cell& cell, double zlo, double zhi) {
   LammpsBox box;
@@ -47,9 +61,7 @@ void appendLammpsDataHeader(std::string& out, const LammpsBox& box, std::size_t 
   out += " atoms\n";
   out += frozenType ? "2 atom types\n\n" : "1 atom types\n\n";
   for (int k = 0; k < 3; ++k) {
-    appendShortest(out, box.lo[k]);
-    out += ' ';
-    appendShortest(out, box.hi[k]);
+    appendBounds(out, box, k);
     out += std::string(" ") + kAxes[k] + "lo " + kAxes[k] + "hi\n";
   }
   out += "\nAtoms # sphere\n\n";
@@ -84,9 +96,7 @@ void appendLammpsDumpHeader(std::string& out, const LammpsBox& box, std::int64_t
   appendInteger(out, static_cast<std::int64_t>(count));
   out += box.periodic ? "\nITEM: BOX BOUNDS pp pp fm\n" : "\nITEM: BOX BOUNDS fm fm fm\n";
   for (int k = 0; k < 3; ++k) {
-    appendShortest(out, box.lo[k]);
-    out += ' ';
-    appendShortest(out, box.hi[k]);
+    appendBounds(out, box, k);
     out += '\n';
   }
   out += contacts ? "ITEM: ENTRIES i j kind fnx fny fnz ftx fty ftz cx cy cz overlap\n"

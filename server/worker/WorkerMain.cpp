@@ -33,6 +33,7 @@
 #include "granular/lammps/LammpsModel.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/JobSpecJson.hpp"
+#include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/StatisticsJson.hpp"
 
 namespace fs = std::filesystem;
@@ -148,10 +149,8 @@ constexpr const char* kTableFiles[] = {"particles.csv", "contacts.csv", "packing
 /// ?format=lammps|lammps-data): a data file whose box reaches the highest particle top, and one
 /// dump frame each of the particles and the contacts at the run's last step.
 void writeLammpsFiles(const schema::Packing& packing, std::int64_t step, const std::string& outDir) {
-  double top = packing.cell.baseZ;
-  for (const schema::Particle& q : packing.particles) top = std::max(top, q.position[2] + q.radius);
   std::ostringstream data, atoms, contacts;
-  engine::writeLammpsData(packing, data, packing.cell.baseZ, top);
+  engine::writeLammpsData(packing, data, packing.cell.baseZ, schema::lammpsTop(packing));
   engine::writeLammpsAtomsDump(packing, step, atoms);
   engine::writeLammpsContactsDump(packing, step, contacts);
   server::writeFileAtomically((fs::path(outDir) / "packing.data").string(), data.str());

@@ -29,6 +29,9 @@ struct LammpsBox {
 
 LammpsBox lammpsBox(const Cell& cell, double zlo, double zhi);
 
+/// The files' zhi: the top of the highest particle (at least the cell's base plane).
+double lammpsTop(const Packing& packing);
+
 /// The dump local `kind` column: 1 two mobile particles (pp), 2 with a frozen base particle
 /// (pf), 3 with the flat base plane, 4 with the cylinder wall (3 and 4: CSV kind pw, j = 0).
 int lammpsContactKind(const Contact& contact);
