@@ -4,7 +4,7 @@
 add_library(granular_server STATIC
   http/HttpTypes.cpp
   http/Router.cpp
-  http/Metrics.cpp
+  common/Metrics.cpp
   http/Api.cpp
   http/HttpServer.cpp
   jobs/Sha256.cpp
@@ -12,7 +12,7 @@ add_library(granular_server STATIC
   jobs/SeedAggregate.cpp
   jobs/ResultIngestor.cpp
   jobs/JobManager.cpp
-  jobs/Log.cpp
+  common/Log.cpp
   executors/LocalExecutor.cpp
   executors/Command.cpp
   executors/SlurmExecutor.cpp)

@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 #include "Command.hpp"
-#include "jobs/Log.hpp"
+#include "common/Log.hpp"
 
 namespace granular::server {
 

@@ -20,7 +20,7 @@
 #include "http/Api.hpp"
 #include "http/HttpServer.hpp"
 #include "jobs/JobManager.hpp"
-#include "jobs/Log.hpp"
+#include "common/Log.hpp"
 #include "jobs/Sha256.hpp"
 
 #ifndef GRANULAR_ENGINE_VERSION

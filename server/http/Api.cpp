@@ -19,7 +19,7 @@
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/NumberText.hpp"
-#include "jobs/Log.hpp"
+#include "common/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/StudyPlanner.hpp"
 #if GRANULAR_HAVE_ENGINE

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "HttpTypes.hpp"
-#include "Metrics.hpp"
+#include "common/Metrics.hpp"
 #include "Router.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/Store.hpp"

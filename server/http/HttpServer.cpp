@@ -9,7 +9,7 @@
 #include <thread>
 #include <vector>
 
-#include "jobs/Log.hpp"
+#include "common/Log.hpp"
 
 namespace granular::server {
 

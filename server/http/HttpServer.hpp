@@ -9,7 +9,7 @@
 #include <system_error>
 
 #include "Api.hpp"
-#include "Metrics.hpp"
+#include "common/Metrics.hpp"
 
 namespace granular::server {
 

@@ -9,7 +9,7 @@
 #include <chrono>
 #include <fstream>
 
-#include "Log.hpp"
+#include "common/Log.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "ResultIngestor.hpp"
 

@@ -16,7 +16,7 @@
 
 #include "executors/Executor.hpp"
 #include "granular/schema/Store.hpp"
-#include "http/Metrics.hpp"
+#include "common/Metrics.hpp"
 
 namespace granular::server {
 
