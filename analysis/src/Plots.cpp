@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -49,6 +50,21 @@ class Figure {
     m_stream = std::make_unique<plstream>();
     m_stream->sdev("svg");
     m_stream->sfnam(path.c_str());
+    open(width, height, columns);
+  }
+  /// The same picture written to `file` (an open_memstream); PLplot closes it when the figure
+  /// is destroyed.
+  Figure(std::FILE* file, PLINT width, PLINT height, PLINT columns = 1) {
+    m_stream = std::make_unique<plstream>();
+    m_stream->sdev("svg");
+    m_stream->sfile(file);
+    open(width, height, columns);
+  }
+  plstream& operator*() { return *m_stream; }
+  plstream* operator->() { return m_stream.get(); }
+
+ private:
+  void open(PLINT width, PLINT height, PLINT columns) {
     m_stream->spage(0, 0, width, height, 0, 0);
     const PLINT r[] = {255, 0, 214, 31, 44, 255, 148, 127};
     const PLINT g[] = {255, 0, 39, 119, 160, 127, 103, 127};
@@ -59,10 +75,7 @@ class Figure {
     m_stream->schr(0.0, 0.85);
     m_stream->col0(kBlack);
   }
-  plstream& operator*() { return *m_stream; }
-  plstream* operator->() { return m_stream.get(); }
 
- private:
   std::unique_ptr<plstream> m_stream;
 };
 
@@ -580,9 +593,12 @@ std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
 }  // namespace granular::analysis
 
 namespace granular::analysis {
+namespace {
 
-void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
-                              const std::string& path, const std::string& title) {
+/// The speed-accuracy chart drawn to `path` (a file name or an open_memstream FILE*).
+template <class Target>
+void drawSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs, const Target& path,
+                            const std::string& title) {
   constexpr double kFloor = 1e-6;
   const std::lock_guard<std::mutex> lock(plplotMutex());
   Figure fig(path, 900, 620);
@@ -688,7 +704,9 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
   }
 }
 
-void renderStabilityMap(const schema::StabilityMap& map, const std::string& path) {
+/// The stability map drawn to `path` (a file name or an open_memstream FILE*).
+template <class Target>
+void drawStabilityMap(const schema::StabilityMap& map, const Target& path) {
   const std::lock_guard<std::mutex> lock(plplotMutex());
   // one panel per law and one for the legend
   Figure fig(path, 1500, 560, static_cast<PLINT>(map.laws.size() + 1));
@@ -766,6 +784,45 @@ void renderStabilityMap(const schema::StabilityMap& map, const std::string& path
     fig->mtex("b", -2.5, 0.02, 0.0, "(Hertz: vs dt = 0.002 (2/#gw)), mean over 8 phases;");
     fig->mtex("b", -1.0, 0.02, 0.0, ("energy: a held contact over " + std::to_string(map.periods) + " periods").c_str());
   }
+}
+
+/// What `draw` writes to a FILE*, in memory: PLplot closes the stream when the figure is done,
+/// which fixes the buffer's final size.
+template <class Draw>
+std::string drawInMemory(Draw draw) {
+  char* buffer = nullptr;
+  std::size_t size = 0;
+  std::FILE* file = ::open_memstream(&buffer, &size);
+  if (file == nullptr) throw std::runtime_error("cannot open a memory stream for a plot");
+  try {
+    draw(file);
+  } catch (...) {
+    std::free(buffer);
+    throw;
+  }
+  std::string svg(buffer != nullptr ? buffer : "", size);
+  std::free(buffer);
+  return svg;
+}
+
+}  // namespace
+
+void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                              const std::string& path, const std::string& title) {
+  drawSpeedAccuracyChart(runs, path, title);
+}
+
+std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                                     const std::string& title) {
+  return drawInMemory([&](std::FILE* file) { drawSpeedAccuracyChart(runs, file, title); });
+}
+
+void renderStabilityMap(const schema::StabilityMap& map, const std::string& path) {
+  drawStabilityMap(map, path);
+}
+
+std::string renderStabilityMap(const schema::StabilityMap& map) {
+  return drawInMemory([&](std::FILE* file) { drawStabilityMap(map, file); });
 }
 
 }  // namespace granular::analysis

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -141,6 +142,62 @@ TEST(Plots, StudySmallForcePicture) {
   expectSvgWithLabels(dir / "pfn_small_force.svg",
                       {"probability density P(f", "normal force f", "mu = 0 (2 seeds)",
                        "mu = 0.5 (1 seeds)", "small-force region"});
+}
+
+TEST(Plots, InMemoryChartsAreTheBytesOfTheFiles) {
+  // a small speed-accuracy study: the reference, two dt settings (one refused), a softened k_n
+  std::vector<schema::SpeedAccuracyRun> runs(4);
+  const char* series[] = {"reference", "dt", "dt", "kn"};
+  const double wall[] = {40.0, 4.0, schema::kNotANumber, 2.0};
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    runs[k].job = "job" + std::to_string(k);
+    runs[k].series = series[k];
+    runs[k].stepsPerCollision = 50.0 / static_cast<double>(k + 1);
+    runs[k].state = std::isfinite(wall[k]) ? "succeeded" : "failed";
+    runs[k].wallSeconds = wall[k];
+    for (const auto& q : schema::speedAccuracyQuantities()) {
+      runs[k].errors[q] = k == 0 ? 0.0 : 0.01 * static_cast<double>(k) + 1e-3 * static_cast<double>(q.size());
+      runs[k].pareto[q] = k == 1;
+    }
+  }
+  // a map of one law, three probes and one boundary row
+  schema::StabilityMap map;
+  map.energyThreshold = 1.1;
+  map.periods = 40;
+  schema::StabilityLaw law;
+  law.kn = 2e5;
+  law.dtUnit = 2.0 / std::sqrt(4e5);
+  for (int k = 0; k < 3; ++k) {
+    schema::StabilityPoint p;
+    p.dtFraction = 0.3 * (k + 1);
+    p.gammaDt = 0.01 * k;
+    p.restitution = 0.9 - 0.05 * k;
+    p.restitutionReference = 0.9;
+    p.restitutionError = 0.05 * k;
+    p.energyGrowth = 1.0 + 0.1 * k;
+    p.refused = k == 2;
+    law.points.push_back(p);
+  }
+  schema::StabilityBoundaries b;
+  b.energyGrows = 0.8;
+  b.analytic = 1.0;
+  law.boundaries.push_back(b);
+  map.laws.push_back(law);
+
+  const fs::path dir = fs::temp_directory_path() / "granular_analysis_memory_plots_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  renderSpeedAccuracyChart(runs, (dir / "chart.svg").string(), "speed against accuracy: t");
+  renderStabilityMap(map, (dir / "stability.svg").string());
+  const std::string chart = renderSpeedAccuracyChart(runs, "speed against accuracy: t");
+  const std::string stability = renderStabilityMap(map);
+  ASSERT_GT(chart.size(), 1000u);
+  EXPECT_NE(chart.find("</svg>"), std::string::npos);
+  EXPECT_EQ(chart, readFile(dir / "chart.svg"));
+  EXPECT_EQ(stability, readFile(dir / "stability.svg"));
+  // twice in a row: PLplot's state does not leak from one picture into the next
+  EXPECT_EQ(renderStabilityMap(map), stability);
+  fs::remove_all(dir);
 }
 
 TEST(Plots, UnwritableDirectoryThrows) {

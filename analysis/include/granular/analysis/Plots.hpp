@@ -1,7 +1,7 @@
 #pragma once
-/// Pictures of the statistics (DESIGN §5 plot names), drawn with PLplot's C++ binding on its
-/// svg device. PLplot keeps global state, so every picture is drawn under one process-wide mutex,
-/// one at a time.
+/// Pictures of the statistics (each under the name a job stores it by), drawn with PLplot's C++
+/// binding on its svg device. PLplot keeps global state, so every picture is drawn under one
+/// process-wide mutex, one at a time.
 
 #include <string>
 #include <vector>
@@ -30,7 +30,7 @@ std::vector<std::string> renderPlots(const schema::Packing& packing,
 std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
                                           const std::string& dir, double fMax = 1.5);
 
-/// Writes PATH (an SVG): the speed-accuracy chart of issue [6]. x: wall time [s] (log), y: error
+/// Writes PATH (an SVG): the speed-accuracy chart. x: wall time [s] (log), y: error
 /// against the reference (log; exact zeros drawn at 1e-6), one colour per quantity, circles
 /// joined for the dt series and triangles for the k_n series, squares round the points on a
 /// quantity's Pareto front, the reference's wall time as a dashed line; runs without a result
@@ -38,10 +38,17 @@ std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
 void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
                               const std::string& path, const std::string& title);
 
+/// The same chart as SVG text, drawn in memory (no file): the bytes the file version writes.
+std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                                     const std::string& title);
+
 /// Writes PATH (an SVG): the stability map, one panel per law. x: dt / (2/omega), y: gamma_n dt;
 /// each probe coloured by what happened (restitution error < 1 %, < 10 %, more; energy grows;
 /// a guard stopped it; refused), the measured boundaries as lines, the engine's refusal
 /// threshold and the analytic limit sqrt(1 - gamma dt/2) beside them.
 void renderStabilityMap(const schema::StabilityMap& map, const std::string& path);
+
+/// The same map as SVG text, drawn in memory (no file): the bytes the file version writes.
+std::string renderStabilityMap(const schema::StabilityMap& map);
 
 }  // namespace granular::analysis
