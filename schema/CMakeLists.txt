@@ -11,7 +11,8 @@ target_include_directories(granular_schema PUBLIC include)
 granular_warnings(granular_schema)
 
 add_library(granular_schema_json
-  src/JobSpecJson.cpp)
+  src/JobSpecJson.cpp
+  src/SpeedAccuracyJson.cpp)
 target_include_directories(granular_schema_json PUBLIC include)
 target_link_libraries(granular_schema_json PUBLIC granular_schema Boost::json)
 granular_warnings(granular_schema_json)

@@ -4,7 +4,7 @@ target_include_directories(granular_jobio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granular_jobio PUBLIC granular_schema_json granular_analysis)
 granular_warnings(granular_jobio)
 
-add_executable(granular-worker WorkerMain.cpp)
+add_executable(granular-worker WorkerMain.cpp EngineCommands.cpp)
 target_link_libraries(granular-worker PRIVATE granular_jobio granular_engine granular_lammps
                       granular_analysis granular_schema_json)
 if(TARGET CLI11::CLI11)

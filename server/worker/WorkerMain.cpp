@@ -1,5 +1,7 @@
-// granular-worker: runs one job (DESIGN §5 "Worker").
+// granular-worker: runs one job.
 //   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS] [--lammps]
+//   granular-worker probe SPEC.json --out DIR   (a speed-accuracy study's probe job)
+//   granular-worker check REQUEST.json          (the engine's checks at a study's submission)
 // writes DIR/result.json, DIR/particles.csv, DIR/contacts.csv, DIR/plots/ (with --lammps also
 // DIR/packing.data, DIR/particles.dump, DIR/contacts.dump).
 // Exit codes: 0 done, 1 run failed (diagnostic on stderr and in result.json), 2 bad spec or
@@ -23,6 +25,7 @@
 
 #include <unistd.h>
 
+#include "EngineCommands.hpp"
 #include "JobFiles.hpp"
 #include "granular/analysis/Analysis.hpp"
 #include "granular/analysis/Plots.hpp"
@@ -266,7 +269,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
 
   try {
     if (job.engine == schema::EngineKind::Lammps) {
-      // issue [7]: the same pour on LAMMPS (MPI ranks = threads) in DIR/lammps; no checkpoint
+      // the same pour on LAMMPS (MPI ranks = threads) in DIR/lammps; no checkpoint
       const std::int64_t stepsMax = static_cast<std::int64_t>(std::ceil(job.settle.maxTime / job.dt));
       emit({{"event", "started"}, {"step", 0}, {"steps_max", stepsMax}, {"particles", job.n},
             {"engine", "lammps"}});
@@ -395,13 +398,21 @@ int main(int argc, char** argv) {
                 "sphere), particles.dump (dump custom) and contacts.dump (dump local)");
   run->footer("Example: granular-worker run spec.json --out jobs/1\n"
               "Exit codes: 0 done, 1 run failed, 2 bad spec, 3 interrupted (checkpoint written)");
+  std::string request;
+  CLI::App* check = app.add_subcommand("check", "validate job specs and measure collision times");
+  check->add_option("request", request, "check request JSON (see EngineCommands.hpp)")->required();
+  CLI::App* probe = app.add_subcommand("probe", "restitution probes and stability map of a study");
+  probe->add_option("spec", spec, "probe spec JSON (a probe job's params)")->required();
+  probe->add_option("--out", out, "job directory (result.json, plots/)")->required();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadSpec;
   }
-  const int code = runJob(spec, out, analysisFile, checkpointSeconds, lammpsFiles);
+  if (check->parsed()) return server::runCheckCommand(request);
+  const int code = probe->parsed() ? server::runProbeCommand(spec, out)
+                                   : runJob(spec, out, analysisFile, checkpointSeconds, lammpsFiles);
   const char* state = code == 0                  ? "succeeded"
                       : code == kExitFailed      ? "failed"
                       : code == kExitBadSpec     ? "bad_spec"
