@@ -8,7 +8,9 @@ add_library(granular_server STATIC
   http/Api.cpp
   http/HttpServer.cpp
   jobs/Sha256.cpp
+  jobs/EngineChecks.cpp
   jobs/StudyPlanner.cpp
+  jobs/SpeedAccuracy.cpp
   jobs/SeedAggregate.cpp
   jobs/ResultIngestor.cpp
   jobs/JobManager.cpp
@@ -21,13 +23,9 @@ target_link_libraries(granular_server PUBLIC granular_store granular_schema_json
                       Boost::json Boost::url)
 find_package(Threads REQUIRED)
 target_link_libraries(granular_server PUBLIC Threads::Threads)
-if(TARGET granular_engine)
-  # dt stability and scene checks at submission (400 instead of a failed job)
-  target_link_libraries(granular_server PUBLIC granular_engine granular_lammps)
-  # speed-accuracy studies: restitution probes and the stability map run the engine
-  target_sources(granular_server PRIVATE jobs/SpeedAccuracy.cpp)
-  target_compile_definitions(granular_server PRIVATE GRANULAR_HAVE_ENGINE=1)
-endif()
+# granulard does not link the engine: the engine's checks at submission run as
+# `granular-worker check` and a speed-accuracy study's probes as a probe job (`granular-worker
+# probe`), both child processes.
 granular_warnings(granular_server)
 
 add_executable(granulard granulard/main.cpp granulard/DaemonConfig.cpp)
@@ -37,7 +35,7 @@ if(TARGET CLI11::CLI11)
 endif()
 target_compile_definitions(granulard PRIVATE
   GRANULAR_VERSION="${PROJECT_VERSION}"
-  $<$<NOT:$<TARGET_EXISTS:granular_engine>>:GRANULAR_ENGINE_VERSION="${GRANULAR_ENGINE_VERSION}">)
+  GRANULAR_ENGINE_VERSION="${GRANULAR_ENGINE_VERSION}")
 granular_warnings(granulard)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/worker/CMakeLists.txt)

@@ -1,4 +1,4 @@
-/// granulard: the daemon of DESIGN §4-5. Prints exactly one line on stdout,
+/// granulard: the daemon (HTTP API, job queue, store). Prints exactly one line on stdout,
 /// `listening on HOST:PORT`, once it serves; diagnostics go to stderr.
 
 #include <signal.h>
@@ -146,6 +146,7 @@ int main(int argc, char** argv) {
     apiConfig.planner.engineVersion = GRANULAR_ENGINE_VERSION;
     apiConfig.planner.defaultThreads = config->threads;
     apiConfig.planner.executors = executors;
+    apiConfig.planner.worker = jobConfig.worker;
     apiConfig.query.maxSeconds = config->queryTimeoutSeconds;
     apiConfig.query.maxRows = config->queryMaxRows;
     apiConfig.version = GRANULAR_VERSION;

@@ -19,12 +19,11 @@
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/NumberText.hpp"
+#include "granular/schema/SpeedAccuracyJson.hpp"
 #include "common/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
-#include "jobs/StudyPlanner.hpp"
-#if GRANULAR_HAVE_ENGINE
 #include "jobs/SpeedAccuracy.hpp"
-#endif
+#include "jobs/StudyPlanner.hpp"
 
 namespace granular::server {
 
@@ -334,35 +333,6 @@ std::string studyKind(const schema::StudyRecord& study) {
   return kStudyKindSweep;
 }
 
-/// The base kn of a study's spec (for its stability map).
-double studyKn(const schema::StudyRecord& study) {
-  const json::value spec = parseStored(study.spec);
-  const json::value* base = spec.is_object() ? spec.get_object().if_contains("base") : nullptr;
-  const json::value* kn = base && base->is_object() ? base->get_object().if_contains("kn") : nullptr;
-  return kn && kn->is_number() ? kn->to_number<double>() : schema::JobSpec{}.kn;
-}
-
-/// An SVG drawn into a temporary file by `draw(path)` and read back.
-template <class Draw>
-std::string drawSvg(const std::string& what, Draw draw) {
-  static std::atomic<std::uint64_t> counter{0};
-  const std::filesystem::path path = std::filesystem::temp_directory_path() /
-      ("granulard-" + what + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".svg");
-  std::string svg;
-  try {
-    draw(path.string());
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    svg = text.str();
-  } catch (const std::exception& e) {
-    logLine("plot " + what + " failed: " + e.what());
-  }
-  std::error_code ignored;
-  std::filesystem::remove(path, ignored);
-  return svg;
-}
-
 HttpResponse jobNotFound(const std::string& id) {
   return errorResponse(404, "not_found", "no job " + id.substr(0, kIdLength * 2));
 }
@@ -512,6 +482,8 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
     if (!job) continue;
     json::value sweep = parseStored(member.sweep);
     json::object params = sweep.is_object() ? sweep.get_object() : json::object{};
+    // a speed-accuracy study's probe job measures the settings; it is not a sample
+    if (const auto* series = params.if_contains("series"); series && *series == kProbeSeries) continue;
     params.erase("seed");
     for (const auto& [k, v] : params) groupBy.insert(std::string(k));
     const std::string key = canonicalValue(params);
@@ -565,18 +537,17 @@ HttpResponse Api::studyResults(const std::string& id) const {
                     {"group_by", groupByJson},
                     {"aggregated_over", "seed"},
                     {"groups", out}};
-#if GRANULAR_HAVE_ENGINE
   if (studyKind(*study) == kStudyKindSpeedAccuracy) {
     body["speed_accuracy"] = speedAccuracyJson(speedAccuracyRuns(m_store, id));
-    body["stability"] = stabilityMapJson(stabilityMapFor(studyKn(*study)));
+    const auto map = storedStabilityMap(m_store, id);  // null until the probe job succeeded
+    body["stability"] = map ? schema::stabilityMapToJson(*map) : json::value(nullptr);
   }
-#endif
   return jsonResponse(200, jsonText(body));
 }
 
 namespace {
 
-/// The pictures a study has (DESIGN §5); drawn on request from the stored job statistics.
+/// The pictures every study has; drawn on request from the stored job statistics.
 const std::vector<std::string> kStudyPlots = {"pfn_small_force"};
 
 }  // namespace
@@ -589,40 +560,19 @@ HttpResponse Api::studyPlotList(const std::string& id) const {
   if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
   json::array names;
   for (const auto& n : kStudyPlots) names.emplace_back(n);
-#if GRANULAR_HAVE_ENGINE
   if (studyKind(*study) == kStudyKindSpeedAccuracy) {
     for (const auto& n : kSpeedAccuracyPlots) names.emplace_back(n);
   }
-#endif
   return jsonResponse(200, jsonText(json::object{{"study", id}, {"plots", names}}));
 }
 
 HttpResponse Api::studyPlot(const std::string& id, const std::string& name) const {
   const auto study = m_store.study(id);
   if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
-#if GRANULAR_HAVE_ENGINE
   if (studyKind(*study) == kStudyKindSpeedAccuracy &&
       std::find(kSpeedAccuracyPlots.begin(), kSpeedAccuracyPlots.end(), name) != kSpeedAccuracyPlots.end()) {
-    std::string svg;
-    if (name == "stability") {
-      const schema::StabilityMap& map = stabilityMapFor(studyKn(*study));
-      svg = drawSvg("stability", [&](const std::string& path) { analysis::renderStabilityMap(map, path); });
-    } else {
-      const auto runs = speedAccuracyRuns(m_store, id);
-      const bool any = std::any_of(runs.begin(), runs.end(),
-                                   [](const auto& r) { return std::isfinite(r.wallSeconds); });
-      if (!any) return errorResponse(409, "not_ready", "study " + id + " has no succeeded job yet");
-      svg = drawSvg("speed-accuracy", [&](const std::string& path) {
-        analysis::renderSpeedAccuracyChart(runs, path, "speed against accuracy: " + study->name);
-      });
-    }
-    if (svg.empty()) return errorResponse(500, "internal", "the plot could not be drawn");
-    HttpResponse response;
-    response.contentType = "image/svg+xml";
-    response.body = std::move(svg);
-    return response;
+    return speedAccuracyPlot(*study, name);
   }
-#endif
   if (std::find(kStudyPlots.begin(), kStudyPlots.end(), name) == kStudyPlots.end()) {
     return errorResponse(404, "not_found", "a study has no plot " + name.substr(0, kMaxPlotName));
   }
@@ -665,6 +615,32 @@ HttpResponse Api::studyPlot(const std::string& id, const std::string& name) cons
     return errorResponse(500, "internal", "the plot could not be drawn");
   }
   std::filesystem::remove_all(dir);
+  if (svg.empty()) return errorResponse(500, "internal", "the plot could not be drawn");
+  HttpResponse response;
+  response.contentType = "image/svg+xml";
+  response.body = std::move(svg);
+  return response;
+}
+
+HttpResponse Api::speedAccuracyPlot(const schema::StudyRecord& study, const std::string& name) const {
+  std::string svg;
+  if (name == "stability") {
+    // drawn by the probe job and stored with its result
+    const auto probe = probeJobOf(m_store, study.id);
+    const auto stored = probe ? m_store.plot(*probe, "stability") : std::nullopt;
+    if (!stored) return errorResponse(409, "not_ready", "study " + study.id + " has no stability map yet");
+    svg = *stored;
+  } else {
+    const auto runs = speedAccuracyRuns(m_store, study.id);
+    const bool any = std::any_of(runs.begin(), runs.end(),
+                                 [](const auto& r) { return std::isfinite(r.wallSeconds); });
+    if (!any) return errorResponse(409, "not_ready", "study " + study.id + " has no succeeded job yet");
+    try {
+      svg = analysis::renderSpeedAccuracyChart(runs, "speed against accuracy: " + study.name);
+    } catch (const std::exception& e) {
+      logLine("plot speed-accuracy failed: " + std::string(e.what()));
+    }
+  }
   if (svg.empty()) return errorResponse(500, "internal", "the plot could not be drawn");
   HttpResponse response;
   response.contentType = "image/svg+xml";

@@ -1,6 +1,6 @@
 #pragma once
-/// The HTTP API of DESIGN §5 as a route table over typed handlers. No sockets here: `handle`
-/// is a function from request to response (plus the route name for metrics).
+/// granulard's HTTP API as a route table over typed handlers. No sockets here: `handle` is a
+/// function from request to response (plus the route name for metrics).
 
 #include <map>
 #include <set>
@@ -67,6 +67,9 @@ class Api {
   /// the aggregate over seeds (pfn_small_force: P(f_n) at small f across the swept parameter).
   HttpResponse studyPlotList(const std::string& id) const;
   HttpResponse studyPlot(const std::string& id, const std::string& name) const;
+  /// A speed-accuracy study's "stability" (the probe job's stored picture) or "speed-accuracy"
+  /// (drawn in memory from the stored runs); 409 until there is something to draw.
+  HttpResponse speedAccuracyPlot(const schema::StudyRecord& study, const std::string& name) const;
 
   /// The checks a table download shares: known parameters, the format, a succeeded job.
   /// Returns the error response, or nothing (and sets format and job) when the table can be

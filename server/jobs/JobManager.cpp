@@ -54,6 +54,13 @@ std::optional<double> optionalNumber(const json::object& o, const char* key) {
   return v->to_number<double>();
 }
 
+/// A speed-accuracy study's probe job (params {"probe": ...}) runs `granular-worker probe`.
+bool isProbeJob(const JobRecord& job) {
+  boost::system::error_code ec;
+  const json::value params = json::parse(job.params, ec);
+  return !ec && params.is_object() && params.get_object().contains("probe");
+}
+
 }  // namespace
 
 std::string fileTail(const fs::path& path, std::size_t maxBytes) {
@@ -111,6 +118,7 @@ LaunchSpec JobManager::launchSpec(const JobRecord& job, const ExecutorSlot& slot
   launch.program = m_config.worker;
   launch.arguments = {"run", (dir / "spec.json").string(), "--out", dir.string(),
                       "--checkpoint-every", schema::formatNumber(m_config.checkpointEverySeconds)};
+  if (isProbeJob(job)) launch.arguments = {"probe", (dir / "spec.json").string(), "--out", dir.string()};
   if (job.analysis != "{}") {
     launch.arguments.push_back("--analysis");
     launch.arguments.push_back((dir / "analysis.json").string());

@@ -4,11 +4,9 @@
 #include <boost/json.hpp>
 #include <cmath>
 #include <map>
-#include <mutex>
 
-#include "granular/engine/Probe.hpp"
-#include "granular/engine/SceneSpec.hpp"
-#include "granular/schema/JobSpecJson.hpp"
+#include "StudyPlanner.hpp"
+#include "granular/schema/SpeedAccuracyJson.hpp"
 
 namespace granular::server {
 
@@ -50,6 +48,50 @@ json::value number(double v) { return std::isfinite(v) ? json::value(v) : json::
 
 int seriesOrder(const std::string& s) {
   return s == "reference" ? 0 : s == "dt" ? 1 : s == "seed" ? 2 : 3;
+}
+
+std::string seriesOf(const schema::StudyMember& member) {
+  const json::value sweep = parse(member.sweep);
+  const json::value* s = sweep.is_object() ? sweep.get_object().if_contains("series") : nullptr;
+  return s != nullptr && s->is_string() ? std::string(s->get_string()) : std::string();
+}
+
+/// One stored statistic of a succeeded job, parsed; null if absent.
+json::value storedStatistic(schema::Store& store, const std::string& jobId, const std::string& name) {
+  const auto job = store.job(jobId);
+  if (!job || job->state != schema::JobState::Succeeded) return nullptr;
+  const auto result = store.result(jobId);
+  if (!result) return nullptr;
+  for (const auto& [key, text] : result->statistics) {
+    if (key == name) return parse(text);
+  }
+  return nullptr;
+}
+
+/// The probe's restitution of one setting: its mean over the contact phases (NaN if none) and
+/// the phases (empty when the mean is not finite), exact as the probe measured them.
+struct ProbedRestitution {
+  double restitution = kNaN;
+  std::vector<double> phases;
+};
+
+ProbedRestitution probedRestitution(const json::value& block, const std::string& jobId) {
+  ProbedRestitution out;
+  const json::value* jobs = block.is_object() ? block.get_object().if_contains("jobs") : nullptr;
+  const json::value* entry = jobs && jobs->is_object() ? jobs->get_object().if_contains(jobId) : nullptr;
+  if (entry == nullptr || !entry->is_object()) return out;
+  const json::object& e = entry->get_object();
+  try {
+    if (const json::value* r = e.if_contains("restitution")) {
+      out.restitution = schema::exactNumberFrom(*r, "restitution");
+    }
+    if (const json::value* p = e.if_contains("phases"); p && p->is_array() && std::isfinite(out.restitution)) {
+      for (const auto& v : p->get_array()) out.phases.push_back(schema::exactNumberFrom(v, "phases[]"));
+    }
+  } catch (const std::invalid_argument&) {
+    return {};
+  }
+  return out;
 }
 
 }  // namespace
@@ -101,7 +143,10 @@ std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
   std::vector<schema::SpeedAccuracyRun> runs;
   std::vector<json::value> pfns;
   std::vector<std::vector<double>> phases;  // restitution per contact phase
+  const std::optional<std::string> probe = probeJobOf(store, studyId);
+  const json::value probed = probe ? storedStatistic(store, *probe, "restitution") : json::value(nullptr);
   for (const auto& member : store.studyMembers(studyId)) {
+    if (seriesOf(member) == kProbeSeries) continue;
     const auto job = store.job(member.jobId);
     if (!job) continue;
     const json::value sweep = parse(member.sweep);
@@ -123,17 +168,10 @@ std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
         r.diagnostic = std::string(m->get_string());
       }
     }
-    // the restitution of a binary collision at this setting, by the engine (NaN if refused)
-    std::vector<double> phase;
-    try {
-      const engine::SceneSpec scene = engine::sceneSpecFromJob(schema::jobSpecFromJsonText(job->params));
-      const engine::RestitutionProbe p = engine::restitution(scene, kRestitutionProbeSpeed);
-      r.values["restitution"] = p.restitution;
-      if (std::isfinite(p.restitution)) phase = p.values;
-    } catch (const std::exception&) {
-      r.values["restitution"] = kNaN;
-    }
-    phases.push_back(std::move(phase));
+    // the restitution of a binary collision at this setting, by the probe job (NaN if refused)
+    ProbedRestitution p = probedRestitution(probed, job->id);
+    r.values["restitution"] = p.restitution;
+    phases.push_back(std::move(p.phases));
     json::value pfn;
     if (job->state == schema::JobState::Succeeded) {
       if (const auto result = store.result(job->id)) {
@@ -244,58 +282,20 @@ json::value speedAccuracyJson(const std::vector<schema::SpeedAccuracyRun>& runs)
                       {"runs", out}};
 }
 
-const schema::StabilityMap& stabilityMapFor(double kn) {
-  static std::mutex mutex;
-  static std::map<double, schema::StabilityMap> cache;
-  const std::lock_guard<std::mutex> lock(mutex);
-  auto it = cache.find(kn);
-  if (it == cache.end()) {
-    engine::StabilityMapOptions options;
-    options.kn = kn;
-    it = cache.emplace(kn, engine::stabilityMap(options)).first;
+std::optional<std::string> probeJobOf(schema::Store& store, const std::string& studyId) {
+  for (const auto& member : store.studyMembers(studyId)) {
+    if (seriesOf(member) == kProbeSeries) return member.jobId;
   }
-  return it->second;
+  return std::nullopt;
 }
 
-json::value stabilityMapJson(const schema::StabilityMap& map) {
-  json::array laws;
-  for (const auto& law : map.laws) {
-    json::array points, boundaries;
-    for (const auto& p : law.points) {
-      json::object o{{"dt_fraction", p.dtFraction},
-                     {"gamma_dt", p.gammaDt},
-                     {"refused", p.refused},
-                     {"restitution", number(p.restitution)},
-                     {"restitution_reference", number(p.restitutionReference)},
-                     {"restitution_error", number(p.restitutionError)},
-                     {"energy_growth", std::isinf(p.energyGrowth) ? json::value("inf") : number(p.energyGrowth)},
-                     {"stopped", p.stopped},
-                     {"collision_stopped", p.collisionStopped}};
-      if (p.stopped || p.collisionStopped || p.refused) o["diagnostic"] = p.diagnostic;
-      points.push_back(std::move(o));
-    }
-    for (const auto& b : law.boundaries) {
-      boundaries.push_back(json::object{{"gamma_dt", b.gammaDt},
-                                        {"restitution_error_1pct", number(b.restitution1)},
-                                        {"restitution_error_10pct", number(b.restitution10)},
-                                        {"energy_grows", number(b.energyGrows)},
-                                        {"blow_up", number(b.blowUp)},
-                                        {"refused", number(b.refused)},
-                                        {"analytic", number(b.analytic)}});
-    }
-    laws.push_back(json::object{{"law", schema::contactLawName(law.law)},
-                                {"kn", law.kn},
-                                {"dt_unit", law.dtUnit},
-                                {"reference_overlap", law.referenceOverlap},
-                                {"impact_speed", law.impactSpeed},
-                                {"boundaries", boundaries},
-                                {"points", points}});
-  }
-  return json::object{{"dt_fraction_of", "2/omega of the undamped two-body mode"},
-                      {"energy_threshold", map.energyThreshold},
-                      {"periods", map.periods},
-                      {"overlap_bound", map.overlapBound},
-                      {"laws", laws}};
+std::optional<schema::StabilityMap> storedStabilityMap(schema::Store& store,
+                                                       const std::string& studyId) {
+  const std::optional<std::string> probe = probeJobOf(store, studyId);
+  if (!probe) return std::nullopt;
+  const json::value map = storedStatistic(store, *probe, "stability_map");
+  if (map.is_null()) return std::nullopt;
+  return schema::stabilityMapFromJson(map);
 }
 
 }  // namespace granular::server

@@ -1,9 +1,11 @@
 #pragma once
-/// The aggregate of a speed-accuracy study (issue [6]): per run its cost (wall time,
+/// The aggregate of a speed-accuracy study, from stored data only: per run its cost (wall time,
 /// particle-steps/s), its values and their errors against the reference job, the Pareto front
-/// of (wall time, error) per quantity; and the stability map of its contact model.
+/// of (wall time, error) per quantity; the restitution of each setting and the stability map of
+/// its contact model come from the study's probe job (`granular-worker probe`).
 
 #include <boost/json/value.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,21 +18,27 @@ namespace granular::server {
 inline constexpr double kRestitutionProbeSpeed = 1.0;
 
 /// The runs of a speed-accuracy study, read from the store: reference first, then the dt series
-/// (coarse to fine), then the kn series. Runs without a result (queued, running, refused by the
-/// engine, stopped by a guard) carry their state and diagnostic and no values.
+/// (coarse to fine), then the kn series (the probe job is not a run). Runs without a result
+/// (queued, running, refused by the engine, stopped by a guard) carry their state and diagnostic
+/// and no values; the restitution is NaN until the probe job has succeeded.
 std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
                                                         const std::string& studyId);
 
-/// {"quantities", "reference", "noise_floor" (the seed run's errors), "runs": [...]} (DESIGN §5 numbers; errors: relative for phi_bulk,
-/// z_mean, beta and mean_overlap, the KS distance of P(f_n) for pfn_ks, and for restitution the
-/// mean over 8 contact phases of |e / e_reference - 1|, e_reference the reference run's mean).
-/// The restitution is probed for every setting the engine accepts, also where the pour itself
-/// was stopped by a runtime guard; a refused setting has none.
+/// {"quantities", "reference", "noise_floor" (the seed run's errors), "runs": [...]} (errors:
+/// relative for phi_bulk, z_mean, beta and mean_overlap, the KS distance of P(f_n) for pfn_ks,
+/// and for restitution the mean over 8 contact phases of |e / e_reference - 1|, e_reference the
+/// reference run's mean). The probe job measures the restitution of every setting the engine
+/// accepts, also where the pour itself was stopped by a runtime guard; a refused setting has
+/// none.
 boost::json::value speedAccuracyJson(const std::vector<schema::SpeedAccuracyRun>& runs);
 
-/// The stability map for the study's k_n (computed once per k_n and kept).
-const schema::StabilityMap& stabilityMapFor(double kn);
-boost::json::value stabilityMapJson(const schema::StabilityMap& map);
+/// The job id of a speed-accuracy study's probe job (its member of series "probe"), if any.
+std::optional<std::string> probeJobOf(schema::Store& store, const std::string& studyId);
+
+/// The stability map the study's probe job stored; nullopt until the probe has succeeded.
+/// Throws std::invalid_argument when the stored map is malformed.
+std::optional<schema::StabilityMap> storedStabilityMap(schema::Store& store,
+                                                       const std::string& studyId);
 
 /// Kolmogorov-Smirnov distance of two densities on the same bins (f: bin centres).
 double ksDistance(const std::vector<double>& fa, const std::vector<double>& pa,

@@ -9,11 +9,9 @@
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 
-#if GRANULAR_HAVE_ENGINE
-#include "granular/engine/Probe.hpp"
-#include "granular/engine/SceneSpec.hpp"
-#include "granular/lammps/LammpsModel.hpp"
-#endif
+#include "EngineChecks.hpp"
+#include "SpeedAccuracy.hpp"
+#include "granular/schema/SpeedAccuracyJson.hpp"
 
 namespace granular::server {
 
@@ -250,29 +248,62 @@ json::object settingFields(const json::object& base, const schema::JobSpec& reso
   return fields;
 }
 
+/// The probe job of a speed-accuracy study's settings: what `granular-worker probe` reads. The
+/// settings' params go as their stored text, so that the probe reads the numbers each job reads.
+schema::NewJob probeJob(const std::vector<schema::NewJob>& settings, const json::object& base,
+                        const PlannerConfig& config) {
+  json::array jobs;
+  for (const schema::NewJob& job : settings) {
+    jobs.push_back(json::object{{"id", job.id}, {"params", job.params}});
+  }
+  json::object probe{{"probe", kStudyKindSpeedAccuracy},
+                     {"restitution_speed", schema::exactNumber(kRestitutionProbeSpeed)},
+                     {"threads", 1},
+                     {"jobs", std::move(jobs)}};
+  // the map is drawn for the k_n the study's spec gives (the default when it gives none)
+  if (const json::value* kn = base.if_contains("kn")) probe["stability_kn"] = *kn;
+  schema::NewJob record;
+  record.params = canonicalValue(probe);
+  record.analysis = "{}";
+  record.engineVersion = config.engineVersion;
+  record.seed = 0;
+  record.hash = jobHash(record.params, config.engineVersion, record.analysis);
+  record.id = record.hash.substr(0, kIdLength);
+  record.sweep = canonicalValue(json::object{{"series", kProbeSeries}});
+  return record;
+}
+
 }  // namespace
 
 StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
                             const json::object& analysis, const json::value* options,
                             const json::value& spec, const PlannerConfig& config) {
-#if !GRANULAR_HAVE_ENGINE
-  (void)name, (void)base, (void)analysis, (void)options, (void)spec, (void)config;
-  throw ConfigError("kind", "this daemon was built without the engine: no speed-accuracy studies");
-#else
   const SpeedAccuracyOptions o = speedAccuracyOptionsFromJson(options);
+  const auto rethrowUnderBase = [](const ConfigError& e) {
+    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), e.what());
+  };
   schema::JobSpec baseJob;
   try {
     baseJob = schema::jobSpecFromJson(base).resolved();
-    engine::validateScene(engine::sceneSpecFromJob(baseJob));
   } catch (const ConfigError& e) {
-    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), e.what());
+    rethrowUnderBase(e);
   }
+  // the engine: the base as a job would run, and the collision times of its model
+  CollisionTimeRequest model;
+  model.law = baseJob.law;
+  model.kn = baseJob.kn;
+  model.kt = baseJob.kt;
+  model.gammaN = baseJob.gammaN;
+  model.knFactors.assign(o.knFactors.rbegin(), o.knFactors.rend());
+  const EngineCheckAnswer baseAnswer =
+      askEngine(config.worker, {EngineJobCheck{schema::canonicalJson(baseJob), false, false}}, model);
+  if (baseAnswer.refusals.at(0)) rethrowUnderBase(*baseAnswer.refusals[0]);
   if (o.stepsPerCollision.size() + o.knFactors.size() + 1 > StudyLimits::kMaxJobs) {
     throw ConfigError("speed_accuracy", "the study expands to more than " +
                                             std::to_string(StudyLimits::kMaxJobs) + " jobs");
   }
-  const engine::SceneSpec baseScene = engine::sceneSpecFromJob(baseJob);
-  const double tCol = engine::collisionTime(baseScene);
+  if (!baseAnswer.collisionTime) throw std::runtime_error("the engine gave no collision time");
+  const double tCol = *baseAnswer.collisionTime;
   const double baseStepsPerCollision = tCol / baseJob.dt;
 
   struct Setting {
@@ -299,10 +330,8 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
     settings.push_back({fields, {{"series", "seed"}, {"steps_per_collision", near}}});
   }
   for (auto it = o.knFactors.rbegin(); it != o.knFactors.rend(); ++it) {
-    engine::SceneSpec soft = baseScene;
-    soft.kn *= *it;
-    soft.gammaN *= std::sqrt(*it);
-    const double dt = engine::collisionTime(soft) / baseStepsPerCollision;
+    const std::size_t k = static_cast<std::size_t>(it - o.knFactors.rbegin());
+    const double dt = baseAnswer.softenedCollisionTimes.at(k) / baseStepsPerCollision;
     settings.push_back({settingFields(base, baseJob, dt, *it),
                         {{"series", "kn"}, {"kn_factor", *it},
                          {"steps_per_collision", baseStepsPerCollision}}});
@@ -311,18 +340,17 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
   StudyPlan plan;
   const std::string canonicalAnalysis = canonicalValue(analysis);
   std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\nspeed-accuracy\n";
+  std::vector<EngineJobCheck> checks;
   for (Setting& setting : settings) {
     schema::JobSpec job;
     try {
       job = schema::jobSpecFromJson(setting.fields);
-      // past the limit on purpose: the engine refuses it when the job runs, and the study
-      // reports the refusal; every other field is checked now
-      engine::SceneSpec scene = engine::sceneSpecFromJob(job);
-      scene.allowUnstableTimeStep = true;
-      engine::validateScene(scene);
     } catch (const ConfigError& e) {
-      throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), e.what());
+      rethrowUnderBase(e);
     }
+    // past the limit on purpose: the engine refuses it when the job runs, and the study
+    // reports the refusal; every other field is checked below
+    checks.push_back({schema::canonicalJson(job), true, false});
     setting.swept["dt"] = job.dt;
     setting.swept["kn"] = job.resolved().kn;
     setting.swept["gamma_n"] = job.resolved().gammaN;
@@ -337,12 +365,15 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
   }
+  for (const auto& refusal : askEngine(config.worker, checks, std::nullopt).refusals) {
+    if (refusal) rethrowUnderBase(*refusal);
+  }
+  plan.jobs.push_back(probeJob(plan.jobs, base, config));
   plan.sweptKeys = {"series", "steps_per_collision", "kn_factor"};
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);
   plan.study.name = name;
   plan.study.spec = canonicalValue(spec);
   return plan;
-#endif
 }
 
 StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
@@ -414,6 +445,14 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     axes.push_back(&values.get_array());
   }
 
+  const auto rethrowWithPrefix = [&](const ConfigError& e) {
+    const std::string key = topKey(e.field());
+    const bool isSwept = std::find(plan.sweptKeys.begin(), plan.sweptKeys.end(), key) !=
+                         plan.sweptKeys.end();
+    const std::string prefix = isSwept ? "sweep." : "base.";
+    throw ConfigError(e.field().empty() ? "base" : prefix + e.field(), e.what());
+  };
+  std::vector<EngineJobCheck> checks;
   const std::string canonicalAnalysis = canonicalValue(analysis);
   std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\n";
   std::vector<std::size_t> index(axes.size(), 0);
@@ -426,19 +465,12 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     schema::JobSpec job;
     try {
       job = schema::jobSpecFromJson(fields);
-#if GRANULAR_HAVE_ENGINE
-      const engine::SceneSpec scene = engine::sceneSpecFromJob(job);
-      engine::validateScene(scene);
-      // a scene LAMMPS cannot model identically is a 400 now, not a failed job later
-      if (job.engine == schema::EngineKind::Lammps) lammps::checkLammpsCanModel(scene);
-#endif
     } catch (const ConfigError& e) {
-      const std::string key = topKey(e.field());
-      const bool isSwept = std::find(plan.sweptKeys.begin(), plan.sweptKeys.end(), key) !=
-                           plan.sweptKeys.end();
-      const std::string prefix = isSwept ? "sweep." : "base.";
-      throw ConfigError(e.field().empty() ? "base" : prefix + e.field(), e.what());
+      rethrowWithPrefix(e);
     }
+    // the engine's checks follow for all jobs at once; a scene LAMMPS cannot model
+    // identically is a 400 now, not a failed job later
+    checks.push_back({schema::canonicalJson(job), false, true});
     schema::NewJob record;
     record.params = schema::canonicalJson(job);
     const json::value params = schema::toJson(job);
@@ -460,6 +492,9 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
       if (++index[a] < axes[a]->size()) break;
       index[a] = 0;
     }
+  }
+  for (const auto& refusal : askEngine(config.worker, checks, std::nullopt).refusals) {
+    if (refusal) rethrowWithPrefix(*refusal);
   }
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);
   plan.study.name = name;

@@ -1,9 +1,11 @@
 #pragma once
-/// Expands a study spec (DESIGN §5) into its jobs: the Cartesian product of the sweep applied
-/// to the base block, each validated and given its identity hash.
+/// Expands a study spec into its jobs: the Cartesian product of the sweep applied to the base
+/// block, each validated (by schema, then by the engine through `granular-worker check`) and
+/// given its identity hash.
 
 #include <boost/json/object.hpp>
 #include <boost/json/value.hpp>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -32,6 +34,9 @@ struct PlannerConfig {
   int defaultThreads = 1;  ///< engine threads of jobs whose spec does not say
   /// Executors a study may name in its "executor" block; empty: "local" only.
   std::vector<std::string> executors;
+  /// granular-worker, asked (`check`) whether the engine accepts each job and for the collision
+  /// times of a speed-accuracy study; empty: a study cannot be planned.
+  std::filesystem::path worker;
 };
 
 /// Limits of a study's "executor" block.
@@ -52,11 +57,14 @@ struct StudyPlan {
   std::vector<std::string> sweptKeys;  ///< in sweep order
 };
 
+/// The series of a speed-accuracy study's probe job (its study membership's "series").
+inline constexpr const char* kProbeSeries = "probe";
+
 /// Study kinds (the spec's "kind"): a Cartesian sweep (the default) or a speed-accuracy study.
 inline constexpr const char* kStudyKindSweep = "sweep";
 inline constexpr const char* kStudyKindSpeedAccuracy = "speed-accuracy";
 
-/// The "speed_accuracy" block of a speed-accuracy study (issue [6]). dt = t_col / s for each s of
+/// The "speed_accuracy" block of a speed-accuracy study. dt = t_col / s for each s of
 /// stepsPerCollision (t_col: the base scene's binary collision at 1 d/tau, measured by the
 /// engine); kn softened by each factor with gamma_n scaled by its square root (the same
 /// restitution) and dt keeping the base's steps per collision; one reference job at
@@ -79,7 +87,10 @@ SpeedAccuracyOptions speedAccuracyOptionsFromJson(const boost::json::value* valu
 /// ordinary job whose study membership records {"series" (reference | dt | seed | kn),
 /// "steps_per_collision" | "kn_factor",
 /// "dt", "kn", "gamma_n"}. Jobs past the stability limit are planned: the engine refuses them
-/// when they run. Throws ConfigError as planStudy does.
+/// when they run. Last comes the study's probe job (series "probe", run by `granular-worker
+/// probe`): the restitution of every setting and the stability map of the base k_n, stored
+/// like any result; it does not enter the study's identity. Throws ConfigError as planStudy
+/// does.
 StudyPlan planSpeedAccuracy(const std::string& name, const boost::json::object& base,
                             const boost::json::object& analysis, const boost::json::value* options,
                             const boost::json::value& spec, const PlannerConfig& config);

@@ -18,7 +18,7 @@ add_test(NAME integration.slurm
 set_tests_properties(integration.slurm PROPERTIES LABELS integration TIMEOUT 300
                      SKIP_RETURN_CODE 77)
 
-# issue [6]: a tiny speed-accuracy study through the daemon and granctl
+# a tiny speed-accuracy study through the daemon and granctl
 add_test(NAME integration.speed_accuracy
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/granular_it.py speed_accuracy
           --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Integration tests of granulard (issue [3], acceptance points 1-6).
+"""Integration tests of granulard.
 
 Each test starts the real daemon on 127.0.0.1:0 with a temporary data directory, reads its
 `listening on HOST:PORT` line, drives it over HTTP and stops it by pid. Standard library only.
@@ -691,9 +691,9 @@ def test_graceful(tmp):
 
 
 # ---------------------------------------------------------------------------------------------
-# Issue [6]: a speed-accuracy study of a tiny scene through the daemon: the dt series, the k_n
-# series and the reference run as ordinary jobs; the engine refuses the dt past the limit and
-# no unstable run writes a result; the aggregate JSON, the chart and the stability map.
+# A speed-accuracy study of a tiny scene through the daemon: the dt series, the k_n series and
+# the reference run as ordinary jobs, and the probe job; the engine refuses the dt past the limit
+# and no unstable run writes a result; the aggregate JSON, the chart and the stability map.
 
 SA_BASE = {"scene": "periodic-flat", "n": 150, "box": [5, 5], "mu": 0.5, "settle": {"max_time": 20}}
 SA_STUDY = {"name": "sa-tiny", "kind": "speed-accuracy", "base": SA_BASE,
@@ -716,9 +716,13 @@ def test_speed_accuracy(tmp):
             body = d.json("POST", "/v1/studies", bad, expect=400)
             check(body["error"].get("field") == field, "field %r, expected %r" % (body["error"], field))
         status, study = submit(d, SA_STUDY, expect=202)
-        check(len(study["jobs"]) == 8, "8 jobs expected, got %d" % len(study["jobs"]))
+        # 8 settings and the probe job that measures them (restitution, stability map)
+        check(len(study["jobs"]) == 9, "9 jobs expected, got %d" % len(study["jobs"]))
+        probes = [j for j in study["jobs"] if j["sweep"].get("series") == "probe"]
+        check(len(probes) == 1, "one probe job expected: %r" % probes)
         for job in study["jobs"]:
             wait_job(d, job["id"], states=("succeeded", "failed"), timeout=300)
+        check(d.json("GET", "/v1/jobs/" + probes[0]["id"])["state"] == "succeeded", "the probe job failed")
         results = d.json("GET", "/v1/studies/%s/results" % study["id"])
         check(results["kind"] == "speed-accuracy", "kind %r" % results.get("kind"))
         sa = results["speed_accuracy"]

@@ -7,6 +7,10 @@ gtest_discover_tests(granular_store_tests PROPERTIES LABELS unit)
 # Router, planner, aggregation and handlers of granulard, without sockets.
 add_executable(granular_server_unit_tests ServerUnitTest.cpp)
 target_link_libraries(granular_server_unit_tests PRIVATE granular_server GTest::gtest_main)
+# the planner asks the real worker for the engine's checks
+target_compile_definitions(granular_server_unit_tests PRIVATE
+  GRANULAR_TEST_WORKER="$<TARGET_FILE:granular-worker>")
+add_dependencies(granular_server_unit_tests granular-worker)
 granular_warnings(granular_server_unit_tests)
 gtest_discover_tests(granular_server_unit_tests PROPERTIES LABELS unit)
 

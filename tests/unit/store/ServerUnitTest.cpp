@@ -4,14 +4,19 @@
 #include <unistd.h>
 
 #include <boost/json.hpp>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "executors/Executor.hpp"
 #include "executors/SlurmExecutor.hpp"
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/JobSpecJson.hpp"
+#include "granular/schema/SpeedAccuracyJson.hpp"
 #include "http/Api.hpp"
 #include "http/Router.hpp"
 #include "jobs/JobManager.hpp"
+#include "jobs/ResultIngestor.hpp"
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/Sha256.hpp"
 #include "jobs/StudyPlanner.hpp"
@@ -84,7 +89,7 @@ TEST(Sha256, KnownVectors) {
 }
 
 TEST(StudyPlanner, ExpandsTheCartesianProduct) {
-  PlannerConfig config{"test-engine", 2, {}};
+  PlannerConfig config{"test-engine", 2, {}, GRANULAR_TEST_WORKER};
   const auto plan = planStudyText(
       R"({"name":"s","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
           "sweep":{"mu":[0,0.1,0.5],"seed":[1,2]}})",
@@ -99,12 +104,12 @@ TEST(StudyPlanner, ExpandsTheCartesianProduct) {
 }
 
 TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
-  PlannerConfig config{"v1", 1, {}};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
   const auto a = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", config);
   const auto b = planStudyText(R"({"base":{"mu":6.4E-1,"n":1e2,"box":[6.0,6]}})", config);
   EXPECT_EQ(a.jobs[0].hash, b.jobs[0].hash);
   EXPECT_EQ(a.study.id, b.study.id);
-  const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", PlannerConfig{"v2", 1, {}});
+  const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", PlannerConfig{"v2", 1, {}, GRANULAR_TEST_WORKER});
   EXPECT_NE(a.jobs[0].hash, c.jobs[0].hash);
   const auto d =
       planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]},"analysis":{"fcut":3}})", config);
@@ -112,7 +117,7 @@ TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
 }
 
 TEST(StudyPlanner, ErrorsNameTheField) {
-  PlannerConfig config{"v1", 1, {}};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
   auto fieldOf = [&](const std::string& text) {
     try {
       planStudyText(text, config);
@@ -137,7 +142,7 @@ TEST(StudyPlanner, ErrorsNameTheField) {
 }
 
 TEST(StudyPlanner, EngineIsPartOfTheIdentityButItsDefaultIsNot) {
-  PlannerConfig config{"v1", 1, {}};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
   const auto plain = planStudyText(R"({"base":{"n":100,"box":[6,6]}})", config);
   const auto granular = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"granular"}})", config);
   const auto lammps = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"lammps"}})", config);
@@ -152,14 +157,14 @@ TEST(StudyPlanner, EngineIsPartOfTheIdentityButItsDefaultIsNot) {
 }
 
 TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
-  PlannerConfig config{"v1", 1, {}};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
   const auto plan = planStudyText(
       R"({"name":"sa","kind":"speed-accuracy","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
           "speed_accuracy":{"steps_per_collision":[1.5,10,50],"kn_factors":[0.01,0.25],
                             "reference_steps_per_collision":100}})",
       config);
-  ASSERT_EQ(plan.jobs.size(), 7u);
-  // t_col of the defaults (Hooke, k_n = 2e5, gamma_n = 50) is 4.97e-3 tau (DESIGN §1)
+  ASSERT_EQ(plan.jobs.size(), 8u);  // 7 settings and the probe job
+  // t_col of the defaults (Hooke, k_n = 2e5, gamma_n = 50) is 4.97e-3 tau
   const auto sweepOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].sweep).as_object(); };
   const auto paramsOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].params).as_object(); };
   EXPECT_EQ(sweepOf(0).at("series"), "reference");
@@ -181,10 +186,22 @@ TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
   EXPECT_DOUBLE_EQ(paramsOf(5).at("gamma_n").to_number<double>(), 25.0);
   EXPECT_NEAR(paramsOf(5).at("dt").to_number<double>(), 2e-4, 2e-6);
   EXPECT_DOUBLE_EQ(paramsOf(6).at("kn").to_number<double>(), 2e3);
+  // last, the probe job: every setting's stored params, for `granular-worker probe`
+  EXPECT_EQ(sweepOf(7).at("series"), "probe");
+  const auto probe = paramsOf(7);
+  EXPECT_EQ(probe.at("probe"), "speed-accuracy");
+  EXPECT_FALSE(probe.contains("stability_kn"));  // the spec gives none: the default k_n
+  const auto& settings = probe.at("jobs").as_array();
+  ASSERT_EQ(settings.size(), 7u);
+  for (std::size_t k = 0; k < settings.size(); ++k) {
+    EXPECT_EQ(settings[k].at("id").as_string(), plan.jobs[k].id);
+    EXPECT_EQ(settings[k].at("params").as_string(), plan.jobs[k].params);
+  }
+  EXPECT_EQ(plan.jobs[7].analysis, "{}");
 }
 
 TEST(StudyPlanner, SpeedAccuracyErrorsNameTheField) {
-  PlannerConfig config{"v1", 1, {}};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
   auto fieldOf = [&](const std::string& extra) {
     try {
       planStudyText(R"({"base":{"n":100,"box":[6,6]},)" + extra + "}", config);
@@ -260,6 +277,7 @@ TEST(Api, HandlersWithoutSockets) {
     JobManager jobs(store, executor, metrics, jobConfig);  // not started: jobs stay queued
     ApiConfig config;
     config.planner.engineVersion = "test";
+    config.planner.worker = GRANULAR_TEST_WORKER;
     Api api(store, jobs, metrics, config);
     std::string route;
 
@@ -312,6 +330,120 @@ TEST(Api, HandlersWithoutSockets) {
     EXPECT_EQ(api.handle(request, route).status, 401);
     request.authorization = "Bearer secret";
     EXPECT_EQ(api.handle(request, route).status, 200);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(SpeedAccuracy, StabilityMapKeepsItsBitsThroughTheStoredSpelling) {
+  schema::StabilityMap map;
+  map.energyThreshold = 1.1;
+  map.periods = 40;
+  schema::StabilityLaw law;
+  law.law = schema::ContactLaw::Hertz;
+  law.kn = 2e5;
+  law.dtUnit = 2.0 / std::sqrt(3.0e5);  // digits no short decimal spells
+  schema::StabilityPoint p;
+  p.dtFraction = 0.1 + 0.2;
+  p.gammaDt = 1.0 / 3.0;
+  p.energyGrowth = std::numeric_limits<double>::infinity();
+  p.stopped = true;
+  p.diagnostic = "overlap 0.06 > 0.05";
+  law.points.push_back(p);
+  law.boundaries.push_back({});
+  map.laws.push_back(law);
+  const std::string text =
+      json::serialize(schema::stabilityMapToJson(map, schema::NumberSpelling::Exact));
+  const schema::StabilityMap back = schema::stabilityMapFromJson(json::parse(text));
+  EXPECT_EQ(back.laws.at(0).law, schema::ContactLaw::Hertz);
+  EXPECT_EQ(back.laws[0].dtUnit, law.dtUnit);
+  EXPECT_EQ(back.laws[0].points.at(0).dtFraction, p.dtFraction);
+  EXPECT_EQ(back.laws[0].points[0].gammaDt, p.gammaDt);
+  EXPECT_TRUE(std::isinf(back.laws[0].points[0].energyGrowth));
+  EXPECT_TRUE(std::isnan(back.laws[0].points[0].restitution));
+  EXPECT_EQ(back.laws[0].points[0].diagnostic, p.diagnostic);
+  // served: the same JSON whichever spelling it was read from
+  EXPECT_EQ(json::serialize(schema::stabilityMapToJson(back)), json::serialize(schema::stabilityMapToJson(map)));
+  EXPECT_THROW(schema::stabilityMapFromJson(json::parse(R"({"energy_threshold":"x"})")), std::invalid_argument);
+}
+
+TEST(Api, SpeedAccuracyIsServedFromTheProbeJobsStoredResult) {
+  const fs::path dir = fs::temp_directory_path() / ("granular-api-sa-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "probe" / "plots");
+  {
+    schema::Store store((dir / "db.sqlite").string());
+    Metrics metrics;
+    LocalExecutor executor;
+    JobManagerConfig jobConfig;
+    jobConfig.dataDir = dir;
+    jobConfig.worker = "/nonexistent";
+    JobManager jobs(store, executor, metrics, jobConfig);  // not started: jobs stay queued
+    ApiConfig config;
+    config.planner.engineVersion = "test";
+    config.planner.worker = GRANULAR_TEST_WORKER;
+    Api api(store, jobs, metrics, config);
+    std::string route;
+    HttpRequest post;
+    post.method = "POST";
+    post.path = "/v1/studies";
+    post.body = R"({"name":"sa","kind":"speed-accuracy","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
+                    "speed_accuracy":{"steps_per_collision":[10,50],"kn_factors":[0.25],
+                                      "reference_steps_per_collision":100,"seed_run":false}})";
+    const auto created = api.handle(post, route);
+    ASSERT_EQ(created.status, 202) << created.body;
+    const std::string study(json::parse(created.body).at("id").as_string());
+    std::string probe, reference;
+    for (const auto& m : store.studyMembers(study)) {
+      const auto series = json::parse(m.sweep).at("series").as_string();
+      if (series == kProbeSeries) probe = m.jobId;
+      if (series == "reference") reference = m.jobId;
+    }
+    ASSERT_FALSE(probe.empty());
+    const std::string base = "/v1/studies/" + study;
+    // before the probe has run: no map, no pictures, no restitution
+    auto results = json::parse(api.handle(get(base + "/results"), route).body);
+    EXPECT_TRUE(results.at("stability").is_null());
+    EXPECT_EQ(results.at("speed_accuracy").at("runs").as_array().size(), 4u);  // the probe is no run
+    EXPECT_TRUE(results.at("speed_accuracy").at("runs").as_array()[0].at("values").at("restitution").is_null());
+    EXPECT_EQ(api.handle(get(base + "/plots/stability.svg"), route).status, 409);
+    EXPECT_EQ(api.handle(get(base + "/plots/speed-accuracy.svg"), route).status, 409);
+
+    // the probe job's directory as `granular-worker probe` writes it, ingested as any job's
+    schema::StabilityMap map;
+    map.periods = 40;
+    map.laws.push_back({});
+    map.laws[0].kn = 2e5;
+    map.laws[0].dtUnit = 2.0 / std::sqrt(4e5);
+    const double e = 1.0 / 1.1;  // no short decimal spells it
+    json::object restitution{{"speed", "1"},
+                             {"jobs", json::object{{reference, json::object{{"restitution", schema::exactNumber(e)},
+                                                                            {"phases", json::array{schema::exactNumber(e)}}}}}}};
+    json::object result{{"state", "succeeded"},
+                        {"params", json::object{}},
+                        {"packing", json::object{}},
+                        {"run", json::object{{"probe", "speed-accuracy"}}},
+                        {"statistics", json::object{{"restitution", restitution},
+                                                    {"stability_map", schema::stabilityMapToJson(map, schema::NumberSpelling::Exact)}}}};
+    std::ofstream(dir / "probe" / "result.json") << json::serialize(result);
+    std::ofstream(dir / "probe" / "plots" / "stability.svg") << "<svg>the probe's map</svg>";
+    ASSERT_TRUE(store.markRunning(probe, "local", std::nullopt));
+    ASSERT_TRUE(ingestJobDirectory(store, probe, dir / "probe").ok);
+
+    const std::string text = api.handle(get(base + "/results"), route).body;
+    results = json::parse(text);
+    EXPECT_EQ(jsonText(results.at("stability")), jsonText(schema::stabilityMapToJson(map)));
+    const auto& ref = results.at("speed_accuracy").at("runs").as_array()[0];
+    EXPECT_EQ(ref.at("series").as_string(), "reference");
+    // the probe's bits, served in shortest round-trip form (compared as text: Boost.JSON's
+    // parser may round the last bit)
+    EXPECT_NE(text.find("\"restitution\":" + schema::formatNumber(e) + "}"), std::string::npos) << text;
+    for (const auto& g : results.at("groups").as_array()) {
+      EXPECT_NE(g.at("params").at("series").as_string(), kProbeSeries);
+    }
+    const auto picture = api.handle(get(base + "/plots/stability.svg"), route);
+    EXPECT_EQ(picture.status, 200);
+    EXPECT_EQ(picture.contentType, "image/svg+xml");
+    EXPECT_EQ(picture.body, "<svg>the probe's map</svg>");
   }
   fs::remove_all(dir);
 }
@@ -380,6 +512,7 @@ TEST(Slurm, BatchScriptQuotesTheCommandLine) {
 
 TEST(StudyPlanner, ExecutorBlockIsValidatedAndKeptOutOfTheJobIdentity) {
   PlannerConfig config;
+  config.worker = GRANULAR_TEST_WORKER;
   config.engineVersion = "test";
   config.executors = {"local", "slurm"};
   const auto plain = planStudy(json::parse(R"({"base":{"n":100,"box":[6,6]}})"), config);
@@ -422,6 +555,7 @@ TEST(StudyPlanner, ExecutorBlockIsValidatedAndKeptOutOfTheJobIdentity) {
   EXPECT_EQ(fieldOf(R"({"executor":{"kind":"local","partition":"debug"}})", config),
             "executor.partition");
   PlannerConfig localOnly;
+  localOnly.worker = GRANULAR_TEST_WORKER;
   EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm"}})", localOnly), "executor.kind");
   EXPECT_EQ(fieldOf(R"({"executor":"local"})", localOnly), "(accepted)");
 }
