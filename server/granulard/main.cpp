@@ -1,4 +1,4 @@
-/// granulard: the daemon of DESIGN §4-5. Prints exactly one line on stdout,
+/// granulard: the daemon (HTTP API, job queue, store). Prints exactly one line on stdout,
 /// `listening on HOST:PORT`, once it serves; diagnostics go to stderr.
 
 #include <signal.h>
@@ -20,7 +20,7 @@
 #include "http/Api.hpp"
 #include "http/HttpServer.hpp"
 #include "jobs/JobManager.hpp"
-#include "jobs/Log.hpp"
+#include "common/Log.hpp"
 #include "jobs/Sha256.hpp"
 
 #ifndef GRANULAR_ENGINE_VERSION
@@ -146,6 +146,7 @@ int main(int argc, char** argv) {
     apiConfig.planner.engineVersion = GRANULAR_ENGINE_VERSION;
     apiConfig.planner.defaultThreads = config->threads;
     apiConfig.planner.executors = executors;
+    apiConfig.planner.worker = jobConfig.worker;
     apiConfig.query.maxSeconds = config->queryTimeoutSeconds;
     apiConfig.query.maxRows = config->queryMaxRows;
     apiConfig.version = GRANULAR_VERSION;

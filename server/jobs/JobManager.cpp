@@ -9,7 +9,7 @@
 #include <chrono>
 #include <fstream>
 
-#include "Log.hpp"
+#include "common/Log.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "ResultIngestor.hpp"
 
@@ -52,6 +52,13 @@ std::optional<double> optionalNumber(const json::object& o, const char* key) {
   const json::value* v = o.if_contains(key);
   if (v == nullptr || !v->is_number()) return std::nullopt;
   return v->to_number<double>();
+}
+
+/// A speed-accuracy study's probe job (params {"probe": ...}) runs `granular-worker probe`.
+bool isProbeJob(const JobRecord& job) {
+  boost::system::error_code ec;
+  const json::value params = json::parse(job.params, ec);
+  return !ec && params.is_object() && params.get_object().contains("probe");
 }
 
 }  // namespace
@@ -111,6 +118,7 @@ LaunchSpec JobManager::launchSpec(const JobRecord& job, const ExecutorSlot& slot
   launch.program = m_config.worker;
   launch.arguments = {"run", (dir / "spec.json").string(), "--out", dir.string(),
                       "--checkpoint-every", schema::formatNumber(m_config.checkpointEverySeconds)};
+  if (isProbeJob(job)) launch.arguments = {"probe", (dir / "spec.json").string(), "--out", dir.string()};
   if (job.analysis != "{}") {
     launch.arguments.push_back("--analysis");
     launch.arguments.push_back((dir / "analysis.json").string());
