@@ -6,6 +6,7 @@ add_library(granular_server STATIC
   http/Router.cpp
   http/Metrics.cpp
   http/Api.cpp
+  http/StaticFiles.cpp
   http/HttpServer.cpp
   jobs/Sha256.cpp
   jobs/StudyPlanner.cpp
@@ -39,6 +40,9 @@ target_compile_definitions(granulard PRIVATE
   GRANULAR_VERSION="${PROJECT_VERSION}"
   $<$<NOT:$<TARGET_EXISTS:granular_engine>>:GRANULAR_ENGINE_VERSION="${GRANULAR_ENGINE_VERSION}">)
 granular_warnings(granulard)
+# the dashboard's files, copied next to granulard (its default --web-root)
+include(web/web.cmake)
+add_dependencies(granulard granular_web)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/worker/CMakeLists.txt)
   add_subdirectory(worker)

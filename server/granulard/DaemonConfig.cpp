@@ -28,6 +28,17 @@ fs::path defaultWorker() {
   return self.parent_path() / "granular-worker";
 }
 
+fs::path defaultWebRoot() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "web";
+  const fs::path installed = self.parent_path().parent_path() / "share" / "granular" / "web";
+  for (const fs::path& candidate : {self.parent_path() / "web", installed}) {
+    if (fs::exists(candidate / "index.html")) return candidate;
+  }
+  return self.parent_path() / "web";
+}
+
 std::string trim(const std::string& s) {
   const auto begin = s.find_first_not_of(" \t\r\n");
   if (begin == std::string::npos) return {};
@@ -95,6 +106,10 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
       ->capture_default_str();
   app.add_flag("--keep-files", config.keepFiles,
                "keep the CSV tables and checkpoint of a job after ingesting them");
+  std::string webRoot;
+  app.add_option("--web-root", webRoot,
+                 "directory of the dashboard's files (default: web/ next to granulard, else "
+                 "../share/granular/web)");
   std::string slurmConf;
   std::string slurmJobRoot;
   app.add_option("--executor", config.executor, "executor of studies that name none")
@@ -141,6 +156,7 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
   config.dataDir = dataDir;
   config.slurmConf = slurmConf;
   config.slurmJobRoot = slurmJobRoot;
+  config.webRoot = webRoot.empty() ? defaultWebRoot() : fs::path(webRoot);
   config.worker = worker.empty() ? defaultWorker() : fs::path(worker);
   if (!tokenFile.empty()) {
     config.tokenFile = tokenFile;

@@ -26,6 +26,9 @@ struct DaemonConfig {
   double queryTimeoutSeconds = 2.0;
   int queryMaxRows = 10000;
   bool keepFiles = false;
+  /// The dashboard's files (served at /); default: `web` next to granulard (the build tree),
+  /// else `../share/granular/web` from it (an installed tree).
+  std::filesystem::path webRoot;
 
   /// The executor of studies that name none: "local" or "slurm".
   std::string executor = "local";

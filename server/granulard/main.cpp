@@ -143,6 +143,11 @@ int main(int argc, char** argv) {
 
     ApiConfig apiConfig;
     apiConfig.token = config->token;
+    apiConfig.webRoot = fs::absolute(config->webRoot);
+    apiConfig.jobRoots = {jobConfig.dataDir / "jobs"};
+    if (slurm && !config->slurmJobRoot.empty()) {
+      apiConfig.jobRoots.push_back(fs::absolute(config->slurmJobRoot));
+    }
     apiConfig.planner.engineVersion = GRANULAR_ENGINE_VERSION;
     apiConfig.planner.defaultThreads = config->threads;
     apiConfig.planner.executors = executors;

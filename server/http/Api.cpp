@@ -19,6 +19,7 @@
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/NumberText.hpp"
+#include "StaticFiles.hpp"
 #include "jobs/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/StudyPlanner.hpp"
@@ -408,6 +409,13 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
         [this](const R&, const P& p) { return jobPlotList(p.at("id")); });
   r.add("GET", "/v1/jobs/{id}/plots/{name}.svg",
         [this](const R&, const P& p) { return jobPlot(p.at("id"), p.at("name")); });
+  r.add("GET", "/v1/jobs/{id}/log", [this](const R&, const P& p) { return jobLog(p.at("id")); });
+  r.add("GET", "/", [this](const R&, const P&) {
+    return serveStaticFile(m_config.webRoot, "index.html");
+  });
+  r.add("GET", "/web/{name}", [this](const R&, const P& p) {
+    return serveStaticFile(m_config.webRoot, p.at("name"));
+  });
   r.add("GET", "/v1/query", [this](const R& q, const P&) { return query(q); });
   r.add("GET", "/healthz", [this](const R&, const P&) { return health(); });
   r.add("GET", "/metrics", [this](const R&, const P&) { return this->metrics(); });
@@ -422,8 +430,14 @@ bool Api::authorised(const HttpRequest& request) const {
   return constantTimeEquals(presented, m_config.token);
 }
 
+bool Api::isPublicFile(const HttpRequest& request) {
+  if (request.method != "GET") return false;
+  const auto parts = splitPath(request.path);
+  return parts.empty() || (parts.size() == 2 && parts[0] == "web");
+}
+
 HttpResponse Api::handle(const HttpRequest& request, std::string& route) const {
-  if (!authorised(request)) {
+  if (!isPublicFile(request) && !authorised(request)) {
     route = "unauthorised";
     auto response =
         errorResponse(401, "unauthorized", "a valid Authorization: Bearer token is required");
@@ -875,6 +889,11 @@ HttpResponse Api::jobPlotList(const std::string& id) const {
   json::array names;
   for (const auto& n : m_store.plotNames(id)) names.emplace_back(n);
   return jsonResponse(200, jsonText(json::object{{"job", id}, {"plots", names}}));
+}
+
+HttpResponse Api::jobLog(const std::string& id) const {
+  if (!m_store.job(id)) return jobNotFound(id);
+  return serveWorkerLog(m_config.jobRoots, id);
 }
 
 HttpResponse Api::query(const HttpRequest& request) const {

@@ -2,6 +2,7 @@
 /// The HTTP API of DESIGN §5 as a route table over typed handlers. No sockets here: `handle`
 /// is a function from request to response (plus the route name for metrics).
 
+#include <filesystem>
 #include <map>
 #include <set>
 #include <vector>
@@ -28,6 +29,10 @@ struct ApiConfig {
   PlannerConfig planner;
   schema::QueryLimits query;
   std::string version;  ///< daemon version, reported by /healthz
+  /// The dashboard's files, served at / and /web/{name} without a token; empty: none.
+  std::filesystem::path webRoot;
+  /// Directories holding the job directories (<root>/<id>/), searched for a job's worker log.
+  std::vector<std::filesystem::path> jobRoots;
 };
 
 /// The route table and its handlers.
@@ -88,11 +93,16 @@ class Api {
   HttpResponse jobParticles(const HttpRequest& request, const std::string& id) const;
   HttpResponse jobPlot(const std::string& id, const std::string& name) const;
   HttpResponse jobPlotList(const std::string& id) const;
+  /// GET /v1/jobs/{id}/log: the tail of the worker's stderr log (text/plain).
+  HttpResponse jobLog(const std::string& id) const;
   HttpResponse query(const HttpRequest& request) const;
   HttpResponse health() const;
   HttpResponse metrics() const;
 
   bool authorised(const HttpRequest& request) const;
+  /// True for GET / and GET /web/{name}: the dashboard's files, which need no token (every
+  /// piece of data the page shows comes from the API, which does).
+  static bool isPublicFile(const HttpRequest& request);
 
   schema::Store& m_store;
   JobManager& m_jobs;
