@@ -38,6 +38,8 @@ except ImportError:  # pragma: no cover - exercised where the package is absent
     webdriver = None
 
 TINY = {"scene": "periodic-flat", "n": 200, "box": [6, 6], "settle": {"max_time": 3}}
+# small, but tall enough for a bulk region (phi, z, the P(f_n) fit): ~4e7 particle-steps
+SMALL = {"scene": "periodic-rough", "n": 400, "box": [5, 5], "fill": 0.35, "settle": {"max_time": 10}}
 # runs ~10 s without settling early, so that the page can watch its progress
 RUNNING = {"scene": "periodic-flat", "n": 300, "box": [6, 6],
            "settle": {"max_time": 40, "ke_ratio": 1e-300, "max_displacement": 1e-300}}
@@ -181,6 +183,10 @@ class Browser:
     def find(self, css):
         return self.driver.find_elements(By.CSS_SELECTOR, css)
 
+    def texts(self, css):
+        """The text of every element matching css, read at one moment (pages re-render)."""
+        return self.js("return [...document.querySelectorAll(arguments[0])].map(e => e.innerText);", css)
+
     def shot(self, name):
         path = os.path.join(self.screenshots, name + ".png")
         self.driver.save_screenshot(path)
@@ -205,15 +211,15 @@ def test_dashboard(args, tmp, browser, report):
     daemon = Daemon(args.granulard, args.worker, os.path.join(tmp, "data"), "--jobs", "2")
     try:
         small = daemon.json("POST", "/v1/studies", {
-            "name": "browser-small", "base": TINY, "sweep": {"mu": [0.1, 0.5], "seed": [1, 2]}})
+            "name": "browser-small", "base": SMALL, "sweep": {"mu": [0.1, 0.5], "seed": [1, 2]}})
         running = daemon.json("POST", "/v1/studies", {"name": "browser-running", "base": RUNNING})
         running_job = running["jobs"][0]["id"]
         base = daemon.base
 
         # the studies table lists both studies, newest first
         browser.open(base + "/")
-        rows = wait_for("the studies table", lambda: [r.text for r in browser.find("#studies-table tbody tr")]
-                        if len(browser.find("#studies-table tbody tr")) >= 2 else None)
+        rows = wait_for("the studies table", lambda: (lambda r: r if len(r) >= 2 else None)(
+            browser.texts("#studies-table tbody tr")))
         check("browser-running" in rows[0] and "browser-small" in rows[1],
               "studies not listed newest first: %r" % rows)
 
@@ -226,7 +232,7 @@ def test_dashboard(args, tmp, browser, report):
         later = wait_for("the step to advance", lambda: int(browser.find("#live")[0].get_attribute("data-step"))
                          > first and int(browser.find("#live")[0].get_attribute("data-step")), 30)
         check(browser.js("return window.__notReloaded === true;"), "the page reloaded")
-        check(browser.find("#live-pss")[0].text != "", "no particle-steps/s shown")
+        check(browser.texts("#live-pss") != [""], "no particle-steps/s shown")
         report["progress"] = "step %d -> %d without a reload" % (first, later)
         browser.shot("job-running")
 
@@ -273,7 +279,10 @@ def test_dashboard(args, tmp, browser, report):
         sliced = wait_for("the slab", lambda: browser.find("#view-info")[0].text != info and browser.find("#view-info")[0].text)
         check(int(sliced.split()[0]) < int(info.split()[0]), "the slab kept every particle: %r, %r" % (info, sliced))
         check(len(browser.find("#downloads a")) == 8, "downloads missing")
-        check("hash" in browser.find("#provenance")[0].text or browser.find("#provenance code"), "no provenance")
+        record = daemon.json("GET", "/v1/jobs/" + finished)
+        provenance = browser.texts("#provenance")[0]
+        check(record["hash"] in provenance and "local" in provenance and '"mu"' in provenance,
+              "the provenance lacks the hash, executor or spec")
         neighbours = browser.find("#neighbours li")
         check(len(neighbours) == 2, "expected 2 neighbours (mu and seed), got %d" % len(neighbours))
         browser.js("window.scrollTo(0, 0);")
@@ -283,7 +292,7 @@ def test_dashboard(args, tmp, browser, report):
         browser.open(base + "/#/study/" + small["id"])
         wait_for("the study page", lambda: browser.js("return document.querySelector('.page')?.dataset.complete === 'true';"))
         check(len(browser.find("#params-table tbody tr")) == 4, "the parameter table has not 4 rows")
-        header = [th.text for th in browser.find("#params-table thead th")]
+        header = browser.texts("#params-table thead th")
         check(header[:2] == ["mu", "seed"], "swept columns: %r" % header)
         study_widths = wait_for("the study plot", lambda: browser.js(
             "const i = [...document.querySelectorAll('#study-plots img')]; return i.length && i.every(x => x.complete && x.naturalWidth > 0) ? i.map(x => x.naturalWidth) : null;"))
@@ -320,21 +329,35 @@ def test_dashboard(args, tmp, browser, report):
         # the page of a study with 100 jobs: time to the rendered table
         big = daemon.json("POST", "/v1/studies", {"name": "browser-100", "base": TINY,
                                                   "sweep": {"seed": list(range(1, 101))}})
-        times = []
-        for _ in range(3):
-            browser.open("about:blank")
-            browser.open(base + "/#/study/" + big["id"])
-            rendered = wait_for("the 100-job table", lambda: browser.js(
-                "return document.querySelector('.page')?.dataset.rendered;"))
-            check(len(browser.find("#params-table tbody tr")) == 100, "not 100 rows")
-            times.append(float(rendered))
-        report["page_100_ms"] = times
+        def page_times(count=5):
+            times = []
+            for _ in range(count):
+                browser.open("about:blank")
+                browser.open(base + "/#/study/" + big["id"])
+                rendered = wait_for("the 100-job table", lambda: browser.js(
+                    "return document.querySelector('.page')?.dataset.rendered;"))
+                check(len(browser.find("#params-table tbody tr")) == 100, "not 100 rows")
+                times.append(round(float(rendered)))
+            return times
+        report["page_100_ms_while_2_workers_run"] = page_times()
+        report["load_average"] = os.getloadavg()[0]
         browser.open(base + "/#/studies")
         listed = wait_for("the studies list", lambda: browser.js("return document.querySelector('.page')?.dataset.rendered;"))
-        report["studies_list_ms"] = float(listed)
+        report["studies_list_ms_while_2_workers_run"] = round(float(listed))
         browser.open(base + "/#/study/" + big["id"])
         wait_for("the table", lambda: len(browser.find("#params-table tbody tr")) == 100)
         browser.shot("study-100")
+        # the same with the daemon idle: what the page itself costs
+        for job in big["jobs"]:
+            daemon.request("POST", "/v1/jobs/%s/cancel" % job["id"])
+        wait_for("no running worker", lambda: daemon.json("GET", "/healthz")["workers_running"] == 0)
+        idle = page_times()
+        report["page_100_ms_idle"] = idle
+        report["page_100_ms_idle_median"] = sorted(idle)[len(idle) // 2]
+        browser.open("about:blank")
+        browser.open(base + "/#/studies")
+        report["studies_list_ms_idle"] = round(float(wait_for("the studies list", lambda: browser.js(
+            "return document.querySelector('.page')?.dataset.rendered;"))))
 
         # nothing but the daemon was asked for anything
         urls = browser.collect_requests()
@@ -372,8 +395,8 @@ def test_token(args, tmp, browser, report):
         check(not browser.find("#studies-table"), "data shown with a wrong token")
         browser.find("#login-token")[0].send_keys("s3cret-token")
         browser.find("#login-form button")[0].click()
-        rows = wait_for("the studies with the token", lambda: browser.find("#studies-table tbody tr"))
-        check("secret-study" in rows[0].text, "the study is not listed")
+        rows = wait_for("the studies with the token", lambda: browser.texts("#studies-table tbody tr"))
+        check("secret-study" in rows[0], "the study is not listed")
         check(browser.js("return sessionStorage.getItem('granular.token');") == "s3cret-token", "token not kept")
         browser.open(daemon.base + "/#/sql")  # a new page load in the tab: no second prompt
         wait_for("the console without a prompt", lambda: browser.find("#sql-run"))
@@ -403,6 +426,11 @@ def main():
     except Failure as e:
         print("FAIL:", e)
         print("screenshots in", screenshots)
+        return 1
+    except Exception as e:  # a WebDriver error: the test failed, say where
+        import traceback
+        traceback.print_exc(limit=4)
+        print("FAIL: %s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else ""))
         return 1
     finally:
         browser.quit()

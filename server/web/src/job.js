@@ -3,7 +3,6 @@
 // the study that differ in exactly one swept parameter) and the 3-D view of the packing.
 import { json, jobResults, objectUrl, download, text, mapLimited, ApiError } from './api.js';
 import { h, num, bar, badge, duration, when, cellText } from './util.js';
-import { packingView } from './view3d.js';
 
 const kDownloads = [
   ['results JSON', 'results', 'json'],
@@ -151,7 +150,8 @@ export async function jobPage(ctx, id) {
         download(url, `${id.slice(0, 12)}-${path.replace(/\?format=/, '.').replace(/=/g, '-')}.${ext}`).catch(ctx.fail);
       } }, label);
     }));
-    const start = () => packingView(viewBox, id, results).catch(ctx.fail);
+    // three.js (0.7 MB) is loaded only by the pages that draw a packing
+    const start = () => import('./view3d.js').then((m) => m.packingView(viewBox, id)).catch(ctx.fail);
     if ((pk?.n ?? 0) + (pk?.frozen ?? 0) <= kAutoViewParticles) await start();
     else viewBox.replaceChildren(h('button', { type: 'button', onclick: start }, `draw ${pk.n} particles`));
   }

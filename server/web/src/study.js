@@ -40,6 +40,8 @@ function sweptKeys(jobs) {
 
 export async function studyPage(ctx, id) {
   const { view } = ctx;
+  const jobsRequest = json(`/v1/jobs?study=${id}&limit=10000`);  // both at once
+  jobsRequest.catch(() => {});  // a failure is reported where it is awaited
   const study = await json(`/v1/studies/${id}`);
   const keys = sweptKeys(study.jobs);
   const sweepOf = new Map(study.jobs.map((j) => [j.id, j.sweep ?? {}]));
@@ -146,8 +148,10 @@ export async function studyPage(ctx, id) {
     plotsShown = shown.length > 0;
   }
 
+  let firstJobs = jobsRequest;
   async function refresh() {
-    jobs = (await json(`/v1/jobs?study=${id}&limit=10000`)).jobs;
+    jobs = (await (firstJobs ?? json(`/v1/jobs?study=${id}&limit=10000`))).jobs;
+    firstJobs = null;
     if (!ctx.alive()) return false;
     const counts = {};
     for (const j of jobs) counts[j.state] = (counts[j.state] ?? 0) + 1;

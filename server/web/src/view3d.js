@@ -95,6 +95,7 @@ export async function packingView(box, id) {
   const threshold = h('input', { id: 'view-threshold', type: 'range', min: 0, max: 5, step: 0.1, value: 1 });
   const thresholdText = h('span', { class: 'muted' });
   const showSpheres = h('input', { id: 'view-spheres', type: 'checkbox', checked: true });
+  const seeThrough = h('input', { id: 'view-see-through', type: 'checkbox' });
   const showBonds = h('input', { id: 'view-bonds', type: 'checkbox', checked: true });
   const slice = h('input', { id: 'view-slice', type: 'checkbox' });
   const sliceAt = h('input', { id: 'view-slice-at', type: 'range', min: lo.y, max: hi.y, step: 0.1, value: centre.y });
@@ -108,6 +109,10 @@ export async function packingView(box, id) {
     return !slice.checked || Math.abs(y - Number(sliceAt.value)) <= Number(sliceWidth.value) / 2;
   }
   function rebuild() {
+    spheres.material.transparent = seeThrough.checked;
+    spheres.material.opacity = seeThrough.checked ? 0.25 : 1;
+    spheres.material.depthWrite = !seeThrough.checked;
+    spheres.material.needsUpdate = true;
     let n = 0;
     for (const p of particles) {
       if (!showSpheres.checked || !inSlab(p.y)) continue;
@@ -150,7 +155,7 @@ export async function packingView(box, id) {
     renderer.render(scene, camera);
     box.dataset.rendered = String((Number(box.dataset.rendered) || 0) + 1);
   }
-  for (const el of [colourBy, threshold, showSpheres, showBonds, slice, sliceAt, sliceWidth]) el.addEventListener('input', rebuild);
+  for (const el of [colourBy, threshold, showSpheres, seeThrough, showBonds, slice, sliceAt, sliceWidth]) el.addEventListener('input', rebuild);
 
   let drag = null;
   renderer.domElement.addEventListener('pointerdown', (e) => { drag = { x: e.clientX, y: e.clientY }; renderer.domElement.setPointerCapture(e.pointerId); });
@@ -171,7 +176,7 @@ export async function packingView(box, id) {
   box.replaceChildren(
     h('div', { class: 'view-controls' },
       h('label', {}, 'colour ', colourBy),
-      h('label', {}, showSpheres, ' spheres'),
+      h('label', {}, showSpheres, ' spheres'), h('label', {}, seeThrough, ' see-through'),
       h('label', {}, showBonds, ' bonds '), h('label', {}, 'threshold ', threshold), thresholdText,
       h('label', {}, slice, ' slab at y = ', sliceAt), h('label', {}, 'width ', sliceWidth, ' d')),
     renderer.domElement, info);

@@ -16,3 +16,9 @@ target_link_libraries(granular_store_ingest_bench PRIVATE granular_server)
 granular_warnings(granular_store_ingest_bench)
 add_test(NAME bench.store_ingest COMMAND granular_store_ingest_bench)
 set_tests_properties(bench.store_ingest PROPERTIES LABELS bench TIMEOUT 300)
+
+# The dashboard's static files and the worker-log route, without sockets.
+add_executable(granular_static_files_tests StaticFilesTest.cpp)
+target_link_libraries(granular_static_files_tests PRIVATE granular_server GTest::gtest_main)
+granular_warnings(granular_static_files_tests)
+gtest_discover_tests(granular_static_files_tests PROPERTIES LABELS unit)
