@@ -17,6 +17,8 @@ packages=(
   python3 python3-numpy                                         # example script, test helpers
   util-linux                                                    # `script` for pty tests, flock
   slurm-wlm munge                                               # the Slurm executor's integration test
+  nodejs npm                                                    # the dashboard's three.js (npm ci --prefix server/web)
+  chromium chromium-driver python3-selenium                     # the dashboard's browser test
 )
 if [[ "${GRANULAR_WITH_LAMMPS:-0}" == 1 ]]; then
   packages+=(lammps openmpi-bin)

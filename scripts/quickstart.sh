@@ -30,6 +30,7 @@ step "1/5 installing what is missing (deploy/install-deps.sh)"
 deploy/install-deps.sh
 
 step "2/5 configuring and building in $build (this takes a few minutes the first time)"
+npm ci --prefix server/web --no-audit --no-fund >/dev/null  # the dashboard's three.js, pinned
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$build" -j"$cores" --target granulard granular-worker granctl
 granctl=$root/$build/client/granctl
@@ -105,6 +106,7 @@ Plots: $plots/ (every plot of a job: granctl fetch plot JOB_ID lists them;
        over HTTP: $server/v1/jobs/JOB_ID/plots/NAME.svg)
 More:  granctl status $study ; granctl fetch results JOB_ID ; granctl fetch contacts JOB_ID -o c.csv
        python3 client/examples/fetch_pfn.py $server $study
+Dashboard: open $server/ in a browser (docs/dashboard.md)
 Daemon: granulard is still running (pid $pid) on $server, store in $data.
         Use it: export GRANCTL_SERVER=$server
         Stop it: kill $pid    (SIGTERM; running jobs resume from their checkpoint on restart)

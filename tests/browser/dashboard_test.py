@@ -187,6 +187,12 @@ class Browser:
         """The text of every element matching css, read at one moment (pages re-render)."""
         return self.js("return [...document.querySelectorAll(arguments[0])].map(e => e.innerText);", css)
 
+    def page_state(self, route, key):
+        """data-KEY of the page of ROUTE ('#/job/ID'), once it is the one shown; else None."""
+        return self.js("const p = document.querySelector('.page'); "
+                       "return p && p.dataset.route === arguments[0] ? p.dataset[arguments[1]] : null;",
+                       route, key)
+
     def shot(self, name):
         path = os.path.join(self.screenshots, name + ".png")
         self.driver.save_screenshot(path)
@@ -251,7 +257,7 @@ def test_dashboard(args, tmp, browser, report):
             wait_state(daemon, job["id"], ("succeeded",), 120)
         finished = small["jobs"][0]["id"]
         browser.open(base + "/#/job/" + finished)
-        wait_for("the job page", lambda: browser.js("return document.querySelector('.page')?.dataset.complete === 'true';"))
+        wait_for("the job page", lambda: browser.page_state("#/job/" + finished, "complete") == "true")
         plot_names = daemon.json("GET", "/v1/jobs/%s/plots" % finished)["plots"]
         check(len(plot_names) >= 5, "the job has few plots: %r" % plot_names)
         widths = wait_for("the plots to load", lambda: (lambda w: w if len(w) == len(plot_names) and all(w) else None)(
@@ -278,6 +284,9 @@ def test_dashboard(args, tmp, browser, report):
         browser.find("#view-slice")[0].click()
         sliced = wait_for("the slab", lambda: browser.find("#view-info")[0].text != info and browser.find("#view-info")[0].text)
         check(int(sliced.split()[0]) < int(info.split()[0]), "the slab kept every particle: %r, %r" % (info, sliced))
+        browser.find("#view-see-through")[0].click()
+        time.sleep(0.3)
+        browser.shot("job-3d-network")
         check(len(browser.find("#downloads a")) == 8, "downloads missing")
         record = daemon.json("GET", "/v1/jobs/" + finished)
         provenance = browser.texts("#provenance")[0]
@@ -290,7 +299,7 @@ def test_dashboard(args, tmp, browser, report):
 
         # the study: one row per job, its plot, the scatter
         browser.open(base + "/#/study/" + small["id"])
-        wait_for("the study page", lambda: browser.js("return document.querySelector('.page')?.dataset.complete === 'true';"))
+        wait_for("the study page", lambda: browser.page_state("#/study/" + small["id"], "complete") == "true")
         check(len(browser.find("#params-table tbody tr")) == 4, "the parameter table has not 4 rows")
         header = browser.texts("#params-table thead th")
         check(header[:2] == ["mu", "seed"], "swept columns: %r" % header)
@@ -334,15 +343,15 @@ def test_dashboard(args, tmp, browser, report):
             for _ in range(count):
                 browser.open("about:blank")
                 browser.open(base + "/#/study/" + big["id"])
-                rendered = wait_for("the 100-job table", lambda: browser.js(
-                    "return document.querySelector('.page')?.dataset.rendered;"))
+                rendered = wait_for("the 100-job table",
+                                    lambda: browser.page_state("#/study/" + big["id"], "rendered"))
                 check(len(browser.find("#params-table tbody tr")) == 100, "not 100 rows")
                 times.append(round(float(rendered)))
             return times
         report["page_100_ms_while_2_workers_run"] = page_times()
         report["load_average"] = os.getloadavg()[0]
         browser.open(base + "/#/studies")
-        listed = wait_for("the studies list", lambda: browser.js("return document.querySelector('.page')?.dataset.rendered;"))
+        listed = wait_for("the studies list", lambda: browser.page_state("#/studies", "rendered"))
         report["studies_list_ms_while_2_workers_run"] = round(float(listed))
         browser.open(base + "/#/study/" + big["id"])
         wait_for("the table", lambda: len(browser.find("#params-table tbody tr")) == 100)
@@ -356,8 +365,8 @@ def test_dashboard(args, tmp, browser, report):
         report["page_100_ms_idle_median"] = sorted(idle)[len(idle) // 2]
         browser.open("about:blank")
         browser.open(base + "/#/studies")
-        report["studies_list_ms_idle"] = round(float(wait_for("the studies list", lambda: browser.js(
-            "return document.querySelector('.page')?.dataset.rendered;"))))
+        report["studies_list_ms_idle"] = round(float(wait_for(
+            "the studies list", lambda: browser.page_state("#/studies", "rendered"))))
 
         # nothing but the daemon was asked for anything
         urls = browser.collect_requests()

@@ -49,7 +49,7 @@ async function route() {
   const mine = ++generation;
   const hash = location.hash || '#/studies';
   const found = pages.find(([re]) => re.test(hash)) ?? pages[pages.length - 1];
-  const view = h('div', { class: 'page' });
+  const view = h('div', { class: 'page', dataset: { route: hash } });
   const timers = new Set();
   const ctx = {
     view,

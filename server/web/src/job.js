@@ -151,7 +151,7 @@ export async function jobPage(ctx, id) {
       } }, label);
     }));
     // three.js (0.7 MB) is loaded only by the pages that draw a packing
-    const start = () => import('./view3d.js').then((m) => m.packingView(viewBox, id)).catch(ctx.fail);
+    const start = () => import('./view3d.js').then((m) => m.packingView(viewBox, id, results?.params ?? job.params)).catch(ctx.fail);
     if ((pk?.n ?? 0) + (pk?.frozen ?? 0) <= kAutoViewParticles) await start();
     else viewBox.replaceChildren(h('button', { type: 'button', onclick: start }, `draw ${pk.n} particles`));
   }

@@ -52,8 +52,15 @@ export async function loadPacking(id) {
   return { particles, contacts, meanFn: meanFn || 1 };
 }
 
-/** Draws the packing of job `id` into `box` with its controls. */
-export async function packingView(box, id) {
+/** The periodic lengths [Lx, Ly] of a job's scene (null for a cylinder). */
+function periodicLengths(params) {
+  if (!params || params.scene === 'cylinder') return null;
+  return params.box ?? [10, 10];
+}
+
+/** Draws the packing of job `id` (its parameters `params`) into `box` with its controls. */
+export async function packingView(box, id, params) {
+  const periods = periodicLengths(params);
   box.replaceChildren(h('p', { class: 'muted' }, 'loading the packing…'));
   const { particles, contacts, meanFn } = await loadPacking(id);
   const width = 760, height = 520;
@@ -83,7 +90,7 @@ export async function packingView(box, id) {
 
   const camera = new THREE.PerspectiveCamera(40, width / height, 0.05, size * 50);
   camera.up.set(0, 0, 1);
-  let theta = -Math.PI / 2.6, phi = 1.25, distance = size * 2.4;
+  let theta = -Math.PI / 2.6, phi = 1.2, distance = size * 1.7;
   function place() {
     camera.position.set(centre.x + distance * Math.sin(phi) * Math.cos(theta),
       centre.y + distance * Math.sin(phi) * Math.sin(theta), centre.z + distance * Math.cos(phi));
@@ -131,9 +138,15 @@ export async function packingView(box, id) {
       const f = c.fn / meanFn;
       if (!showBonds.checked || f < fcut || !inSlab(c.cy)) continue;
       const a = particles[c.i];
-      // from i's centre through the contact point to the image of j's centre (periodic-safe)
+      // from i's centre through the contact point (its nearest periodic image, as the point is
+      // stored inside the cell) to the image of j's centre
+      let dx = c.cx - a.x, dy = c.cy - a.y;
+      if (periods) {
+        dx -= periods[0] * Math.round(dx / periods[0]);
+        dy -= periods[1] * Math.round(dy / periods[1]);
+      }
       const from = new THREE.Vector3(a.x, a.y, a.z);
-      const to = new THREE.Vector3(2 * c.cx - a.x, 2 * c.cy - a.y, 2 * c.cz - a.z);
+      const to = new THREE.Vector3(a.x + 2 * dx, a.y + 2 * dy, 2 * c.cz - a.z);
       const dir = to.clone().sub(from);
       const length = dir.length();
       q.setFromUnitVectors(yAxis, dir.normalize());
