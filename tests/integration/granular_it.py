@@ -391,7 +391,9 @@ BAD_STUDIES = [
 BAD_REQUESTS = [
     # (method, path, expected status, expected code, expected field)
     ("GET", "/v1/nothing", 404, "not_found", None),
-    ("GET", "/", 404, "not_found", None),
+    ("GET", "/web/..", 404, "not_found", None),
+    ("GET", "/web/Makefile", 404, "not_found", None),
+    ("POST", "/", 405, "method_not_allowed", None),
     ("DELETE", "/v1/studies", 405, "method_not_allowed", None),
     ("PUT", "/v1/jobs/0123456789abcdef", 405, "method_not_allowed", None),
     ("GET", "/v1/jobs/0123456789abcdef/cancel", 405, "method_not_allowed", None),

@@ -10,7 +10,7 @@ const kExample = {
   sweep: { mu: [0.1, 0.5], seed: [1, 2] },
 };
 
-/** A study's overall state from its counts (as GET /v1/studies/{id} says). */
+/** The queued or running jobs of a study (GET /v1/studies/{id}). */
 function pendingJobs(study) {
   return study.jobs.filter((j) => j.state === 'queued' || j.state === 'running');
 }
