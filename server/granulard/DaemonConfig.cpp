@@ -28,6 +28,8 @@ fs::path defaultWorker() {
   return self.parent_path() / "granular-worker";
 }
 
+/// The dashboard's files: web/ next to granulard (the build tree) if it has an index.html, else
+/// ../share/granular/web (an installed tree), else web/ next to granulard (then / is a 404).
 fs::path defaultWebRoot() {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
