@@ -1,12 +1,14 @@
 #include "granular/analysis/Plots.hpp"
 
+#include <fcntl.h>
 #include <plstream.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -36,19 +38,19 @@ std::string format(const char* pattern, double value) {
   return buffer;
 }
 
-/// One SVG picture: opens a PLplot stream on the svg device writing to path, closes it (and
-/// so finishes the file) when destroyed. Construct only under plplotMutex().
+/// One SVG picture drawn in memory: a PLplot stream on the svg device whose output file is a
+/// cookie stream appending to a string; svg() ends the stream (which writes the closing tags)
+/// and returns the text. Construct only under plplotMutex().
 class Figure {
  public:
-  Figure(const std::string& path, PLINT width, PLINT height, PLINT columns = 1) {
-    // PLplot exits the process on an unwritable file: check first
-    {
-      std::ofstream probe(path);
-      if (!probe) throw std::runtime_error("renderPlots: cannot write " + path);
-    }
+  Figure(PLINT width, PLINT height, PLINT columns = 1) {
+    static const cookie_io_functions_t kAppend = {nullptr, &Figure::append, nullptr,
+                                                  &Figure::close};
+    m_file = fopencookie(this, "w", kAppend);
+    if (!m_file) throw std::runtime_error("plots: cannot open an in-memory stream");
     m_stream = std::make_unique<plstream>();
     m_stream->sdev("svg");
-    m_stream->sfnam(path.c_str());
+    m_stream->sfile(m_file);
     m_stream->spage(0, 0, width, height, 0, 0);
     const PLINT r[] = {255, 0, 214, 31, 44, 255, 148, 127};
     const PLINT g[] = {255, 0, 39, 119, 160, 127, 103, 127};
@@ -59,10 +61,38 @@ class Figure {
     m_stream->schr(0.0, 0.85);
     m_stream->col0(kBlack);
   }
+  Figure(const Figure&) = delete;
+  Figure& operator=(const Figure&) = delete;
+  ~Figure() { finish(); }
   plstream& operator*() { return *m_stream; }
   plstream* operator->() { return m_stream.get(); }
 
+  /// Ends the picture and returns its SVG text.
+  std::string svg() {
+    finish();
+    return std::move(m_text);
+  }
+
  private:
+  /// Ends the PLplot stream (the svg driver closes its file itself) and closes the file if
+  /// the driver did not.
+  void finish() {
+    m_stream.reset();
+    if (m_file && !m_closed) std::fclose(m_file);
+    m_file = nullptr;
+  }
+  static ssize_t append(void* cookie, const char* data, size_t size) {
+    static_cast<Figure*>(cookie)->m_text.append(data, size);
+    return static_cast<ssize_t>(size);
+  }
+  static int close(void* cookie) {
+    static_cast<Figure*>(cookie)->m_closed = true;
+    return 0;
+  }
+
+  std::FILE* m_file = nullptr;
+  bool m_closed = false;
+  std::string m_text;
   std::unique_ptr<plstream> m_stream;
 };
 
@@ -157,9 +187,9 @@ std::pair<double, double> range(const std::vector<const std::vector<double>*>& s
 }
 
 /// P(f) on a log scale with binomial error bars and the fitted seed Eq. 1.
-void plotDistribution(const std::string& path, const schema::ForceDistribution& d,
+std::string plotDistribution(const schema::ForceDistribution& d,
                       const std::string& xlabel, const std::string& title) {
-  Figure fig(path, 720, 540);
+  Figure fig(720, 540);
   std::vector<PLFLT> x, logP, lo, hi;
   double fLast = 0.0;
   for (std::size_t k = 0; k < d.f.size(); ++k) {
@@ -205,10 +235,11 @@ void plotDistribution(const std::string& path, const schema::ForceDistribution& 
         kRed, false});
   }
   legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotForceCorrelation(const std::string& path, const schema::ForceCorrelation& fc) {
-  Figure fig(path, 720, 540);
+std::string plotForceCorrelation(const schema::ForceCorrelation& fc) {
+  Figure fig(720, 540);
   const auto [ymin, ymax] = range({&fc.normal, &fc.tangential});
   axes(fig, 0.0, fc.r.empty() ? 1.0 : fc.r.back() + 0.5 * fc.binWidth, ymin, ymax, false,
        "distance between contact points r [d]", "force-force correlation F(r)",
@@ -219,10 +250,11 @@ void plotForceCorrelation(const std::string& path, const schema::ForceCorrelatio
          {LegendEntry{"normal forces f#dn#u", kBlue, true, 1, 2.0},
           LegendEntry{"tangential forces f#dt#u", kRed, true, 2, 2.0}},
          PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotRdf(const std::string& path, const schema::ContactRdf& rdf) {
-  Figure fig(path, 720, 540);
+std::string plotRdf(const schema::ContactRdf& rdf) {
+  Figure fig(720, 540);
   const auto [ymin, ymax] = range({&rdf.g});
   const double xmax = rdf.r.empty() ? 1.0 : rdf.r.back() + 0.5 * rdf.binWidth;
   axes(fig, 0.0, xmax, std::min(ymin, 0.0), ymax, false, "distance between contact points r [d]",
@@ -233,6 +265,7 @@ void plotRdf(const std::string& path, const schema::ContactRdf& rdf) {
          {LegendEntry{"g(r), " + std::to_string(rdf.points) + " contact points", kBlue},
           LegendEntry{"ideal gas g = 1", kGrey, true, 2, 1.0}},
          PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
 /// A histogram drawn as steps over bins of width w centred on x.
@@ -248,8 +281,8 @@ void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>&
   polyline(fig, sx, sy, colour, style, 2.0);
 }
 
-void plotAngles(const std::string& path, const schema::ContactAngles& a) {
-  Figure fig(path, 720, 540);
+std::string plotAngles(const schema::ContactAngles& a) {
+  Figure fig(720, 540);
   const auto [ymin, ymax] = range({&a.all, &a.strong});
   axes(fig, 0.0, 90.0, 0.0, std::max(ymax, 1e-6), false,
        "angle of the line of centres with the vertical #gh [deg]",
@@ -263,10 +296,11 @@ void plotAngles(const std::string& path, const schema::ContactAngles& a) {
               "f#dn#u > " + format("%.3g", a.fcut) + " (" + std::to_string(a.strongCount) + ")",
               kRed, true, 2}},
          PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotNetworks(const std::string& path, const schema::ForceNetworks& n) {
-  Figure fig(path, 1200, 420, 3);
+std::string plotNetworks(const schema::ForceNetworks& n) {
+  Figure fig(1200, 420, 3);
   const double xmin = n.fcut.empty() ? 0.0 : *std::min_element(n.fcut.begin(), n.fcut.end());
   const double xmax = n.fcut.empty() ? 1.0 : *std::max_element(n.fcut.begin(), n.fcut.end());
   // the arrays follow fcutGrid's order; draw them sorted by fcut
@@ -317,11 +351,12 @@ void plotNetworks(const std::string& path, const schema::ForceNetworks& n) {
          {LegendEntry{"mean cluster size", kBlue, true, 1, 2.0},
           LegendEntry{"largest cluster", kRed, true, 2, 2.0}},
          PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotProfile(const std::string& path, const schema::PhiProfile& profile,
+std::string plotProfile(const schema::PhiProfile& profile,
                  const schema::PackingScalars& scalars) {
-  Figure fig(path, 540, 720);
+  Figure fig(540, 720);
   const double zmin = profile.z.empty() ? 0.0 : profile.z.front() - 0.5 * profile.binWidth;
   const double zmax = profile.z.empty() ? 1.0 : profile.z.back() + 0.5 * profile.binWidth;
   const auto [plo, phi] = range({&profile.phi});
@@ -338,11 +373,12 @@ void plotProfile(const std::string& path, const schema::PhiProfile& profile,
         LegendEntry{"bulk, #gf#dbulk#u = " + format("%.4f", scalars.phiBulk), kRed, true, 2, 1.0});
   }
   legend(fig, entries, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
 /// Fig. 13 of the seed: bonds of a slice through the middle along y, coloured red (threshold)
 /// to blue (largest) by magnitude, with the cell frame.
-void plotForceNetwork(const std::string& path, const schema::Packing& packing,
+std::string plotForceNetwork(const schema::Packing& packing,
                       const AnalysisConfig& config, bool depthNormalised) {
   const BulkRegion region = bulkRegion(packing, config);
   const NormalisedForces pp =
@@ -408,7 +444,7 @@ void plotForceNetwork(const std::string& path, const schema::Packing& packing,
   const PLINT pageHeight = 900;
   const auto pageWidth =
       static_cast<PLINT>(std::clamp(pageHeight * width / height * 1.05 + 260.0, 360.0, 1600.0));
-  Figure fig(path, pageWidth, pageHeight);
+  Figure fig(pageWidth, pageHeight);
   fig->adv(0);
   fig->vpor(0.12, 0.80, 0.09, 0.94);
   fig->wind(xLo - 0.5, xHi + 0.5, zLo - 0.5, zHi + 0.5);
@@ -455,85 +491,99 @@ void plotForceNetwork(const std::string& path, const schema::Packing& packing,
   fig->box("bc", 0.0, 0, "bcmstv", 0.0, 0);
   fig->mtex("r", 4.5, 0.5, 0.5,
             depthNormalised ? "f#dn#u (depth-normalised)" : "F#dn#u / <F#dn#u>");
+  return fig.svg();
 }
 
-std::string join(const std::string& dir, const std::string& name) {
-  return (std::filesystem::path(dir) / (name + ".svg")).string();
+/// Writes text to path through a temporary file in the same directory (created exclusively,
+/// so never through a planted file) and a rename.
+void writeAtomically(const std::filesystem::path& path, const std::string& text) {
+  static std::atomic<unsigned> counter{0};
+  const std::filesystem::path tmp =
+      path.string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0) throw std::runtime_error("renderPlots: cannot write " + tmp.string());
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  const bool closed = ::close(fd) == 0;
+  if (done != text.size() || !closed || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("renderPlots: cannot write " + path.string());
+  }
 }
 
 }  // namespace
 
-std::vector<std::string> renderPlots(const schema::Packing& packing,
-                                     const schema::Statistics& stats, const std::string& dir,
-                                     const AnalysisConfig& config) {
+std::vector<Picture> drawPlots(const schema::Packing& packing, const schema::Statistics& stats,
+                               const AnalysisConfig& config) {
   config.validate();
-  std::filesystem::create_directories(dir);
   const std::lock_guard<std::mutex> lock(plplotMutex());
-  std::vector<std::string> written;
-  auto done = [&](const std::string& path) { written.push_back(path); };
+  std::vector<Picture> pictures;
   const std::string normalisation =
       packing.cell.scene == schema::SceneKind::Cylinder ? "F/<F>" : "F/<F>(z)";
   if (stats.pfn) {
-    plotDistribution(join(dir, "pfn"), *stats.pfn,
-                     "normal force f#dn#u = " + normalisation + " (depth-normalised)",
-                     "P(f#dn#u), bulk, all contacts");
-    done(join(dir, "pfn"));
+    pictures.push_back({"pfn", plotDistribution(*stats.pfn,
+                                                "normal force f#dn#u = " + normalisation +
+                                                    " (depth-normalised)",
+                                                "P(f#dn#u), bulk, all contacts")});
   }
   if (stats.pfnPartial) {
-    plotDistribution(join(dir, "pfn_partial"), *stats.pfnPartial,
-                     "normal force f#dn#u = " + normalisation + " (depth-normalised)",
-                     "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised");
-    done(join(dir, "pfn_partial"));
+    pictures.push_back(
+        {"pfn_partial",
+         plotDistribution(*stats.pfnPartial,
+                          "normal force f#dn#u = " + normalisation + " (depth-normalised)",
+                          "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised")});
   }
   if (stats.pft) {
-    plotDistribution(join(dir, "pft"), *stats.pft,
-                     "tangential force f#dt#u = " + normalisation + " (depth-normalised)",
-                     "P(f#dt#u), bulk");
-    done(join(dir, "pft"));
+    pictures.push_back({"pft", plotDistribution(*stats.pft,
+                                                "tangential force f#dt#u = " + normalisation +
+                                                    " (depth-normalised)",
+                                                "P(f#dt#u), bulk")});
   }
   if (stats.pfnBase) {
-    plotDistribution(join(dir, "pfn_base"), *stats.pfnBase,
-                     "normal force on the base f#dn#u = F#dn#u/<F#dn#u>", "P(f#dn#u), base");
-    done(join(dir, "pfn_base"));
+    pictures.push_back({"pfn_base", plotDistribution(*stats.pfnBase,
+                                                     "normal force on the base f#dn#u = "
+                                                     "F#dn#u/<F#dn#u>",
+                                                     "P(f#dn#u), base")});
   }
   if (stats.pfnWall) {
-    plotDistribution(join(dir, "pfn_wall"), *stats.pfnWall,
-                     "normal force on the wall f#dn#u = F#dn#u/<F#dn#u>", "P(f#dn#u), side wall");
-    done(join(dir, "pfn_wall"));
+    pictures.push_back({"pfn_wall", plotDistribution(*stats.pfnWall,
+                                                     "normal force on the wall f#dn#u = "
+                                                     "F#dn#u/<F#dn#u>",
+                                                     "P(f#dn#u), side wall")});
   }
-  if (stats.forceCorrelation) {
-    plotForceCorrelation(join(dir, "force_correlation"), *stats.forceCorrelation);
-    done(join(dir, "force_correlation"));
+  if (stats.forceCorrelation)
+    pictures.push_back({"force_correlation", plotForceCorrelation(*stats.forceCorrelation)});
+  if (stats.contactRdf) pictures.push_back({"contact_rdf", plotRdf(*stats.contactRdf)});
+  if (stats.contactAngles) pictures.push_back({"contact_angles", plotAngles(*stats.contactAngles)});
+  if (stats.networks) pictures.push_back({"networks", plotNetworks(*stats.networks)});
+  if (stats.phiProfile)
+    pictures.push_back({"phi_profile", plotProfile(*stats.phiProfile, stats.packing)});
+  pictures.push_back({"force_network", plotForceNetwork(packing, config, true)});
+  pictures.push_back({"force_network_absolute", plotForceNetwork(packing, config, false)});
+  return pictures;
+}
+
+std::vector<std::string> renderPlots(const schema::Packing& packing,
+                                     const schema::Statistics& stats, const std::string& dir,
+                                     const AnalysisConfig& config) {
+  std::vector<Picture> pictures = drawPlots(packing, stats, config);
+  std::filesystem::create_directories(dir);
+  std::vector<std::string> written;
+  for (const Picture& picture : pictures) {
+    const std::filesystem::path path = std::filesystem::path(dir) / (picture.name + ".svg");
+    writeAtomically(path, picture.svg);
+    written.push_back(path.string());
   }
-  if (stats.contactRdf) {
-    plotRdf(join(dir, "contact_rdf"), *stats.contactRdf);
-    done(join(dir, "contact_rdf"));
-  }
-  if (stats.contactAngles) {
-    plotAngles(join(dir, "contact_angles"), *stats.contactAngles);
-    done(join(dir, "contact_angles"));
-  }
-  if (stats.networks) {
-    plotNetworks(join(dir, "networks"), *stats.networks);
-    done(join(dir, "networks"));
-  }
-  if (stats.phiProfile) {
-    plotProfile(join(dir, "phi_profile"), *stats.phiProfile, stats.packing);
-    done(join(dir, "phi_profile"));
-  }
-  plotForceNetwork(join(dir, "force_network"), packing, config, true);
-  done(join(dir, "force_network"));
-  plotForceNetwork(join(dir, "force_network_absolute"), packing, config, false);
-  done(join(dir, "force_network_absolute"));
   return written;
 }
 
-std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
-                                          const std::string& dir, double fMax) {
-  std::filesystem::create_directories(dir);
+std::string drawSmallForcePlot(const schema::ParameterSweep& sweep, double fMax) {
   const std::lock_guard<std::mutex> lock(plplotMutex());
-  const std::string path = join(dir, "pfn_small_force");
-  Figure fig(path, 720, 540);
+  Figure fig(720, 540);
   double ymax = 0.0;
   for (const schema::StatisticsAggregate& a : sweep.aggregates) {
     auto it = a.curves.find("pfn.p");
@@ -574,18 +624,24 @@ std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
                                   colour, true, 1 + static_cast<PLINT>(v % 4), 2.0});
   }
   legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
-  return {path};
+  return fig.svg();
 }
 
-}  // namespace granular::analysis
+std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
+                                          const std::string& dir, double fMax) {
+  const std::string svg = drawSmallForcePlot(sweep, fMax);
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path path = std::filesystem::path(dir) / "pfn_small_force.svg";
+  writeAtomically(path, svg);
+  return {path.string()};
+}
 
-namespace granular::analysis {
 
-void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
-                              const std::string& path, const std::string& title) {
+std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                                     const std::string& title) {
   constexpr double kFloor = 1e-6;
   const std::lock_guard<std::mutex> lock(plplotMutex());
-  Figure fig(path, 900, 620);
+  Figure fig(900, 620);
   const auto& quantities = schema::speedAccuracyQuantities();
   double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY, reference = schema::kNotANumber;
   for (const auto& r : runs) {
@@ -686,12 +742,13 @@ void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
     fig->col0(kRed);
     fig->mtex("b", 5.5, 0.0, 0.0, ("no result: " + missing).c_str());
   }
+  return fig.svg();
 }
 
-void renderStabilityMap(const schema::StabilityMap& map, const std::string& path) {
+std::string renderStabilityMap(const schema::StabilityMap& map) {
   const std::lock_guard<std::mutex> lock(plplotMutex());
   // one panel per law and one for the legend
-  Figure fig(path, 1500, 560, static_cast<PLINT>(map.laws.size() + 1));
+  Figure fig(1500, 560, static_cast<PLINT>(map.laws.size() + 1));
   for (const schema::StabilityLaw& law : map.laws) {
     double xmax = 0.0, ymax = 0.0;
     for (const auto& p : law.points) {
@@ -766,6 +823,16 @@ void renderStabilityMap(const schema::StabilityMap& map, const std::string& path
     fig->mtex("b", -2.5, 0.02, 0.0, "(Hertz: vs dt = 0.002 (2/#gw)), mean over 8 phases;");
     fig->mtex("b", -1.0, 0.02, 0.0, ("energy: a held contact over " + std::to_string(map.periods) + " periods").c_str());
   }
+  return fig.svg();
+}
+
+void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                              const std::string& path, const std::string& title) {
+  writeAtomically(path, renderSpeedAccuracyChart(runs, title));
+}
+
+void renderStabilityMap(const schema::StabilityMap& map, const std::string& path) {
+  writeAtomically(path, renderStabilityMap(map));
 }
 
 }  // namespace granular::analysis

@@ -649,22 +649,13 @@ HttpResponse Api::studyPlot(const std::string& id, const std::string& name) cons
   if (curves.empty()) {
     return errorResponse(409, "not_ready", "study " + id + " has no succeeded job yet");
   }
-  static std::atomic<std::uint64_t> counter{0};
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-      ("granulard-study-plot-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
   std::string svg;
   try {
-    analysis::renderStudyPlots(analysis::sweep(parameter, curves), dir.string());
-    std::ifstream in(dir / (name + ".svg"), std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    svg = text.str();
+    svg = analysis::drawSmallForcePlot(analysis::sweep(parameter, curves));
   } catch (const std::exception& e) {
-    std::filesystem::remove_all(dir);
     logLine("study plot " + id + "/" + name + " failed: " + e.what());
     return errorResponse(500, "internal", "the plot could not be drawn");
   }
-  std::filesystem::remove_all(dir);
   if (svg.empty()) return errorResponse(500, "internal", "the plot could not be drawn");
   HttpResponse response;
   response.contentType = "image/svg+xml";

@@ -212,7 +212,9 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     server::writeParticlesCsv(packing, (fs::path(outDir) / "particles.csv").string());
     server::writeContactsCsv(packing, (fs::path(outDir) / "contacts.csv").string());
     if (lammpsFiles) writeLammpsFiles(packing, steps, outDir);
-    analysis::renderPlots(packing, stats, (fs::path(outDir) / "plots").string(), config);
+    fs::create_directories(fs::path(outDir) / "plots");
+    for (const analysis::Picture& picture : analysis::drawPlots(packing, stats, config))
+      server::writeFileAtomically((fs::path(outDir) / "plots" / (picture.name + ".svg")).string(), picture.svg);
 
     json::object packingBlock = schema::toJson(stats.packing);
     packingBlock["settled"] = end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural;
