@@ -5,83 +5,19 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "granular/analysis/Statistic.hpp"
+#include "granular/analysis/statistics/PackingScalars.hpp"
+
 namespace granular::analysis {
 namespace {
 
-/// One curve of one sample: its abscissa name and values.
-struct Curve {
-  std::string xName;
-  std::vector<double> x, y;
-};
+using Curve = FlatSample::Curve;
 
-/// Scalars and curves of one sample under their dotted DESIGN §5 paths.
-struct Flattened {
-  std::map<std::string, double> scalars;
-  std::map<std::string, Curve> curves;
-};
-
-template <typename T>
-std::vector<double> asDouble(const std::vector<T>& v) {
-  return std::vector<double>(v.begin(), v.end());
-}
-
-void addDistribution(Flattened& out, const std::string& name,
-                     const std::optional<schema::ForceDistribution>& d) {
-  if (!d) return;
-  out.curves[name + ".p"] = Curve{"f", d->f, d->p};
-  out.scalars[name + ".samples"] = static_cast<double>(d->samples);
-  out.scalars[name + ".mean_force"] = d->meanForce;
-  if (d->fit) {
-    out.scalars[name + ".fit.a"] = d->fit->a;
-    out.scalars[name + ".fit.b"] = d->fit->b;
-    out.scalars[name + ".fit.beta"] = d->fit->beta;
-    out.scalars[name + ".fit.reduced_chi_square"] = d->fit->reducedChiSquare;
-  }
-}
-
-Flattened flatten(const schema::Statistics& s) {
-  Flattened out;
-  const schema::PackingScalars& p = s.packing;
-  out.scalars["packing.n"] = static_cast<double>(p.n);
-  out.scalars["packing.phi_bulk"] = p.phiBulk;
-  out.scalars["packing.z_mean"] = p.zMean;
-  out.scalars["packing.z_mean_no_rattlers"] = p.zMeanNoRattlers;
-  out.scalars["packing.rattler_fraction"] = p.rattlerFraction;
-  out.scalars["packing.height"] = p.height;
-  out.scalars["packing.contacts"] = static_cast<double>(p.contacts);
-  out.scalars["packing.wall_contacts"] = static_cast<double>(p.wallContacts);
-  out.scalars["packing.coulomb_fraction"] = p.coulombFraction;
-  out.scalars["packing.bulk_particles"] = static_cast<double>(p.bulkParticles);
-  out.scalars["packing.bulk_contacts"] = static_cast<double>(p.bulkContacts);
-  addDistribution(out, "pfn", s.pfn);
-  addDistribution(out, "pfn_partial", s.pfnPartial);
-  addDistribution(out, "pft", s.pft);
-  addDistribution(out, "pfn_base", s.pfnBase);
-  addDistribution(out, "pfn_wall", s.pfnWall);
-  if (s.forceCorrelation) {
-    out.curves["force_correlation.normal"] =
-        Curve{"r", s.forceCorrelation->r, s.forceCorrelation->normal};
-    out.curves["force_correlation.tangential"] =
-        Curve{"r", s.forceCorrelation->r, s.forceCorrelation->tangential};
-  }
-  if (s.contactRdf) out.curves["contact_rdf.g"] = Curve{"r", s.contactRdf->r, s.contactRdf->g};
-  if (s.contactAngles) {
-    out.curves["contact_angles.all"] =
-        Curve{"theta_deg", s.contactAngles->thetaDeg, s.contactAngles->all};
-    out.curves["contact_angles.strong"] =
-        Curve{"theta_deg", s.contactAngles->thetaDeg, s.contactAngles->strong};
-  }
-  if (s.networks) {
-    const schema::ForceNetworks& n = *s.networks;
-    out.curves["networks.contacts_above"] = Curve{"fcut", n.fcut, n.contactsAbove};
-    out.curves["networks.contacts_below"] = Curve{"fcut", n.fcut, n.contactsBelow};
-    out.curves["networks.force_above"] = Curve{"fcut", n.fcut, n.forceAbove};
-    out.curves["networks.force_below"] = Curve{"fcut", n.fcut, n.forceBelow};
-    out.curves["networks.coordination"] = Curve{"fcut", n.fcut, n.coordination};
-    out.curves["networks.mean_cluster_size"] = Curve{"fcut", n.fcut, n.meanClusterSize};
-    out.curves["networks.largest_cluster"] = Curve{"fcut", n.fcut, asDouble(n.largestCluster)};
-  }
-  if (s.phiProfile) out.curves["phi_profile.phi"] = Curve{"z", s.phiProfile->z, s.phiProfile->phi};
+/// Scalars and curves of one sample: the packing scalars and every registered statistic's.
+FlatSample flatten(const schema::Statistics& s) {
+  FlatSample out;
+  PackingScalarsStatistic::flatten(s.packing, out);
+  for (const StatisticEntry* entry : statisticEntries()) entry->flatten(s, out);
   return out;
 }
 
@@ -122,18 +58,18 @@ double interpolateLinear(const std::vector<double>& x, const std::vector<double>
 schema::StatisticsAggregate aggregate(const std::vector<schema::Statistics>& samples) {
   schema::StatisticsAggregate out;
   out.samples = samples.size();
-  std::vector<Flattened> flat;
+  std::vector<FlatSample> flat;
   flat.reserve(samples.size());
   for (const schema::Statistics& s : samples) flat.push_back(flatten(s));
 
   std::map<std::string, std::vector<double>> scalarValues;
-  for (const Flattened& f : flat) {
+  for (const FlatSample& f : flat) {
     for (const auto& [name, value] : f.scalars) scalarValues[name].push_back(value);
   }
   for (const auto& [name, values] : scalarValues) out.scalars[name] = meanAndError(values);
 
   std::map<std::string, std::vector<const Curve*>> curves;
-  for (const Flattened& f : flat) {
+  for (const FlatSample& f : flat) {
     for (const auto& [name, curve] : f.curves) curves[name].push_back(&curve);
   }
   for (const auto& [name, list] : curves) {

@@ -8,9 +8,10 @@
 #include <string>
 #include <unordered_map>
 
-#include "granular/analysis/ForceLaw.hpp"
-#include "granular/analysis/Networks.hpp"
+#include "Geometry.hpp"
 #include "granular/analysis/PairStatistics.hpp"
+#include "granular/analysis/Statistic.hpp"
+#include "granular/analysis/statistics/PackingScalars.hpp"
 
 namespace granular::analysis {
 
@@ -41,15 +42,6 @@ bool BulkRegion::contains(const Vec3& p) const {
 
 namespace {
 
-/// Volume of the part of a sphere of radius r centred at zc between the planes a < b:
-/// pi (R^2 t - t^3 / 3) between the clipped relative heights.
-double sphereSlabVolume(double zc, double r, double a, double b) {
-  const double ta = std::clamp(a - zc, -r, r);
-  const double tb = std::clamp(b - zc, -r, r);
-  auto primitive = [r](double t) { return M_PI * (r * r * t - t * t * t / 3.0); };
-  return primitive(tb) - primitive(ta);
-}
-
 /// Horizontal area of the whole cell [d^2].
 double cellArea(const schema::Cell& cell) {
   if (cell.scene == SceneKind::Cylinder) {
@@ -63,8 +55,6 @@ double cellArea(const schema::Cell& cell) {
                                 ", ly = " + std::to_string(cell.ly) + " must be > 0");
   return cell.lx * cell.ly;
 }
-
-double norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 /// Maps particle ids to indices into Packing::particles.
 class ParticleIndex {
@@ -96,24 +86,6 @@ class ParticleIndex {
   std::size_t m_size = 0;
   std::unordered_map<std::int64_t, std::size_t> m_map;
 };
-
-/// Contact endpoints as particle indices; j = npos for a wall contact.
-struct ContactEnds {
-  std::vector<std::size_t> i, j;
-};
-
-constexpr std::size_t kNoParticle = std::numeric_limits<std::size_t>::max();
-
-ContactEnds contactEnds(const Packing& packing, const ParticleIndex& index) {
-  ContactEnds ends;
-  ends.i.reserve(packing.contacts.size());
-  ends.j.reserve(packing.contacts.size());
-  for (const schema::Contact& c : packing.contacts) {
-    ends.i.push_back(index.at(c.i));
-    ends.j.push_back(c.kind == ContactKind::ParticleWall ? kNoParticle : index.at(c.j));
-  }
-  return ends;
-}
 
 bool inSet(const schema::Contact& c, ContactSet set, double minNormalForce) {
   switch (set) {
@@ -182,27 +154,6 @@ class Stopwatch {
   AnalysisTimings* m_timings;
   std::chrono::steady_clock::time_point m_last;
 };
-
-/// Histogram of a set's normalised forces, with the fit when asked.
-schema::ForceDistribution distribution(const std::vector<double>& values, double meanForce,
-                                       const std::string& normalisation,
-                                       const AnalysisConfig& config, bool fit) {
-  schema::ForceDistribution d = forceHistogram(values, config.forceBinWidth, config.forceMax);
-  d.meanForce = meanForce;
-  d.normalisation = normalisation;
-  if (fit) d.fit = fitForceLaw(d, config.fitMin, config.fitMax, config.fitMinCount);
-  return d;
-}
-
-/// Bulk subset of one component of a normalised set.
-std::vector<double> bulkValues(const NormalisedForces& set, const std::vector<double>& values) {
-  std::vector<double> out;
-  out.reserve(values.size());
-  for (std::size_t k = 0; k < values.size(); ++k) {
-    if (set.bulk[k]) out.push_back(values[k]);
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -320,196 +271,51 @@ NormalisedForces normalisedForces(const Packing& packing, const AnalysisConfig& 
   return out;
 }
 
+PackingContext::PackingContext(const Packing& packing_, const AnalysisConfig& config_)
+    : packing(packing_), config(config_) {
+  config.validate();
+  const ParticleIndex index(packing);
+  endI.reserve(packing.contacts.size());
+  endJ.reserve(packing.contacts.size());
+  for (const schema::Contact& c : packing.contacts) {
+    endI.push_back(index.at(c.i));
+    endJ.push_back(c.kind == ContactKind::ParticleWall ? kNoParticle : index.at(c.j));
+  }
+  profile = phiProfile(packing, config.profileBinWidth);
+  region = regionFromProfile(packing, config, profile);
+  pp = normalisedForces(packing, config, region, ContactSet::ParticleParticle);
+}
+
+const PairStatistics& PackingContext::pairs() const {
+  if (m_pairs) return *m_pairs;
+  ContactPoints points;
+  for (std::size_t k = 0; k < pp.contact.size(); ++k) {
+    if (!pp.bulk[k]) continue;
+    const Vec3& c = packing.contacts[pp.contact[k]].point;
+    points.x.push_back(c[0]);
+    points.y.push_back(c[1]);
+    points.z.push_back(c[2]);
+    points.fn.push_back(pp.fn[k]);
+    points.ft.push_back(pp.ft[k]);
+  }
+  const bool correlation = config.compute.wants("force_correlation");
+  const bool rdf = config.compute.wants("contact_rdf") || !correlation;
+  m_pairs = pairStatistics(points, region, config.rMax, config.rBinWidth, correlation, rdf);
+  return *m_pairs;
+}
+
 schema::Statistics analyse(const Packing& packing, const AnalysisConfig& config,
                            AnalysisTimings* timings) {
-  config.validate();
   Stopwatch watch(timings);
-  const StatisticsSelection& want = config.compute;
-  schema::Statistics stats;
-
-  // setup: particle index, profile, bulk region, normalised particle-particle forces
-  const ParticleIndex index(packing);
-  const ContactEnds ends = contactEnds(packing, index);
-  schema::PhiProfile profile = phiProfile(packing, config.profileBinWidth);
-  const BulkRegion region = regionFromProfile(packing, config, profile);
-  const NormalisedForces pp =
-      normalisedForces(packing, config, region, ContactSet::ParticleParticle);
+  const PackingContext context(packing, config);
   watch.lap("setup");
-
-  // packing scalars
-  schema::PackingScalars& scalars = stats.packing;
-  const std::size_t particleCount = packing.particles.size();
-  scalars.n = packing.mobileCount();
-  scalars.height = region.zTop - region.zBase;
-  scalars.bulkZMin = region.zMin;
-  scalars.bulkZMax = region.zMax;
-  scalars.contacts = packing.contacts.size();
-  std::vector<std::size_t> degree(particleCount, 0);
-  std::vector<std::size_t> adjacencyStart(particleCount + 1, 0);
-  std::size_t atLimit = 0, loaded = 0;
-  for (std::size_t k = 0; k < packing.contacts.size(); ++k) {
-    const schema::Contact& c = packing.contacts[k];
-    ++degree[ends.i[k]];
-    if (ends.j[k] != kNoParticle) {
-      ++degree[ends.j[k]];
-      ++adjacencyStart[ends.i[k] + 1];
-      ++adjacencyStart[ends.j[k] + 1];
-    } else {
-      ++scalars.wallContacts;
-    }
-    const double fnMag = norm(c.normalForce);
-    if (fnMag > 0.0) {
-      ++loaded;
-      if (norm(c.tangentialForce) >= config.coulombTolerance * packing.friction * fnMag) ++atLimit;
-    }
-  }
-  scalars.coulombFraction = packing.friction > 0.0 && loaded > 0
-                                ? static_cast<double>(atLimit) / static_cast<double>(loaded)
-                                : schema::kNotANumber;
-  // neighbour lists (particle-particle contacts) for the rattler iteration
-  for (std::size_t p = 0; p < particleCount; ++p) adjacencyStart[p + 1] += adjacencyStart[p];
-  std::vector<std::size_t> neighbours(adjacencyStart.back());
-  {
-    std::vector<std::size_t> fill(adjacencyStart.begin(), adjacencyStart.end() - 1);
-    for (std::size_t k = 0; k < packing.contacts.size(); ++k) {
-      if (ends.j[k] == kNoParticle) continue;
-      neighbours[fill[ends.i[k]]++] = ends.j[k];
-      neighbours[fill[ends.j[k]]++] = ends.i[k];
-    }
-  }
-  // rattlers: mobile particles with fewer than rattlerMinContacts contacts; their removal
-  // lowers their neighbours' counts, which may make new rattlers (rattlerIterate)
-  std::vector<std::size_t> remaining = degree;
-  std::vector<char> rattler(particleCount, 0);
-  std::vector<std::size_t> queue;
-  const auto minContacts = static_cast<std::size_t>(config.rattlerMinContacts);
-  for (std::size_t p = 0; p < particleCount; ++p) {
-    if (!packing.particles[p].frozen && remaining[p] < minContacts) {
-      rattler[p] = 1;
-      queue.push_back(p);
-    }
-  }
-  while (!queue.empty()) {
-    const std::size_t p = queue.back();
-    queue.pop_back();
-    for (std::size_t e = adjacencyStart[p]; e < adjacencyStart[p + 1]; ++e) {
-      const std::size_t q = neighbours[e];
-      if (packing.particles[q].frozen || rattler[q]) continue;
-      if (--remaining[q] < minContacts && config.rattlerIterate) {
-        rattler[q] = 1;
-        queue.push_back(q);
-      }
-    }
-  }
-  double bulkVolume = 0.0, contactSum = 0.0, stableSum = 0.0;
-  std::size_t bulkParticles = 0, stableParticles = 0;
-  for (std::size_t p = 0; p < particleCount; ++p) {
-    const schema::Particle& particle = packing.particles[p];
-    const bool insideRadially =
-        region.periodic() ||
-        particle.position[0] * particle.position[0] + particle.position[1] * particle.position[1] <=
-            region.radius * region.radius;
-    if (insideRadially && region.zMax > region.zMin)
-      bulkVolume +=
-          sphereSlabVolume(particle.position[2], particle.radius, region.zMin, region.zMax);
-    if (particle.frozen || !region.contains(particle.position)) continue;
-    ++bulkParticles;
-    contactSum += static_cast<double>(degree[p]);
-    if (!rattler[p]) {
-      ++stableParticles;
-      stableSum += static_cast<double>(remaining[p]);
-    }
-  }
-  scalars.bulkParticles = bulkParticles;
-  scalars.phiBulk = region.volume() > 0.0 ? bulkVolume / region.volume() : schema::kNotANumber;
-  scalars.zMean = bulkParticles ? contactSum / bulkParticles : schema::kNotANumber;
-  scalars.zMeanNoRattlers = stableParticles ? stableSum / stableParticles : schema::kNotANumber;
-  scalars.rattlerFraction = bulkParticles
-                                ? double(bulkParticles - stableParticles) / double(bulkParticles)
-                                : schema::kNotANumber;
-  scalars.bulkContacts = static_cast<std::size_t>(std::count(pp.bulk.begin(), pp.bulk.end(), 1));
-  if (want.phiProfile) stats.phiProfile = std::move(profile);
+  schema::Statistics stats;
+  stats.packing = packingScalars(context);
   watch.lap("packing_scalars");
-
-  // force distributions
-  if (want.pfn) {
-    stats.pfn = distribution(bulkValues(pp, pp.fn), pp.meanFn, pp.normalisation, config, true);
-    watch.lap("pfn");
-  }
-  if (want.pfnPartial) {
-    const NormalisedForces partial =
-        normalisedForces(packing, config, region, ContactSet::ParticleParticlePartial);
-    stats.pfnPartial = distribution(bulkValues(partial, partial.fn), partial.meanFn,
-                                    partial.normalisation, config, true);
-    watch.lap("pfn_partial");
-  }
-  if (want.pft && pp.meanFt > 0.0) {
-    stats.pft = distribution(bulkValues(pp, pp.ft), pp.meanFt, pp.normalisation, config, true);
-    watch.lap("pft");
-  }
-  if (want.pfnBase) {
-    const NormalisedForces base = normalisedForces(packing, config, region, ContactSet::Base);
-    if (!base.fn.empty())
-      stats.pfnBase = distribution(base.fn, base.meanFn, base.normalisation, config, true);
-    watch.lap("pfn_base");
-  }
-  if (want.pfnWall && packing.cell.scene == SceneKind::Cylinder) {
-    const NormalisedForces wall =
-        normalisedForces(packing, config, region, ContactSet::CylinderWall);
-    if (!wall.fn.empty())
-      stats.pfnWall = distribution(wall.fn, wall.meanFn, wall.normalisation, config, true);
-    watch.lap("pfn_wall");
-  }
-
-  // pair statistics of the bulk contact points
-  if (want.forceCorrelation || want.contactRdf) {
-    ContactPoints points;
-    for (std::size_t k = 0; k < pp.contact.size(); ++k) {
-      if (!pp.bulk[k]) continue;
-      const Vec3& c = packing.contacts[pp.contact[k]].point;
-      points.x.push_back(c[0]);
-      points.y.push_back(c[1]);
-      points.z.push_back(c[2]);
-      points.fn.push_back(pp.fn[k]);
-      points.ft.push_back(pp.ft[k]);
-    }
-    PairStatistics pairs = pairStatistics(points, region, config.rMax, config.rBinWidth,
-                                          want.forceCorrelation, want.contactRdf);
-    stats.forceCorrelation = std::move(pairs.forceCorrelation);
-    stats.contactRdf = std::move(pairs.contactRdf);
-    watch.lap(want.forceCorrelation && want.contactRdf ? "force_correlation+contact_rdf"
-              : want.forceCorrelation                  ? "force_correlation"
-                                                       : "contact_rdf");
-  }
-
-  // contact geometry and networks of the bulk particle-particle contacts
-  if (want.contactAngles) {
-    std::vector<Vec3> directions;
-    std::vector<double> fn;
-    for (std::size_t k = 0; k < pp.contact.size(); ++k) {
-      if (!pp.bulk[k]) continue;
-      const std::size_t c = pp.contact[k];
-      Vec3 n = packing.contacts[c].normal;
-      if (!(norm(n) > 0.0)) {
-        const Vec3& a = packing.particles[ends.i[c]].position;
-        const Vec3& b = packing.particles[ends.j[c]].position;
-        n = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-      }
-      directions.push_back(n);
-      fn.push_back(pp.fn[k]);
-    }
-    stats.contactAngles = contactAngles(directions, fn, config.fcut, config.angleBinWidthDeg);
-    watch.lap("contact_angles");
-  }
-  if (want.networks) {
-    std::vector<Bond> bonds;
-    for (std::size_t k = 0; k < pp.contact.size(); ++k) {
-      if (!pp.bulk[k]) continue;
-      const std::size_t c = pp.contact[k];
-      bonds.push_back(Bond{ends.i[c], ends.j[c], pp.fn[k]});
-    }
-    stats.networks = forceNetworks(bonds, particleCount, config.fcutGrid);
-    watch.lap("networks");
+  for (const StatisticEntry* entry : statisticEntries()) {
+    if (!config.compute.wants(entry->name)) continue;
+    entry->compute(context, stats);
+    if (entry->timed) watch.lap(entry->name);
   }
   return stats;
 }

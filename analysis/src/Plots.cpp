@@ -1,7 +1,6 @@
 #include "granular/analysis/Plots.hpp"
 
 #include <fcntl.h>
-#include <plstream.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,86 +14,23 @@
 #include <stdexcept>
 #include <string>
 
+#include "PlotKit.hpp"
 #include "granular/analysis/Analysis.hpp"
 #include "granular/analysis/ForceLaw.hpp"
+#include "granular/analysis/Statistic.hpp"
 
 namespace granular::analysis {
-namespace {
 
-/// PLplot keeps global state: one picture at a time, process-wide.
 std::mutex& plplotMutex() {
   static std::mutex mutex;
   return mutex;
 }
-
-// colour map 0 indices set by Figure
-constexpr PLINT kWhite = 0, kBlack = 1, kRed = 2, kBlue = 3, kGreen = 4, kOrange = 5, kPurple = 6,
-                kGrey = 7;
-constexpr PLINT kSeriesColours[] = {kBlue, kRed, kGreen, kOrange, kPurple, kBlack, kGrey};
 
 std::string format(const char* pattern, double value) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, pattern, value);
   return buffer;
 }
-
-/// One SVG picture drawn in memory: a PLplot stream on the svg device whose output file is a
-/// cookie stream appending to a string; svg() ends the stream (which writes the closing tags)
-/// and returns the text. Construct only under plplotMutex().
-class Figure {
- public:
-  Figure(PLINT width, PLINT height, PLINT columns = 1) {
-    static const cookie_io_functions_t kAppend = {nullptr, &Figure::append, nullptr,
-                                                  &Figure::close};
-    m_file = fopencookie(this, "w", kAppend);
-    if (!m_file) throw std::runtime_error("plots: cannot open an in-memory stream");
-    m_stream = std::make_unique<plstream>();
-    m_stream->sdev("svg");
-    m_stream->sfile(m_file);
-    m_stream->spage(0, 0, width, height, 0, 0);
-    const PLINT r[] = {255, 0, 214, 31, 44, 255, 148, 127};
-    const PLINT g[] = {255, 0, 39, 119, 160, 127, 103, 127};
-    const PLINT b[] = {255, 0, 40, 180, 44, 14, 189, 127};
-    m_stream->scmap0(r, g, b, 8);
-    m_stream->ssub(columns, 1);
-    m_stream->init();
-    m_stream->schr(0.0, 0.85);
-    m_stream->col0(kBlack);
-  }
-  Figure(const Figure&) = delete;
-  Figure& operator=(const Figure&) = delete;
-  ~Figure() { finish(); }
-  plstream& operator*() { return *m_stream; }
-  plstream* operator->() { return m_stream.get(); }
-
-  /// Ends the picture and returns its SVG text.
-  std::string svg() {
-    finish();
-    return std::move(m_text);
-  }
-
- private:
-  /// Ends the PLplot stream (the svg driver closes its file itself) and closes the file if
-  /// the driver did not.
-  void finish() {
-    m_stream.reset();
-    if (m_file && !m_closed) std::fclose(m_file);
-    m_file = nullptr;
-  }
-  static ssize_t append(void* cookie, const char* data, size_t size) {
-    static_cast<Figure*>(cookie)->m_text.append(data, size);
-    return static_cast<ssize_t>(size);
-  }
-  static int close(void* cookie) {
-    static_cast<Figure*>(cookie)->m_closed = true;
-    return 0;
-  }
-
-  std::FILE* m_file = nullptr;
-  bool m_closed = false;
-  std::string m_text;
-  std::unique_ptr<plstream> m_stream;
-};
 
 /// Axes with a box, ticks and labels on a fresh (sub)page; logY draws a log10 y axis.
 void axes(Figure& fig, double xmin, double xmax, double ymin, double ymax, bool logY,
@@ -106,16 +42,6 @@ void axes(Figure& fig, double xmin, double xmax, double ymin, double ymax, bool 
   fig->env(xmin, xmax, ymin, ymax, 0, logY ? 20 : 0);
   fig->lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
 }
-
-/// A legend of lines and/or symbols in the upper right corner.
-struct LegendEntry {
-  std::string text;
-  PLINT colour = kBlack;
-  bool line = true;
-  PLINT style = 1;
-  double width = 1.5;
-  bool symbol = false;
-};
 
 void legend(Figure& fig, const std::vector<LegendEntry>& entries, PLINT position) {
   const auto n = static_cast<PLINT>(entries.size());
@@ -145,7 +71,7 @@ void legend(Figure& fig, const std::vector<LegendEntry>& entries, PLINT position
 
 /// Draws (x, y) as a polyline, broken at non-finite values.
 void polyline(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, PLINT colour,
-              PLINT style = 1, double width = 1.5) {
+              PLINT style, double width) {
   fig->col0(colour);
   fig->lsty(style);
   fig->width(width);
@@ -170,7 +96,7 @@ void polyline(Figure& fig, const std::vector<double>& x, const std::vector<doubl
 
 /// Finite range of a set of series, padded.
 std::pair<double, double> range(const std::vector<const std::vector<double>*>& series,
-                                double pad = 0.05) {
+                                double pad) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto* s : series) {
     for (double v : *s) {
@@ -269,7 +195,7 @@ std::string plotRdf(const schema::ContactRdf& rdf) {
 }
 
 /// A histogram drawn as steps over bins of width w centred on x.
-void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, double w,
+static void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, double w,
            PLINT colour, PLINT style) {
   std::vector<double> sx, sy;
   for (std::size_t k = 0; k < x.size(); ++k) {
@@ -375,6 +301,8 @@ std::string plotProfile(const schema::PhiProfile& profile,
   legend(fig, entries, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
   return fig.svg();
 }
+
+namespace {
 
 /// Fig. 13 of the seed: bonds of a slice through the middle along y, coloured red (threshold)
 /// to blue (largest) by magnitude, with the cell frame.
@@ -521,47 +449,9 @@ std::vector<Picture> drawPlots(const schema::Packing& packing, const schema::Sta
                                const AnalysisConfig& config) {
   config.validate();
   const std::lock_guard<std::mutex> lock(plplotMutex());
+  const PlotContext context{packing, stats, config};
   std::vector<Picture> pictures;
-  const std::string normalisation =
-      packing.cell.scene == schema::SceneKind::Cylinder ? "F/<F>" : "F/<F>(z)";
-  if (stats.pfn) {
-    pictures.push_back({"pfn", plotDistribution(*stats.pfn,
-                                                "normal force f#dn#u = " + normalisation +
-                                                    " (depth-normalised)",
-                                                "P(f#dn#u), bulk, all contacts")});
-  }
-  if (stats.pfnPartial) {
-    pictures.push_back(
-        {"pfn_partial",
-         plotDistribution(*stats.pfnPartial,
-                          "normal force f#dn#u = " + normalisation + " (depth-normalised)",
-                          "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised")});
-  }
-  if (stats.pft) {
-    pictures.push_back({"pft", plotDistribution(*stats.pft,
-                                                "tangential force f#dt#u = " + normalisation +
-                                                    " (depth-normalised)",
-                                                "P(f#dt#u), bulk")});
-  }
-  if (stats.pfnBase) {
-    pictures.push_back({"pfn_base", plotDistribution(*stats.pfnBase,
-                                                     "normal force on the base f#dn#u = "
-                                                     "F#dn#u/<F#dn#u>",
-                                                     "P(f#dn#u), base")});
-  }
-  if (stats.pfnWall) {
-    pictures.push_back({"pfn_wall", plotDistribution(*stats.pfnWall,
-                                                     "normal force on the wall f#dn#u = "
-                                                     "F#dn#u/<F#dn#u>",
-                                                     "P(f#dn#u), side wall")});
-  }
-  if (stats.forceCorrelation)
-    pictures.push_back({"force_correlation", plotForceCorrelation(*stats.forceCorrelation)});
-  if (stats.contactRdf) pictures.push_back({"contact_rdf", plotRdf(*stats.contactRdf)});
-  if (stats.contactAngles) pictures.push_back({"contact_angles", plotAngles(*stats.contactAngles)});
-  if (stats.networks) pictures.push_back({"networks", plotNetworks(*stats.networks)});
-  if (stats.phiProfile)
-    pictures.push_back({"phi_profile", plotProfile(*stats.phiProfile, stats.packing)});
+  for (const StatisticEntry* entry : statisticEntries()) entry->draw(context, pictures);
   pictures.push_back({"force_network", plotForceNetwork(packing, config, true)});
   pictures.push_back({"force_network_absolute", plotForceNetwork(packing, config, false)});
   return pictures;

@@ -4,10 +4,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "granular/schema/StatisticJson.hpp"
+
 namespace granular::schema {
 namespace json = boost::json;
 
-namespace {
+namespace json_fields {
 
 json::value number(double v) { return std::isfinite(v) ? json::value(v) : json::value(nullptr); }
 
@@ -25,44 +27,7 @@ json::array counts(const std::vector<std::size_t>& v) {
   return out;
 }
 
-json::object toJson(const ForceLawFit& fit) {
-  json::object o;
-  o["a"] = number(fit.a);
-  o["b"] = number(fit.b);
-  o["beta"] = number(fit.beta);
-  o["stderr"] = json::object{
-      {"a", number(fit.aStderr)}, {"b", number(fit.bStderr)}, {"beta", number(fit.betaStderr)}};
-  o["reduced_chi_square"] = number(fit.reducedChiSquare);
-  o["dof"] = static_cast<std::uint64_t>(fit.degreesOfFreedom);
-  o["bins"] = static_cast<std::uint64_t>(fit.bins);
-  o["range"] = json::array{number(fit.fMin), number(fit.fMax)};
-  o["converged"] = fit.converged;
-  o["solver_status"] = fit.solverStatus;
-  o["evaluations"] = static_cast<std::uint64_t>(fit.evaluations);
-  return o;
-}
-
-// §5: {"f", "p", "fit"}; extras: p_stderr, counts, bin_width, samples, overflow, mean_force,
-// mean_normalised, normalisation
-json::object toJson(const ForceDistribution& d) {
-  json::object o;
-  o["f"] = numbers(d.f);
-  o["p"] = numbers(d.p);
-  if (d.fit) o["fit"] = toJson(*d.fit);
-  o["p_stderr"] = numbers(d.pStderr);
-  o["counts"] = counts(d.counts);
-  o["bin_width"] = number(d.binWidth);
-  o["samples"] = static_cast<std::uint64_t>(d.samples);
-  o["overflow"] = static_cast<std::uint64_t>(d.overflow);
-  o["mean_force"] = number(d.meanForce);
-  o["mean_normalised"] = number(d.meanNormalised);
-  o["normalisation"] = d.normalisation;
-  return o;
-}
-
-// ---- reading back -------------------------------------------------------------------------
-
-[[noreturn]] void badField(const std::string& field, const char* what) {
+void badField(const std::string& field, const char* what) {
   throw std::invalid_argument("statistics JSON: " + field + " " + what);
 }
 
@@ -70,6 +35,8 @@ const json::object& objectAt(const json::value& v, const std::string& field) {
   if (!v.is_object()) badField(field, "must be an object");
   return v.get_object();
 }
+
+namespace {
 
 double toNumber(const json::value& v, const std::string& field) {
   if (v.is_null()) return kNotANumber;
@@ -79,8 +46,10 @@ double toNumber(const json::value& v, const std::string& field) {
   badField(field, "must be a number or null");
 }
 
+}  // namespace
+
 double numberOr(const json::object& o, const char* key, const std::string& where,
-                double fallback = kNotANumber) {
+                double fallback) {
   const json::value* v = o.if_contains(key);
   return v ? toNumber(*v, where + "." + key) : fallback;
 }
@@ -113,6 +82,47 @@ std::vector<std::size_t> countsAt(const json::object& o, const char* key,
 std::string stringOr(const json::object& o, const char* key) {
   const json::value* v = o.if_contains(key);
   return v && v->is_string() ? std::string(v->get_string()) : std::string();
+}
+
+}  // namespace json_fields
+
+namespace {
+
+using namespace json_fields;
+
+json::object toJson(const ForceLawFit& fit) {
+  json::object o;
+  o["a"] = number(fit.a);
+  o["b"] = number(fit.b);
+  o["beta"] = number(fit.beta);
+  o["stderr"] = json::object{
+      {"a", number(fit.aStderr)}, {"b", number(fit.bStderr)}, {"beta", number(fit.betaStderr)}};
+  o["reduced_chi_square"] = number(fit.reducedChiSquare);
+  o["dof"] = static_cast<std::uint64_t>(fit.degreesOfFreedom);
+  o["bins"] = static_cast<std::uint64_t>(fit.bins);
+  o["range"] = json::array{number(fit.fMin), number(fit.fMax)};
+  o["converged"] = fit.converged;
+  o["solver_status"] = fit.solverStatus;
+  o["evaluations"] = static_cast<std::uint64_t>(fit.evaluations);
+  return o;
+}
+
+// {"f", "p", "fit"} and p_stderr, counts, bin_width, samples, overflow, mean_force,
+// mean_normalised, normalisation
+json::object toJson(const ForceDistribution& d) {
+  json::object o;
+  o["f"] = numbers(d.f);
+  o["p"] = numbers(d.p);
+  if (d.fit) o["fit"] = toJson(*d.fit);
+  o["p_stderr"] = numbers(d.pStderr);
+  o["counts"] = counts(d.counts);
+  o["bin_width"] = number(d.binWidth);
+  o["samples"] = static_cast<std::uint64_t>(d.samples);
+  o["overflow"] = static_cast<std::uint64_t>(d.overflow);
+  o["mean_force"] = number(d.meanForce);
+  o["mean_normalised"] = number(d.meanNormalised);
+  o["normalisation"] = d.normalisation;
+  return o;
 }
 
 ForceLawFit fitFromJson(const json::object& o, const std::string& where) {
@@ -184,7 +194,7 @@ std::pair<std::string, std::string> splitLast(const std::string& dotted) {
 
 }  // namespace
 
-json::object toJson(const PackingScalars& s) {
+json::object toJson(const PackingScalars& s, const json::object& runFacts) {
   json::object o;
   o["n"] = static_cast<std::uint64_t>(s.n);
   o["phi_bulk"] = number(s.phiBulk);
@@ -198,66 +208,237 @@ json::object toJson(const PackingScalars& s) {
   o["bulk_z"] = json::array{number(s.bulkZMin), number(s.bulkZMax)};
   o["bulk_particles"] = static_cast<std::uint64_t>(s.bulkParticles);
   o["bulk_contacts"] = static_cast<std::uint64_t>(s.bulkContacts);
+  if (runFacts.empty()) return o;
+  for (const auto& [key, value] : runFacts) o[key] = value;
+  o["mean_overlap"] = s.meanOverlap;
+  o["max_overlap"] = s.maxOverlap;
   return o;
 }
 
+PackingScalars packingScalarsFromJson(const json::object& o) {
+  PackingScalars p;
+  const std::string w = "packing";
+  p.n = countOr(o, "n", w);
+  p.phiBulk = numberOr(o, "phi_bulk", w);
+  p.zMean = numberOr(o, "z_mean", w);
+  p.zMeanNoRattlers = numberOr(o, "z_mean_no_rattlers", w);
+  p.height = numberOr(o, "height", w);
+  p.contacts = countOr(o, "contacts", w);
+  p.wallContacts = countOr(o, "wall_contacts", w);
+  p.coulombFraction = numberOr(o, "coulomb_fraction", w);
+  p.rattlerFraction = numberOr(o, "rattler_fraction", w);
+  const std::vector<double> bulk = numbersAt(o, "bulk_z", w);
+  if (bulk.size() == 2) {
+    p.bulkZMin = bulk[0];
+    p.bulkZMax = bulk[1];
+  }
+  p.bulkParticles = countOr(o, "bulk_particles", w);
+  p.bulkContacts = countOr(o, "bulk_contacts", w);
+  p.meanOverlap = numberOr(o, "mean_overlap", w, 0.0);
+  p.maxOverlap = numberOr(o, "max_overlap", w, 0.0);
+  return p;
+}
+
+// ---- the first set of statistics: their entries -------------------------------------------
+
+namespace {
+
+/// The entry of a P(f) statistic held in the member Slot of Statistics.
+#define GRANULAR_DISTRIBUTION_JSON(id, key)                                                    \
+  const StatisticJsonEntry& id##Json() {                                                     \
+    static const StatisticJsonEntry entry{                                                   \
+        key,                                                                                 \
+        [](const Statistics& s, json::object& block) {                                       \
+          if (s.id) block[key] = toJson(*s.id);                                              \
+        },                                                                                   \
+        [](const json::object& block, Statistics& s) {                                       \
+          if (const json::value* v = block.if_contains(key))                                 \
+            s.id = distributionFromJson(objectAt(*v, "statistics." key), "statistics." key); \
+        }};                                                                                  \
+    return entry;                                                                            \
+  }
+
+}  // namespace
+
+GRANULAR_DISTRIBUTION_JSON(pfn, "pfn")
+GRANULAR_DISTRIBUTION_JSON(pfnPartial, "pfn_partial")
+GRANULAR_DISTRIBUTION_JSON(pft, "pft")
+GRANULAR_DISTRIBUTION_JSON(pfnBase, "pfn_base")
+GRANULAR_DISTRIBUTION_JSON(pfnWall, "pfn_wall")
+#undef GRANULAR_DISTRIBUTION_JSON
+
+// {"r", "normal", "tangential", "pairs", "bin_width"}
+const StatisticJsonEntry& forceCorrelationJson() {
+  static const StatisticJsonEntry entry{
+      "force_correlation",
+      [](const Statistics& s, json::object& block) {
+        if (!s.forceCorrelation) return;
+        const ForceCorrelation& c = *s.forceCorrelation;
+        block["force_correlation"] = json::object{{"r", numbers(c.r)},
+                                                  {"normal", numbers(c.normal)},
+                                                  {"tangential", numbers(c.tangential)},
+                                                  {"pairs", counts(c.pairs)},
+                                                  {"bin_width", number(c.binWidth)}};
+      },
+      [](const json::object& block, Statistics& s) {
+        const json::value* v = block.if_contains("force_correlation");
+        if (!v) return;
+        const std::string w = "statistics.force_correlation";
+        const json::object& c = objectAt(*v, w);
+        ForceCorrelation fc;
+        fc.r = numbersAt(c, "r", w);
+        fc.normal = numbersAt(c, "normal", w);
+        fc.tangential = numbersAt(c, "tangential", w);
+        fc.pairs = countsAt(c, "pairs", w);
+        fc.binWidth = numberOr(c, "bin_width", w, 0.0);
+        s.forceCorrelation = std::move(fc);
+      }};
+  return entry;
+}
+
+// {"r", "g", "bin_width", "points", "density", "method"}
+const StatisticJsonEntry& contactRdfJson() {
+  static const StatisticJsonEntry entry{
+      "contact_rdf",
+      [](const Statistics& s, json::object& block) {
+        if (!s.contactRdf) return;
+        const ContactRdf& r = *s.contactRdf;
+        block["contact_rdf"] = json::object{{"r", numbers(r.r)},
+                                            {"g", numbers(r.g)},
+                                            {"bin_width", number(r.binWidth)},
+                                            {"points", static_cast<std::uint64_t>(r.points)},
+                                            {"density", number(r.density)},
+                                            {"method", r.method}};
+      },
+      [](const json::object& block, Statistics& s) {
+        const json::value* v = block.if_contains("contact_rdf");
+        if (!v) return;
+        const std::string w = "statistics.contact_rdf";
+        const json::object& c = objectAt(*v, w);
+        ContactRdf rdf;
+        rdf.r = numbersAt(c, "r", w);
+        rdf.g = numbersAt(c, "g", w);
+        rdf.binWidth = numberOr(c, "bin_width", w, 0.0);
+        rdf.points = countOr(c, "points", w);
+        rdf.density = numberOr(c, "density", w);
+        rdf.method = stringOr(c, "method");
+        s.contactRdf = std::move(rdf);
+      }};
+  return entry;
+}
+
+// {"theta_deg", "all", "strong", "fcut", "bin_width_deg", "all_count", "strong_count"}
+const StatisticJsonEntry& contactAnglesJson() {
+  static const StatisticJsonEntry entry{
+      "contact_angles",
+      [](const Statistics& s, json::object& block) {
+        if (!s.contactAngles) return;
+        const ContactAngles& a = *s.contactAngles;
+        block["contact_angles"] =
+            json::object{{"theta_deg", numbers(a.thetaDeg)},
+                         {"all", numbers(a.all)},
+                         {"strong", numbers(a.strong)},
+                         {"fcut", number(a.fcut)},
+                         {"bin_width_deg", number(a.binWidthDeg)},
+                         {"all_count", static_cast<std::uint64_t>(a.allCount)},
+                         {"strong_count", static_cast<std::uint64_t>(a.strongCount)}};
+      },
+      [](const json::object& block, Statistics& s) {
+        const json::value* v = block.if_contains("contact_angles");
+        if (!v) return;
+        const std::string w = "statistics.contact_angles";
+        const json::object& c = objectAt(*v, w);
+        ContactAngles a;
+        a.thetaDeg = numbersAt(c, "theta_deg", w);
+        a.all = numbersAt(c, "all", w);
+        a.strong = numbersAt(c, "strong", w);
+        a.fcut = numberOr(c, "fcut", w, 0.0);
+        a.binWidthDeg = numberOr(c, "bin_width_deg", w, 0.0);
+        a.allCount = countOr(c, "all_count", w);
+        a.strongCount = countOr(c, "strong_count", w);
+        s.contactAngles = std::move(a);
+      }};
+  return entry;
+}
+
+// {"fcut", "contacts_above", "force_above", "coordination", "mean_cluster_size",
+//  "contacts_below", "force_below", "largest_cluster", "clusters", "particles"}
+const StatisticJsonEntry& networksJson() {
+  static const StatisticJsonEntry entry{
+      "networks",
+      [](const Statistics& s, json::object& block) {
+        if (!s.networks) return;
+        const ForceNetworks& n = *s.networks;
+        block["networks"] = json::object{{"fcut", numbers(n.fcut)},
+                                         {"contacts_above", numbers(n.contactsAbove)},
+                                         {"force_above", numbers(n.forceAbove)},
+                                         {"coordination", numbers(n.coordination)},
+                                         {"mean_cluster_size", numbers(n.meanClusterSize)},
+                                         {"contacts_below", numbers(n.contactsBelow)},
+                                         {"force_below", numbers(n.forceBelow)},
+                                         {"largest_cluster", counts(n.largestCluster)},
+                                         {"clusters", counts(n.clusters)},
+                                         {"particles", counts(n.particles)}};
+      },
+      [](const json::object& block, Statistics& s) {
+        const json::value* v = block.if_contains("networks");
+        if (!v) return;
+        const std::string w = "statistics.networks";
+        const json::object& c = objectAt(*v, w);
+        ForceNetworks n;
+        n.fcut = numbersAt(c, "fcut", w);
+        n.contactsAbove = numbersAt(c, "contacts_above", w);
+        n.forceAbove = numbersAt(c, "force_above", w);
+        n.coordination = numbersAt(c, "coordination", w);
+        n.meanClusterSize = numbersAt(c, "mean_cluster_size", w);
+        n.contactsBelow = numbersAt(c, "contacts_below", w);
+        n.forceBelow = numbersAt(c, "force_below", w);
+        n.largestCluster = countsAt(c, "largest_cluster", w);
+        n.clusters = countsAt(c, "clusters", w);
+        n.particles = countsAt(c, "particles", w);
+        s.networks = std::move(n);
+      }};
+  return entry;
+}
+
+// {"z", "phi", "bin_width"}
+const StatisticJsonEntry& phiProfileJson() {
+  static const StatisticJsonEntry entry{
+      "phi_profile",
+      [](const Statistics& s, json::object& block) {
+        if (!s.phiProfile) return;
+        block["phi_profile"] = json::object{{"z", numbers(s.phiProfile->z)},
+                                            {"phi", numbers(s.phiProfile->phi)},
+                                            {"bin_width", number(s.phiProfile->binWidth)}};
+      },
+      [](const json::object& block, Statistics& s) {
+        const json::value* v = block.if_contains("phi_profile");
+        if (!v) return;
+        const std::string w = "statistics.phi_profile";
+        const json::object& c = objectAt(*v, w);
+        PhiProfile p;
+        p.z = numbersAt(c, "z", w);
+        p.phi = numbersAt(c, "phi", w);
+        p.binWidth = numberOr(c, "bin_width", w, 0.0);
+        s.phiProfile = std::move(p);
+      }};
+  return entry;
+}
+
+// ---- the registry and the whole blocks ------------------------------------------------------
+
+const std::vector<const StatisticJsonEntry*>& statisticJsonEntries() {
+#define GRANULAR_STATISTIC_JSON_ENTRY(id) &id##Json(),
+  static const std::vector<const StatisticJsonEntry*> entries = {
+      GRANULAR_STATISTICS(GRANULAR_STATISTIC_JSON_ENTRY)};
+#undef GRANULAR_STATISTIC_JSON_ENTRY
+  return entries;
+}
+
 json::object statisticsBlockToJson(const Statistics& s) {
-  json::object o;
-  if (s.pfn) o["pfn"] = toJson(*s.pfn);
-  if (s.pfnPartial) o["pfn_partial"] = toJson(*s.pfnPartial);
-  if (s.pft) o["pft"] = toJson(*s.pft);
-  if (s.pfnBase) o["pfn_base"] = toJson(*s.pfnBase);
-  if (s.pfnWall) o["pfn_wall"] = toJson(*s.pfnWall);
-  // §5: {"r", "normal", "tangential"}; extras: pairs, bin_width
-  if (s.forceCorrelation) {
-    o["force_correlation"] = json::object{{"r", numbers(s.forceCorrelation->r)},
-                                          {"normal", numbers(s.forceCorrelation->normal)},
-                                          {"tangential", numbers(s.forceCorrelation->tangential)},
-                                          {"pairs", counts(s.forceCorrelation->pairs)},
-                                          {"bin_width", number(s.forceCorrelation->binWidth)}};
-  }
-  // §5: {"r", "g"}; extras: bin_width, points, density, method
-  if (s.contactRdf) {
-    o["contact_rdf"] = json::object{{"r", numbers(s.contactRdf->r)},
-                                    {"g", numbers(s.contactRdf->g)},
-                                    {"bin_width", number(s.contactRdf->binWidth)},
-                                    {"points", static_cast<std::uint64_t>(s.contactRdf->points)},
-                                    {"density", number(s.contactRdf->density)},
-                                    {"method", s.contactRdf->method}};
-  }
-  // §5: {"theta_deg", "all", "strong", "fcut"}; extras: bin_width_deg, all_count, strong_count
-  if (s.contactAngles) {
-    const ContactAngles& a = *s.contactAngles;
-    o["contact_angles"] = json::object{{"theta_deg", numbers(a.thetaDeg)},
-                                       {"all", numbers(a.all)},
-                                       {"strong", numbers(a.strong)},
-                                       {"fcut", number(a.fcut)},
-                                       {"bin_width_deg", number(a.binWidthDeg)},
-                                       {"all_count", static_cast<std::uint64_t>(a.allCount)},
-                                       {"strong_count", static_cast<std::uint64_t>(a.strongCount)}};
-  }
-  // §5: {"fcut", "contacts_above", "force_above", "coordination", "mean_cluster_size"};
-  // extras: contacts_below, force_below, largest_cluster, clusters, particles
-  if (s.networks) {
-    const ForceNetworks& n = *s.networks;
-    o["networks"] = json::object{{"fcut", numbers(n.fcut)},
-                                 {"contacts_above", numbers(n.contactsAbove)},
-                                 {"force_above", numbers(n.forceAbove)},
-                                 {"coordination", numbers(n.coordination)},
-                                 {"mean_cluster_size", numbers(n.meanClusterSize)},
-                                 {"contacts_below", numbers(n.contactsBelow)},
-                                 {"force_below", numbers(n.forceBelow)},
-                                 {"largest_cluster", counts(n.largestCluster)},
-                                 {"clusters", counts(n.clusters)},
-                                 {"particles", counts(n.particles)}};
-  }
-  // §5: {"z", "phi"}; extra: bin_width
-  if (s.phiProfile) {
-    o["phi_profile"] = json::object{{"z", numbers(s.phiProfile->z)},
-                                    {"phi", numbers(s.phiProfile->phi)},
-                                    {"bin_width", number(s.phiProfile->binWidth)}};
-  }
-  return o;
+  json::object block;
+  for (const StatisticJsonEntry* entry : statisticJsonEntries()) entry->write(s, block);
+  return block;
 }
 
 json::value toJson(const Statistics& stats) {
@@ -268,101 +449,12 @@ json::value toJson(const Statistics& stats) {
 Statistics statisticsFromJson(const json::value& value) {
   const json::object& root = objectAt(value, "results");
   Statistics s;
-  if (const json::value* p = root.if_contains("packing")) {
-    const json::object& o = objectAt(*p, "packing");
-    const std::string w = "packing";
-    s.packing.n = countOr(o, "n", w);
-    s.packing.phiBulk = numberOr(o, "phi_bulk", w);
-    s.packing.zMean = numberOr(o, "z_mean", w);
-    s.packing.zMeanNoRattlers = numberOr(o, "z_mean_no_rattlers", w);
-    s.packing.height = numberOr(o, "height", w);
-    s.packing.contacts = countOr(o, "contacts", w);
-    s.packing.wallContacts = countOr(o, "wall_contacts", w);
-    s.packing.coulombFraction = numberOr(o, "coulomb_fraction", w);
-    s.packing.rattlerFraction = numberOr(o, "rattler_fraction", w);
-    const std::vector<double> bulk = numbersAt(o, "bulk_z", w);
-    if (bulk.size() == 2) {
-      s.packing.bulkZMin = bulk[0];
-      s.packing.bulkZMax = bulk[1];
-    }
-    s.packing.bulkParticles = countOr(o, "bulk_particles", w);
-    s.packing.bulkContacts = countOr(o, "bulk_contacts", w);
-  }
+  if (const json::value* p = root.if_contains("packing"))
+    s.packing = packingScalarsFromJson(objectAt(*p, "packing"));
   const json::value* block = root.if_contains("statistics");
   if (!block) return s;
   const json::object& o = objectAt(*block, "statistics");
-  auto distributionAt = [&](const char* key, std::optional<ForceDistribution>& out) {
-    if (const json::value* v = o.if_contains(key)) {
-      const std::string w = std::string("statistics.") + key;
-      out = distributionFromJson(objectAt(*v, w), w);
-    }
-  };
-  distributionAt("pfn", s.pfn);
-  distributionAt("pfn_partial", s.pfnPartial);
-  distributionAt("pft", s.pft);
-  distributionAt("pfn_base", s.pfnBase);
-  distributionAt("pfn_wall", s.pfnWall);
-  if (const json::value* v = o.if_contains("force_correlation")) {
-    const std::string w = "statistics.force_correlation";
-    const json::object& c = objectAt(*v, w);
-    ForceCorrelation fc;
-    fc.r = numbersAt(c, "r", w);
-    fc.normal = numbersAt(c, "normal", w);
-    fc.tangential = numbersAt(c, "tangential", w);
-    fc.pairs = countsAt(c, "pairs", w);
-    fc.binWidth = numberOr(c, "bin_width", w, 0.0);
-    s.forceCorrelation = std::move(fc);
-  }
-  if (const json::value* v = o.if_contains("contact_rdf")) {
-    const std::string w = "statistics.contact_rdf";
-    const json::object& c = objectAt(*v, w);
-    ContactRdf rdf;
-    rdf.r = numbersAt(c, "r", w);
-    rdf.g = numbersAt(c, "g", w);
-    rdf.binWidth = numberOr(c, "bin_width", w, 0.0);
-    rdf.points = countOr(c, "points", w);
-    rdf.density = numberOr(c, "density", w);
-    rdf.method = stringOr(c, "method");
-    s.contactRdf = std::move(rdf);
-  }
-  if (const json::value* v = o.if_contains("contact_angles")) {
-    const std::string w = "statistics.contact_angles";
-    const json::object& c = objectAt(*v, w);
-    ContactAngles a;
-    a.thetaDeg = numbersAt(c, "theta_deg", w);
-    a.all = numbersAt(c, "all", w);
-    a.strong = numbersAt(c, "strong", w);
-    a.fcut = numberOr(c, "fcut", w, 0.0);
-    a.binWidthDeg = numberOr(c, "bin_width_deg", w, 0.0);
-    a.allCount = countOr(c, "all_count", w);
-    a.strongCount = countOr(c, "strong_count", w);
-    s.contactAngles = std::move(a);
-  }
-  if (const json::value* v = o.if_contains("networks")) {
-    const std::string w = "statistics.networks";
-    const json::object& c = objectAt(*v, w);
-    ForceNetworks n;
-    n.fcut = numbersAt(c, "fcut", w);
-    n.contactsAbove = numbersAt(c, "contacts_above", w);
-    n.forceAbove = numbersAt(c, "force_above", w);
-    n.coordination = numbersAt(c, "coordination", w);
-    n.meanClusterSize = numbersAt(c, "mean_cluster_size", w);
-    n.contactsBelow = numbersAt(c, "contacts_below", w);
-    n.forceBelow = numbersAt(c, "force_below", w);
-    n.largestCluster = countsAt(c, "largest_cluster", w);
-    n.clusters = countsAt(c, "clusters", w);
-    n.particles = countsAt(c, "particles", w);
-    s.networks = std::move(n);
-  }
-  if (const json::value* v = o.if_contains("phi_profile")) {
-    const std::string w = "statistics.phi_profile";
-    const json::object& c = objectAt(*v, w);
-    PhiProfile p;
-    p.z = numbersAt(c, "z", w);
-    p.phi = numbersAt(c, "phi", w);
-    p.binWidth = numberOr(c, "bin_width", w, 0.0);
-    s.phiProfile = std::move(p);
-  }
+  for (const StatisticJsonEntry* entry : statisticJsonEntries()) entry->read(o, s);
   return s;
 }
 

@@ -216,22 +216,12 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     for (const analysis::Picture& picture : analysis::drawPlots(packing, stats, config))
       server::writeFileAtomically((fs::path(outDir) / "plots" / (picture.name + ".svg")).string(), picture.svg);
 
-    json::object packingBlock = schema::toJson(stats.packing);
-    packingBlock["settled"] = end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural;
-    packingBlock["settle_criterion"] = engine::runEndName(end);
-    packingBlock["time"] = time;
-    packingBlock["frozen"] = frozen;
-    // mean and largest overlap of the contacts between particles (mobile or frozen) [d]
-    double overlapSum = 0.0, overlapMax = 0.0;
-    std::size_t overlapCount = 0;
-    for (const schema::Contact& c : packing.contacts) {
-      if (c.kind == schema::ContactKind::ParticleWall) continue;
-      overlapSum += c.overlap;
-      overlapMax = std::max(overlapMax, c.overlap);
-      ++overlapCount;
-    }
-    packingBlock["mean_overlap"] = overlapCount > 0 ? overlapSum / static_cast<double>(overlapCount) : 0.0;
-    packingBlock["max_overlap"] = overlapMax;
+    json::object packingBlock = schema::toJson(
+        stats.packing,
+        {{"settled", end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural},
+         {"settle_criterion", engine::runEndName(end)},
+         {"time", time},
+         {"frozen", frozen}});
     json::object statistics = schema::statisticsBlockToJson(stats);
     run["model"] = modelBlock(model, statistics);
     json::object result{{"state", "succeeded"},

@@ -1,6 +1,6 @@
 #pragma once
 /// Study-level statistics: mean and standard error over seeds, and side by side across a
-/// swept parameter (DESIGN §3 "Study level").
+/// swept parameter. What each statistic contributes is its flatten() (Statistic.hpp).
 
 #include <utility>
 #include <vector>
@@ -13,7 +13,7 @@ namespace granular::analysis {
 /// scalar (packing scalars, fit parameters and their reduced chi-square) and every curve.
 /// Curves go onto a common grid: the grid of the sample with the most points (the first such);
 /// a sample whose grid differs is linearly interpolated onto it, and counts only at the grid
-/// points inside its own range. NaN values are skipped. Keys are dotted DESIGN §5 paths
+/// points inside its own range. NaN values are skipped. Keys are dotted result paths
 /// ("packing.phi_bulk", "pfn.fit.beta", "pfn.p", "networks.coordination").
 schema::StatisticsAggregate aggregate(const std::vector<schema::Statistics>& samples);
 

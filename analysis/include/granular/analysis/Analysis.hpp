@@ -1,6 +1,6 @@
 #pragma once
-/// analyse(): every statistic of DESIGN §3 from a Packing, and the building blocks it uses
-/// (bulk region, depth-normalised forces) for callers and tests that need them separately.
+/// analyse(): every registered statistic of a Packing (Statistic.hpp), and the building blocks
+/// they share (bulk region, depth-normalised forces) for callers and tests that need them.
 
 #include <cstddef>
 #include <string>
@@ -15,7 +15,8 @@ namespace granular::analysis {
 
 /// Wall-clock seconds spent on each statistic by one analyse() call, in the order computed.
 /// Names: "setup" (indexing, profile, bulk region, force normalisation), "packing_scalars",
-/// then the DESIGN §5 names of the statistics computed.
+/// then the names of the timed statistics computed (F(r) and g(r) share one pass, timed under
+/// the first of them).
 struct AnalysisTimings {
   std::vector<std::pair<std::string, double>> seconds;
   /// Sum of all entries.
@@ -75,7 +76,7 @@ enum class ContactSet {
   CylinderWall              ///< pw contacts with the cylinder wall
 };
 
-/// Depth normalisation (DESIGN §3, seed section II): for the pp/pf sets of a periodic scene,
+/// Depth normalisation (seed section II): for the pp/pf sets of a periodic scene,
 /// f = F / F̄(z) with F̄(z) the mean force of the set's contacts whose contact point lies in the
 /// same horizontal slab of width config.slabWidth (slabs counted from the base level);
 /// for a cylinder, and for the base and wall sets, f = F / F̄ with F̄ the mean of the set.
@@ -83,7 +84,8 @@ enum class ContactSet {
 NormalisedForces normalisedForces(const schema::Packing& packing, const AnalysisConfig& config,
                                   const BulkRegion& region, ContactSet set);
 
-/// Every statistic asked for in config.compute (DESIGN §3) of one packing.
+/// The packing scalars and every registered statistic asked for in config.compute, in the order
+/// of the registry (schema/StatisticList.hpp).
 /// Throws std::invalid_argument on a bad config or an inconsistent packing (a contact naming a
 /// particle that does not exist, a periodic cell without lengths, rMax beyond half the box).
 schema::Statistics analyse(const schema::Packing& packing, const AnalysisConfig& config = {},

@@ -1,32 +1,30 @@
 #pragma once
-/// Configuration of the statistics of a packing (DESIGN §3). Every parameter has a documented
-/// default; validate() throws std::invalid_argument naming the parameter and its value.
+/// Configuration of the statistics of a packing. Every parameter has a documented default;
+/// validate() throws std::invalid_argument (StatisticConfigError) naming the parameter and its
+/// value.
 
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 namespace granular::analysis {
 
-/// Which statistics analyse() computes; only those asked for are computed. The packing scalars
-/// (phi_bulk, z, Coulomb fraction, height) are always computed: they are cheap and define the
-/// bulk region the others use. Names are those of DESIGN §5.
+/// Which statistics analyse() computes, by their registered names ("pfn", "contact_rdf", ...);
+/// only those asked for are computed. The packing scalars (phi_bulk, z, Coulomb fraction,
+/// height) are always computed: they are cheap and define the bulk region the others use.
 struct StatisticsSelection {
-  bool phiProfile = true;        ///< "phi_profile"
-  bool pfn = true;               ///< "pfn"
-  bool pfnPartial = true;        ///< "pfn_partial"
-  bool pft = true;               ///< "pft"
-  bool pfnBase = true;           ///< "pfn_base"
-  bool pfnWall = true;           ///< "pfn_wall"
-  bool forceCorrelation = true;  ///< "force_correlation"
-  bool contactRdf = true;        ///< "contact_rdf"
-  bool contactAngles = true;     ///< "contact_angles"
-  bool networks = true;          ///< "networks"
+  /// The names chosen; std::nullopt: every registered statistic.
+  std::optional<std::set<std::string>> names;
+
+  /// Whether the statistic name is chosen.
+  bool wants(const std::string& name) const;
 
   /// Every statistic (the default).
   static StatisticsSelection all();
   /// Nothing but the packing scalars.
   static StatisticsSelection none();
-  /// The statistics named (DESIGN §5 names); throws std::invalid_argument on an unknown name.
+  /// The statistics named; throws std::invalid_argument on a name that is not registered.
   static StatisticsSelection fromNames(const std::vector<std::string>& names);
 };
 
@@ -84,7 +82,8 @@ struct AnalysisConfig {
   /// Which statistics to compute.
   StatisticsSelection compute = StatisticsSelection::all();
 
-  /// Throws std::invalid_argument ("AnalysisConfig: rMax = -1 must be > 0") on a bad value.
+  /// Throws StatisticConfigError, a std::invalid_argument ("AnalysisConfig: rMax = -1 must be
+  /// > 0"), on a bad value: the shared parameters here, then each registered statistic's own.
   void validate() const;
 
   /// 0, 0.1, ..., 5.

@@ -1,9 +1,10 @@
 #pragma once
-/// Typed results of the statistics of a packing (DESIGN §3) and of a study (mean and standard
-/// error over seeds, curves side by side across a swept parameter). Plain value types; the
-/// analysis/ module fills them, schema/StatisticsJson.hpp maps them to DESIGN §5's names.
+/// Typed results of the statistics of a packing and of a study (mean and standard error over
+/// seeds, curves side by side across a swept parameter). Plain value types; the analysis/
+/// module fills them, schema/StatisticsJson.hpp maps them to the names of the job results.
 /// Forces are in units of m g, lengths in d, angles in degrees; "f" is a normalised force.
 
+#include <any>
 #include <cstddef>
 #include <limits>
 #include <map>
@@ -37,7 +38,7 @@ struct ForceLawFit {
   std::size_t evaluations = 0;            ///< model evaluations used by the solver
 };
 
-/// Probability density P(f) of a normalised contact force on linear bins (DESIGN §3):
+/// Probability density P(f) of a normalised contact force on linear bins:
 /// p_k = n_k / (N Δf), N every sample of the set (those beyond the last bin included).
 struct ForceDistribution {
   std::vector<double> f;                ///< bin centres
@@ -109,7 +110,7 @@ struct PhiProfile {
   double binWidth = 0.0;    ///< Δz [d]
 };
 
-/// Scalars of one packing (DESIGN §5 "packing" block, the fields analysis computes).
+/// Scalars of one packing (the fields of the job results' "packing" block analysis computes).
 struct PackingScalars {
   std::size_t n = 0;                     ///< mobile particles
   double phiBulk = kNotANumber;          ///< packing fraction of the bulk region
@@ -124,9 +125,14 @@ struct PackingScalars {
   double bulkZMax = kNotANumber;         ///< bulk region, upper bound [d]
   std::size_t bulkParticles = 0;         ///< mobile particles centred in the bulk
   std::size_t bulkContacts = 0;          ///< pp/pf contacts with their point in the bulk
+  double meanOverlap = 0.0;              ///< mean overlap of the pp/pf contacts (0 if none) [d]
+  double maxOverlap = 0.0;               ///< largest overlap of the pp/pf contacts [d]
 };
 
 /// Every statistic of one packing; absent members were not asked for (or do not apply).
+/// The statistics of the first set have named members; a statistic added since keeps its result
+/// in extensions, reached through extension<Result>(its name) (its own header names the
+/// accessor).
 struct Statistics {
   PackingScalars packing;
   std::optional<ForceDistribution> pfn;         ///< bulk P(f_n)
@@ -139,6 +145,24 @@ struct Statistics {
   std::optional<ContactAngles> contactAngles;
   std::optional<ForceNetworks> networks;
   std::optional<PhiProfile> phiProfile;
+  /// Results of the other registered statistics by name, each a std::optional<its Result>.
+  std::map<std::string, std::any> extensions;
+
+  /// The slot of the statistic name, whose result type is Result (created empty).
+  template <class Result>
+  std::optional<Result>& extension(const std::string& name) {
+    std::any& slot = extensions[name];
+    if (!slot.has_value()) slot = std::optional<Result>{};
+    return std::any_cast<std::optional<Result>&>(slot);
+  }
+  /// The slot of the statistic name (empty when it was never set).
+  template <class Result>
+  const std::optional<Result>& extension(const std::string& name) const {
+    static const std::optional<Result> kAbsent;
+    const auto it = extensions.find(name);
+    return it == extensions.end() ? kAbsent
+                                  : std::any_cast<const std::optional<Result>&>(it->second);
+  }
 };
 
 /// Mean and standard error (sample standard deviation / sqrt(n)) of one scalar over seeds.

@@ -1,7 +1,7 @@
 #pragma once
-/// JSON mapping of the statistics types (Statistics.hpp) with the names of DESIGN §5.
-/// Non-finite numbers are written as null and read back as NaN. Extra fields beyond §5 are
-/// documented in the .cpp next to each mapping.
+/// JSON mapping of the statistics types (Statistics.hpp) with the names of the job results.
+/// Non-finite numbers are written as null and read back as NaN. Each statistic's mapping is its
+/// registry entry (StatisticJson.hpp); the fields are listed in the .cpp next to each mapping.
 
 #include <boost/json.hpp>
 
@@ -9,13 +9,18 @@
 
 namespace granular::schema {
 
-/// The analysis part of the job-results "packing" block: n, phi_bulk, z_mean,
-/// z_mean_no_rattlers, height, contacts, wall_contacts, coulomb_fraction (§5) and the extras
-/// rattler_fraction, bulk_z [min, max], bulk_particles, bulk_contacts.
-boost::json::object toJson(const PackingScalars& scalars);
+/// The job-results "packing" block: n, phi_bulk, z_mean, z_mean_no_rattlers, height, contacts,
+/// wall_contacts, coulomb_fraction, rattler_fraction, bulk_z [min, max], bulk_particles,
+/// bulk_contacts; when runFacts is not empty (the worker's settled, settle_criterion, time,
+/// frozen), those follow, and then mean_overlap and max_overlap.
+boost::json::object toJson(const PackingScalars& scalars, const boost::json::object& runFacts = {});
 
-/// The job-results "statistics" block: pfn, pfn_partial, pft, pfn_base, pfn_wall,
-/// force_correlation, contact_rdf, contact_angles, networks, phi_profile (those present).
+/// Inverse of toJson(const PackingScalars&, ...); the run facts are ignored. Throws
+/// std::invalid_argument naming the field on a wrong shape.
+PackingScalars packingScalarsFromJson(const boost::json::object& packing);
+
+/// The job-results "statistics" block: every registered statistic present in stats, in the
+/// order of StatisticList.hpp.
 boost::json::object statisticsBlockToJson(const Statistics& stats);
 
 /// {"packing": toJson(stats.packing), "statistics": statisticsBlockToJson(stats)}.

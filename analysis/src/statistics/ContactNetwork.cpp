@@ -1,0 +1,93 @@
+#include "granular/analysis/statistics/ContactNetwork.hpp"
+
+#include <cmath>
+
+#include "../Geometry.hpp"
+#include "../PlotKit.hpp"
+#include "granular/analysis/Networks.hpp"
+
+namespace granular::analysis {
+
+ContactAnglesStatistic::ContactAnglesStatistic(const AnalysisConfig& config)
+    : Statistic(config), m_fcut(config.fcut), m_binWidthDeg(config.angleBinWidthDeg) {
+  requireNonNegative("fcut", m_fcut);
+  requirePositive("angleBinWidthDeg", m_binWidthDeg);
+  const double angleBins = 90.0 / m_binWidthDeg;
+  if (std::abs(angleBins - std::round(angleBins)) > 1e-9)
+    rejectConfig("angleBinWidthDeg", m_binWidthDeg, "a divisor of 90");
+}
+
+std::optional<schema::ContactAngles> ContactAnglesStatistic::compute(
+    const PackingContext& context) const {
+  const NormalisedForces& pp = context.pp;
+  const schema::Packing& packing = context.packing;
+  std::vector<schema::Vec3> directions;
+  std::vector<double> fn;
+  for (std::size_t k = 0; k < pp.contact.size(); ++k) {
+    if (!pp.bulk[k]) continue;
+    const std::size_t c = pp.contact[k];
+    schema::Vec3 n = packing.contacts[c].normal;
+    if (!(norm(n) > 0.0)) {
+      const schema::Vec3& a = packing.particles[context.endI[c]].position;
+      const schema::Vec3& b = packing.particles[context.endJ[c]].position;
+      n = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    }
+    directions.push_back(n);
+    fn.push_back(pp.fn[k]);
+  }
+  return contactAngles(directions, fn, m_fcut, m_binWidthDeg);
+}
+
+void ContactAnglesStatistic::plot(const Result& a, const PlotContext&, std::vector<Picture>& out) {
+  out.push_back({kName, plotAngles(a)});
+}
+
+void ContactAnglesStatistic::flatten(const Result& a, FlatSample& sample) {
+  sample.curves["contact_angles.all"] = FlatSample::Curve{"theta_deg", a.thetaDeg, a.all};
+  sample.curves["contact_angles.strong"] = FlatSample::Curve{"theta_deg", a.thetaDeg, a.strong};
+}
+
+NetworksStatistic::NetworksStatistic(const AnalysisConfig& config)
+    : Statistic(config), m_fcutGrid(config.fcutGrid) {
+  if (m_fcutGrid.empty()) rejectConfig("fcutGrid.size", 0, ">= 1");
+  for (double f : m_fcutGrid) requireNonNegative("fcutGrid[]", f);
+}
+
+std::optional<schema::ForceNetworks> NetworksStatistic::compute(
+    const PackingContext& context) const {
+  const NormalisedForces& pp = context.pp;
+  std::vector<Bond> bonds;
+  for (std::size_t k = 0; k < pp.contact.size(); ++k) {
+    if (!pp.bulk[k]) continue;
+    const std::size_t c = pp.contact[k];
+    bonds.push_back(Bond{context.endI[c], context.endJ[c], pp.fn[k]});
+  }
+  return forceNetworks(bonds, context.packing.particles.size(), m_fcutGrid);
+}
+
+void NetworksStatistic::plot(const Result& n, const PlotContext&, std::vector<Picture>& out) {
+  out.push_back({kName, plotNetworks(n)});
+}
+
+void NetworksStatistic::flatten(const Result& n, FlatSample& sample) {
+  auto& c = sample.curves;
+  c["networks.contacts_above"] = FlatSample::Curve{"fcut", n.fcut, n.contactsAbove};
+  c["networks.contacts_below"] = FlatSample::Curve{"fcut", n.fcut, n.contactsBelow};
+  c["networks.force_above"] = FlatSample::Curve{"fcut", n.fcut, n.forceAbove};
+  c["networks.force_below"] = FlatSample::Curve{"fcut", n.fcut, n.forceBelow};
+  c["networks.coordination"] = FlatSample::Curve{"fcut", n.fcut, n.coordination};
+  c["networks.mean_cluster_size"] = FlatSample::Curve{"fcut", n.fcut, n.meanClusterSize};
+  c["networks.largest_cluster"] = FlatSample::Curve{
+      "fcut", n.fcut, std::vector<double>(n.largestCluster.begin(), n.largestCluster.end())};
+}
+
+const StatisticEntry& contactAnglesStatistic() {
+  static const StatisticEntry entry = entryOf<ContactAnglesStatistic>();
+  return entry;
+}
+const StatisticEntry& networksStatistic() {
+  static const StatisticEntry entry = entryOf<NetworksStatistic>();
+  return entry;
+}
+
+}  // namespace granular::analysis

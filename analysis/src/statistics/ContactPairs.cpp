@@ -1,0 +1,62 @@
+#include "granular/analysis/statistics/ContactPairs.hpp"
+
+#include "../PlotKit.hpp"
+
+namespace granular::analysis {
+
+PairConfig PairConfig::from(const AnalysisConfig& config) {
+  requirePositive("rMax", config.rMax);
+  requirePositive("rBinWidth", config.rBinWidth);
+  if (config.rBinWidth > config.rMax) rejectConfig("rBinWidth", config.rBinWidth, "<= rMax");
+  if (config.rMax / config.rBinWidth > 1e5)
+    rejectConfig("rBinWidth", config.rBinWidth, ">= rMax / 1e5");
+  return PairConfig{config.rMax, config.rBinWidth};
+}
+
+ForceCorrelationStatistic::ForceCorrelationStatistic(const AnalysisConfig& config)
+    : Statistic(config) {
+  PairConfig::from(config);
+}
+
+std::optional<schema::ForceCorrelation> ForceCorrelationStatistic::compute(
+    const PackingContext& context) const {
+  return context.pairs().forceCorrelation;
+}
+
+void ForceCorrelationStatistic::plot(const Result& fc, const PlotContext&,
+                                     std::vector<Picture>& out) {
+  out.push_back({kName, plotForceCorrelation(fc)});
+}
+
+void ForceCorrelationStatistic::flatten(const Result& fc, FlatSample& sample) {
+  sample.curves["force_correlation.normal"] = FlatSample::Curve{"r", fc.r, fc.normal};
+  sample.curves["force_correlation.tangential"] = FlatSample::Curve{"r", fc.r, fc.tangential};
+}
+
+ContactRdfStatistic::ContactRdfStatistic(const AnalysisConfig& config) : Statistic(config) {
+  PairConfig::from(config);
+}
+
+std::optional<schema::ContactRdf> ContactRdfStatistic::compute(
+    const PackingContext& context) const {
+  return context.pairs().contactRdf;
+}
+
+void ContactRdfStatistic::plot(const Result& rdf, const PlotContext&, std::vector<Picture>& out) {
+  out.push_back({kName, plotRdf(rdf)});
+}
+
+void ContactRdfStatistic::flatten(const Result& rdf, FlatSample& sample) {
+  sample.curves["contact_rdf.g"] = FlatSample::Curve{"r", rdf.r, rdf.g};
+}
+
+const StatisticEntry& forceCorrelationStatistic() {
+  static const StatisticEntry entry = entryOf<ForceCorrelationStatistic>();
+  return entry;
+}
+const StatisticEntry& contactRdfStatistic() {
+  static const StatisticEntry entry = entryOf<ContactRdfStatistic>();
+  return entry;
+}
+
+}  // namespace granular::analysis

@@ -1,0 +1,152 @@
+#include "granular/analysis/statistics/ForceDistributions.hpp"
+
+#include <cmath>
+
+#include "../PlotKit.hpp"
+#include "granular/analysis/ForceLaw.hpp"
+
+namespace granular::analysis {
+namespace {
+
+/// Histogram of a set's normalised forces with the fit.
+schema::ForceDistribution distribution(const std::vector<double>& values, double meanForce,
+                                       const std::string& normalisation,
+                                       const HistogramConfig& config) {
+  schema::ForceDistribution d = forceHistogram(values, config.binWidth, config.fMax);
+  d.meanForce = meanForce;
+  d.normalisation = normalisation;
+  d.fit = fitForceLaw(d, config.fitMin, config.fitMax, config.fitMinCount);
+  return d;
+}
+
+/// Bulk subset of one component of a normalised set.
+std::vector<double> bulkValues(const NormalisedForces& set, const std::vector<double>& values) {
+  std::vector<double> out;
+  out.reserve(values.size());
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    if (set.bulk[k]) out.push_back(values[k]);
+  }
+  return out;
+}
+
+/// "F/<F>(z)" for the periodic scenes, "F/<F>" for the cylinder.
+std::string normalisationLabel(const PlotContext& context) {
+  return context.packing.cell.scene == schema::SceneKind::Cylinder ? "F/<F>" : "F/<F>(z)";
+}
+
+}  // namespace
+
+HistogramConfig HistogramConfig::from(const AnalysisConfig& config) {
+  requirePositive("forceBinWidth", config.forceBinWidth);
+  requirePositive("forceMax", config.forceMax);
+  if (config.forceMax / config.forceBinWidth > 1e6)
+    rejectConfig("forceMax", config.forceMax, "<= 1e6 forceBinWidth");
+  requireNonNegative("fitMin", config.fitMin);
+  if (!(std::isfinite(config.fitMax) && config.fitMax > config.fitMin))
+    rejectConfig("fitMax", config.fitMax, "> fitMin");
+  if (config.fitMinCount < 1) rejectConfig("fitMinCount", config.fitMinCount, ">= 1");
+  return HistogramConfig{config.forceBinWidth, config.forceMax, config.fitMin, config.fitMax,
+                         config.fitMinCount};
+}
+
+void flattenDistribution(const std::string& name, const schema::ForceDistribution& d,
+                         FlatSample& out) {
+  out.curves[name + ".p"] = FlatSample::Curve{"f", d.f, d.p};
+  out.scalars[name + ".samples"] = static_cast<double>(d.samples);
+  out.scalars[name + ".mean_force"] = d.meanForce;
+  if (d.fit) {
+    out.scalars[name + ".fit.a"] = d.fit->a;
+    out.scalars[name + ".fit.b"] = d.fit->b;
+    out.scalars[name + ".fit.beta"] = d.fit->beta;
+    out.scalars[name + ".fit.reduced_chi_square"] = d.fit->reducedChiSquare;
+  }
+}
+
+std::optional<schema::ForceDistribution> PfnStatistic::compute(const PackingContext& c) const {
+  return distribution(bulkValues(c.pp, c.pp.fn), c.pp.meanFn, c.pp.normalisation, m_histogram);
+}
+
+void PfnStatistic::plot(const Result& d, const PlotContext& context, std::vector<Picture>& out) {
+  out.push_back({kName, plotDistribution(d,
+                                         "normal force f#dn#u = " + normalisationLabel(context) +
+                                             " (depth-normalised)",
+                                         "P(f#dn#u), bulk, all contacts")});
+}
+
+std::optional<schema::ForceDistribution> PfnPartialStatistic::compute(
+    const PackingContext& c) const {
+  const NormalisedForces partial =
+      normalisedForces(c.packing, c.config, c.region, ContactSet::ParticleParticlePartial);
+  return distribution(bulkValues(partial, partial.fn), partial.meanFn, partial.normalisation,
+                      m_histogram);
+}
+
+void PfnPartialStatistic::plot(const Result& d, const PlotContext& context,
+                               std::vector<Picture>& out) {
+  out.push_back({kName, plotDistribution(
+                            d,
+                            "normal force f#dn#u = " + normalisationLabel(context) +
+                                " (depth-normalised)",
+                            "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised")});
+}
+
+std::optional<schema::ForceDistribution> PftStatistic::compute(const PackingContext& c) const {
+  if (!(c.pp.meanFt > 0.0)) return std::nullopt;
+  return distribution(bulkValues(c.pp, c.pp.ft), c.pp.meanFt, c.pp.normalisation, m_histogram);
+}
+
+void PftStatistic::plot(const Result& d, const PlotContext& context, std::vector<Picture>& out) {
+  out.push_back({kName, plotDistribution(d,
+                                         "tangential force f#dt#u = " +
+                                             normalisationLabel(context) + " (depth-normalised)",
+                                         "P(f#dt#u), bulk")});
+}
+
+std::optional<schema::ForceDistribution> PfnBaseStatistic::compute(
+    const PackingContext& c) const {
+  const NormalisedForces base = normalisedForces(c.packing, c.config, c.region, ContactSet::Base);
+  if (base.fn.empty()) return std::nullopt;
+  return distribution(base.fn, base.meanFn, base.normalisation, m_histogram);
+}
+
+void PfnBaseStatistic::plot(const Result& d, const PlotContext&, std::vector<Picture>& out) {
+  out.push_back({kName, plotDistribution(d, "normal force on the base f#dn#u = F#dn#u/<F#dn#u>",
+                                         "P(f#dn#u), base")});
+}
+
+std::optional<schema::ForceDistribution> PfnWallStatistic::compute(
+    const PackingContext& c) const {
+  if (c.packing.cell.scene != schema::SceneKind::Cylinder) return std::nullopt;
+  const NormalisedForces wall =
+      normalisedForces(c.packing, c.config, c.region, ContactSet::CylinderWall);
+  if (wall.fn.empty()) return std::nullopt;
+  return distribution(wall.fn, wall.meanFn, wall.normalisation, m_histogram);
+}
+
+void PfnWallStatistic::plot(const Result& d, const PlotContext&, std::vector<Picture>& out) {
+  out.push_back({kName, plotDistribution(d, "normal force on the wall f#dn#u = F#dn#u/<F#dn#u>",
+                                         "P(f#dn#u), side wall")});
+}
+
+const StatisticEntry& pfnStatistic() {
+  static const StatisticEntry entry = entryOf<PfnStatistic>();
+  return entry;
+}
+const StatisticEntry& pfnPartialStatistic() {
+  static const StatisticEntry entry = entryOf<PfnPartialStatistic>();
+  return entry;
+}
+const StatisticEntry& pftStatistic() {
+  static const StatisticEntry entry = entryOf<PftStatistic>();
+  return entry;
+}
+const StatisticEntry& pfnBaseStatistic() {
+  static const StatisticEntry entry = entryOf<PfnBaseStatistic>();
+  return entry;
+}
+const StatisticEntry& pfnWallStatistic() {
+  static const StatisticEntry entry = entryOf<PfnWallStatistic>();
+  return entry;
+}
+
+}  // namespace granular::analysis

@@ -1,0 +1,30 @@
+#include "granular/analysis/statistics/PhiProfile.hpp"
+
+#include "../PlotKit.hpp"
+
+namespace granular::analysis {
+
+PhiProfileStatistic::PhiProfileStatistic(const AnalysisConfig& config) : Statistic(config) {
+  requirePositive("profileBinWidth", config.profileBinWidth);
+}
+
+std::optional<schema::PhiProfile> PhiProfileStatistic::compute(
+    const PackingContext& context) const {
+  return context.profile;
+}
+
+void PhiProfileStatistic::plot(const Result& profile, const PlotContext& context,
+                               std::vector<Picture>& out) {
+  out.push_back({kName, plotProfile(profile, context.stats.packing)});
+}
+
+void PhiProfileStatistic::flatten(const Result& profile, FlatSample& sample) {
+  sample.curves["phi_profile.phi"] = FlatSample::Curve{"z", profile.z, profile.phi};
+}
+
+const StatisticEntry& phiProfileStatistic() {
+  static const StatisticEntry entry = entryOf<PhiProfileStatistic>();
+  return entry;
+}
+
+}  // namespace granular::analysis
