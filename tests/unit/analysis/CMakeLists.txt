@@ -1,15 +1,8 @@
-# Unit tests of analysis/ on synthetic packings with known answers (issue [2] acceptance), and
-# analysis_bench: the 128 000-particle timing (a program, not a test; label bench if run by CTest).
-add_executable(analysis_unit_tests
-  ForceLawTest.cpp
-  NormalisationTest.cpp
-  PairStatisticsTest.cpp
-  AnglesTest.cpp
-  NetworksTest.cpp
-  AnalyseTest.cpp
-  AggregateTest.cpp
-  StatisticsJsonTest.cpp
-  PlotsTest.cpp)
+# Unit tests of analysis/ on synthetic packings with known answers (every *Test.cpp here, so
+# that a statistic's test is its own file), and analysis_bench: the 128 000-particle timing (a
+# program, not a test; label bench if run by CTest).
+file(GLOB GRANULAR_ANALYSIS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*Test.cpp)
+add_executable(analysis_unit_tests ${GRANULAR_ANALYSIS_TESTS})
 target_link_libraries(analysis_unit_tests PRIVATE granular_analysis granular_schema_json
                       GTest::gtest_main)
 granular_warnings(analysis_unit_tests)
