@@ -20,5 +20,6 @@
   X(contactRdf)                \
   X(contactAngles)             \
   X(networks)                  \
-  X(phiProfile)
+  X(phiProfile)                \
+  /* one line per statistic, above this one */
 // clang-format on
