@@ -42,7 +42,8 @@ TEST(Aggregate, MeanAndStandardErrorOfScalarsAndCurves) {
 TEST(Aggregate, DifferentGridsAreInterpolatedOntoTheLongest) {
   const std::vector<schema::Statistics> seeds{sample(0.6, 1.4, {0.0, 1.0, 2.0}, {1.0, 2.0, 3.0}),
                                               sample(0.6, 1.4, {0.0, 2.0}, {3.0, 5.0})};
-  const schema::AggregatedCurve& p = aggregate(seeds).curves.at("pfn.p");
+  const schema::StatisticsAggregate a = aggregate(seeds);
+  const schema::AggregatedCurve& p = a.curves.at("pfn.p");
   ASSERT_EQ(p.x.size(), 3u);
   EXPECT_NEAR(p.mean[1], (2.0 + 4.0) / 2.0, 1e-12);  // the second sample at 1.0 is 4.0
   EXPECT_EQ(p.samples[1], 2u);
