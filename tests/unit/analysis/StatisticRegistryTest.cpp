@@ -54,6 +54,7 @@ const std::map<std::string, BadConfig>& badConfigs() {
       {"networks", {[](AnalysisConfig& c) { c.fcutGrid = {0.0, -0.25}; }, "fcutGrid[]", "-0.25"}},
       {"phi_profile",
        {[](AnalysisConfig& c) { c.profileBinWidth = -0.2; }, "profileBinWidth", "-0.2"}},
+      {"force_profile", {[](AnalysisConfig& c) { c.slabWidth = -1.5; }, "slabWidth", "-1.5"}},
   };
   return cases;
 }

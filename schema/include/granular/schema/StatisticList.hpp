@@ -21,5 +21,6 @@
   X(contactAngles)             \
   X(networks)                  \
   X(phiProfile)                \
+  X(forceProfile)              \
   /* one line per statistic, above this one */
 // clang-format on
