@@ -304,20 +304,33 @@ std::string plotProfile(const schema::PhiProfile& profile,
 
 namespace {
 
-/// Fig. 13 of the seed: bonds of a slice through the middle along y, coloured red (threshold)
-/// to blue (largest) by magnitude, with the cell frame.
-std::string plotForceNetwork(const schema::Packing& packing,
-                      const AnalysisConfig& config, bool depthNormalised) {
+/// One bond of the force-network picture: centres projected on x-z and the value shown.
+struct Segment {
+  double x0, z0, x1, z1, value;
+};
+
+/// The bonds of the slice through the middle along y above the picture's threshold, the frame
+/// and the top of the colour scale.
+struct NetworkSlice {
+  double xLo = 0.0, xHi = 0.0, zLo = 0.0, zHi = 0.0;
+  std::vector<Segment> segments;
+  double top = 0.0;  ///< the value drawn blue
+};
+
+NetworkSlice networkSlice(const schema::Packing& packing, const AnalysisConfig& config,
+                          bool depthNormalised) {
+  NetworkSlice slice;
   const BulkRegion region = bulkRegion(packing, config);
   const NormalisedForces pp =
       normalisedForces(packing, config, region, ContactSet::ParticleParticle);
   const bool periodic = region.periodic();
-  const double xLo = periodic ? region.x0 : -0.5 * packing.cell.cylinderDiameter;
-  const double xHi = periodic ? region.x0 + region.lx : 0.5 * packing.cell.cylinderDiameter;
+  slice.xLo = periodic ? region.x0 : -0.5 * packing.cell.cylinderDiameter;
+  slice.xHi = periodic ? region.x0 + region.lx : 0.5 * packing.cell.cylinderDiameter;
   const double yMid = periodic ? region.y0 + 0.5 * region.ly : 0.0;
-  double zHi = packing.cell.baseZ + 1.0;
-  for (const schema::Particle& p : packing.particles) zHi = std::max(zHi, p.position[2] + p.radius);
-  const double zLo = packing.cell.baseZ;
+  slice.zHi = packing.cell.baseZ + 1.0;
+  for (const schema::Particle& p : packing.particles)
+    slice.zHi = std::max(slice.zHi, p.position[2] + p.radius);
+  slice.zLo = packing.cell.baseZ;
 
   // index particles by id once (ids are 0..N-1 in order, else searched)
   std::vector<std::int64_t> ids;
@@ -336,10 +349,7 @@ std::string plotForceNetwork(const schema::Packing& packing,
     return it == ids.end() ? nullptr : &packing.particles[std::size_t(it - ids.begin())];
   };
 
-  struct Segment {
-    double x0, z0, x1, z1, value;
-  };
-  std::vector<Segment> segments;
+  std::vector<Segment>& segments = slice.segments;
   const double cut = config.networkPictureCut;
   for (std::size_t k = 0; k < pp.contact.size(); ++k) {
     const schema::Contact& c = packing.contacts[pp.contact[k]];
@@ -361,13 +371,25 @@ std::string plotForceNetwork(const schema::Packing& packing,
   // so that a few extreme forces do not wash the picture out
   std::vector<double> values;
   for (const Segment& s : segments) values.push_back(s.value);
-  double top = cut + 1.0;
+  double& top = slice.top;
+  top = cut + 1.0;
   if (!values.empty()) {
     const auto k = static_cast<std::size_t>(0.95 * static_cast<double>(values.size() - 1));
     std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
     top = std::max(values[k], cut + 1e-6 * std::max(1.0, cut));
   }
 
+  return slice;
+}
+
+/// Fig. 13 of the seed: bonds of a slice through the middle along y, coloured red (threshold)
+/// to blue (largest) by magnitude, with the cell frame.
+std::string plotForceNetwork(const schema::Packing& packing, const AnalysisConfig& config,
+                             bool depthNormalised) {
+  NetworkSlice slice = networkSlice(packing, config, depthNormalised);
+  std::vector<Segment>& segments = slice.segments;
+  const double xLo = slice.xLo, xHi = slice.xHi, zLo = slice.zLo, zHi = slice.zHi;
+  const double cut = config.networkPictureCut, top = slice.top;
   const double width = xHi - xLo, height = zHi - zLo;
   const PLINT pageHeight = 900;
   const auto pageWidth =
@@ -527,6 +549,52 @@ std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
 }
 
 
+namespace {
+
+/// One series ("dt" or "kn") of quantity q on the speed-accuracy chart: the errors joined
+/// (solid for dt, dashed for kn), their markers, squares on the Pareto front.
+void drawErrorSeries(Figure& fig, const std::vector<schema::SpeedAccuracyRun>& runs,
+                     const std::string& series, const std::string& q, PLINT colour,
+                     double errorFloor) {
+  std::vector<double> x, y;
+  std::vector<PLFLT> px, py, fx, fy;
+  for (const auto& r : runs) {
+    if (r.series != series) continue;
+    const auto e = r.errors.find(q);
+    if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds)) continue;
+    x.push_back(std::log10(r.wallSeconds));
+    y.push_back(std::log10(std::max(e->second, errorFloor)));
+    px.push_back(x.back());
+    py.push_back(y.back());
+    const auto p = r.pareto.find(q);
+    if (p != r.pareto.end() && p->second) {
+      fx.push_back(x.back());
+      fy.push_back(y.back());
+    }
+  }
+  polyline(fig, x, y, colour, series == "dt" ? 1 : 2, 1.5);
+  fig->col0(colour);
+  if (!px.empty()) fig->poin(static_cast<PLINT>(px.size()), px.data(), py.data(), series == "dt" ? 4 : 7);
+  fig->col0(kBlack);
+  if (!fx.empty()) fig->poin(static_cast<PLINT>(fx.size()), fx.data(), fy.data(), 6);
+}
+
+/// The runs without a result and why ("k_n/2 refused; ..."), empty when every run succeeded.
+std::string runsWithoutResult(const std::vector<schema::SpeedAccuracyRun>& runs) {
+  std::string missing;
+  for (const auto& r : runs) {
+    if (r.state == "succeeded") continue;
+    if (!missing.empty()) missing += "; ";
+    missing += r.series == "kn" ? "k#dn#u/" + format("%.3g", 1.0 / r.knFactor)
+                                : "t#dcol#u/" + format("%.3g", r.stepsPerCollision);
+    const bool refused = r.diagnostic.find("critical time step") != std::string::npos;
+    missing += r.state == "failed" ? (refused ? " refused" : " stopped by a guard") : " " + r.state;
+  }
+  return missing;
+}
+
+}  // namespace
+
 std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
                                      const std::string& title) {
   constexpr double kFloor = 1e-6;
@@ -573,29 +641,7 @@ std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>
   for (std::size_t qi = 0; qi < quantities.size(); ++qi) {
     const std::string& q = quantities[qi];
     const PLINT colour = kSeriesColours[qi % std::size(kSeriesColours)];
-    for (const char* series : {"dt", "kn"}) {
-      std::vector<double> x, y;
-      std::vector<PLFLT> px, py, fx, fy;
-      for (const auto& r : runs) {
-        if (r.series != series) continue;
-        const auto e = r.errors.find(q);
-        if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds)) continue;
-        x.push_back(std::log10(r.wallSeconds));
-        y.push_back(std::log10(std::max(e->second, kFloor)));
-        px.push_back(x.back());
-        py.push_back(y.back());
-        const auto p = r.pareto.find(q);
-        if (p != r.pareto.end() && p->second) {
-          fx.push_back(x.back());
-          fy.push_back(y.back());
-        }
-      }
-      polyline(fig, x, y, colour, std::string(series) == "dt" ? 1 : 2, 1.5);
-      fig->col0(colour);
-      if (!px.empty()) fig->poin(static_cast<PLINT>(px.size()), px.data(), py.data(), std::string(series) == "dt" ? 4 : 7);
-      fig->col0(kBlack);
-      if (!fx.empty()) fig->poin(static_cast<PLINT>(fx.size()), fx.data(), fy.data(), 6);
-    }
+    for (const char* series : {"dt", "kn"}) drawErrorSeries(fig, runs, series, q, colour, kFloor);
     LegendEntry entry{q, colour, true, 1, 1.5};
     entries.push_back(entry);
   }
@@ -619,15 +665,7 @@ std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>
   fig->schr(0.0, 0.75);
   legend(fig, entries, PL_POSITION_RIGHT | PL_POSITION_OUTSIDE);
   // runs with no result: where the engine refused or stopped them
-  std::string missing;
-  for (const auto& r : runs) {
-    if (r.state == "succeeded") continue;
-    if (!missing.empty()) missing += "; ";
-    missing += r.series == "kn" ? "k#dn#u/" + format("%.3g", 1.0 / r.knFactor)
-                                : "t#dcol#u/" + format("%.3g", r.stepsPerCollision);
-    const bool refused = r.diagnostic.find("critical time step") != std::string::npos;
-    missing += r.state == "failed" ? (refused ? " refused" : " stopped by a guard") : " " + r.state;
-  }
+  const std::string missing = runsWithoutResult(runs);
   if (!missing.empty()) {
     fig->col0(kRed);
     fig->mtex("b", 5.5, 0.0, 0.0, ("no result: " + missing).c_str());
