@@ -1,83 +1,36 @@
 #include "granular/analysis/Plots.hpp"
 
-#include <plstream.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
 
+#include "PlotKit.hpp"
 #include "granular/analysis/Analysis.hpp"
 #include "granular/analysis/ForceLaw.hpp"
+#include "granular/analysis/Statistic.hpp"
 
 namespace granular::analysis {
-namespace {
 
-/// PLplot keeps global state: one picture at a time, process-wide.
 std::mutex& plplotMutex() {
   static std::mutex mutex;
   return mutex;
 }
-
-// colour map 0 indices set by Figure
-constexpr PLINT kWhite = 0, kBlack = 1, kRed = 2, kBlue = 3, kGreen = 4, kOrange = 5, kPurple = 6,
-                kGrey = 7;
-constexpr PLINT kSeriesColours[] = {kBlue, kRed, kGreen, kOrange, kPurple, kBlack, kGrey};
 
 std::string format(const char* pattern, double value) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, pattern, value);
   return buffer;
 }
-
-/// One SVG picture: opens a PLplot stream on the svg device writing to path, closes it (and
-/// so finishes the file) when destroyed. Construct only under plplotMutex().
-class Figure {
- public:
-  Figure(const std::string& path, PLINT width, PLINT height, PLINT columns = 1) {
-    // PLplot exits the process on an unwritable file: check first
-    {
-      std::ofstream probe(path);
-      if (!probe) throw std::runtime_error("renderPlots: cannot write " + path);
-    }
-    m_stream = std::make_unique<plstream>();
-    m_stream->sdev("svg");
-    m_stream->sfnam(path.c_str());
-    open(width, height, columns);
-  }
-  /// The same picture written to `file` (an open_memstream); PLplot closes it when the figure
-  /// is destroyed.
-  Figure(std::FILE* file, PLINT width, PLINT height, PLINT columns = 1) {
-    m_stream = std::make_unique<plstream>();
-    m_stream->sdev("svg");
-    m_stream->sfile(file);
-    open(width, height, columns);
-  }
-  plstream& operator*() { return *m_stream; }
-  plstream* operator->() { return m_stream.get(); }
-
- private:
-  void open(PLINT width, PLINT height, PLINT columns) {
-    m_stream->spage(0, 0, width, height, 0, 0);
-    const PLINT r[] = {255, 0, 214, 31, 44, 255, 148, 127};
-    const PLINT g[] = {255, 0, 39, 119, 160, 127, 103, 127};
-    const PLINT b[] = {255, 0, 40, 180, 44, 14, 189, 127};
-    m_stream->scmap0(r, g, b, 8);
-    m_stream->ssub(columns, 1);
-    m_stream->init();
-    m_stream->schr(0.0, 0.85);
-    m_stream->col0(kBlack);
-  }
-
-  std::unique_ptr<plstream> m_stream;
-};
 
 /// Axes with a box, ticks and labels on a fresh (sub)page; logY draws a log10 y axis.
 void axes(Figure& fig, double xmin, double xmax, double ymin, double ymax, bool logY,
@@ -89,16 +42,6 @@ void axes(Figure& fig, double xmin, double xmax, double ymin, double ymax, bool 
   fig->env(xmin, xmax, ymin, ymax, 0, logY ? 20 : 0);
   fig->lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
 }
-
-/// A legend of lines and/or symbols in the upper right corner.
-struct LegendEntry {
-  std::string text;
-  PLINT colour = kBlack;
-  bool line = true;
-  PLINT style = 1;
-  double width = 1.5;
-  bool symbol = false;
-};
 
 void legend(Figure& fig, const std::vector<LegendEntry>& entries, PLINT position) {
   const auto n = static_cast<PLINT>(entries.size());
@@ -128,7 +71,7 @@ void legend(Figure& fig, const std::vector<LegendEntry>& entries, PLINT position
 
 /// Draws (x, y) as a polyline, broken at non-finite values.
 void polyline(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, PLINT colour,
-              PLINT style = 1, double width = 1.5) {
+              PLINT style, double width) {
   fig->col0(colour);
   fig->lsty(style);
   fig->width(width);
@@ -153,7 +96,7 @@ void polyline(Figure& fig, const std::vector<double>& x, const std::vector<doubl
 
 /// Finite range of a set of series, padded.
 std::pair<double, double> range(const std::vector<const std::vector<double>*>& series,
-                                double pad = 0.05) {
+                                double pad) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto* s : series) {
     for (double v : *s) {
@@ -170,9 +113,9 @@ std::pair<double, double> range(const std::vector<const std::vector<double>*>& s
 }
 
 /// P(f) on a log scale with binomial error bars and the fitted seed Eq. 1.
-void plotDistribution(const std::string& path, const schema::ForceDistribution& d,
+std::string plotDistribution(const schema::ForceDistribution& d,
                       const std::string& xlabel, const std::string& title) {
-  Figure fig(path, 720, 540);
+  Figure fig(720, 540);
   std::vector<PLFLT> x, logP, lo, hi;
   double fLast = 0.0;
   for (std::size_t k = 0; k < d.f.size(); ++k) {
@@ -218,10 +161,11 @@ void plotDistribution(const std::string& path, const schema::ForceDistribution& 
         kRed, false});
   }
   legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotForceCorrelation(const std::string& path, const schema::ForceCorrelation& fc) {
-  Figure fig(path, 720, 540);
+std::string plotForceCorrelation(const schema::ForceCorrelation& fc) {
+  Figure fig(720, 540);
   const auto [ymin, ymax] = range({&fc.normal, &fc.tangential});
   axes(fig, 0.0, fc.r.empty() ? 1.0 : fc.r.back() + 0.5 * fc.binWidth, ymin, ymax, false,
        "distance between contact points r [d]", "force-force correlation F(r)",
@@ -232,10 +176,11 @@ void plotForceCorrelation(const std::string& path, const schema::ForceCorrelatio
          {LegendEntry{"normal forces f#dn#u", kBlue, true, 1, 2.0},
           LegendEntry{"tangential forces f#dt#u", kRed, true, 2, 2.0}},
          PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotRdf(const std::string& path, const schema::ContactRdf& rdf) {
-  Figure fig(path, 720, 540);
+std::string plotRdf(const schema::ContactRdf& rdf) {
+  Figure fig(720, 540);
   const auto [ymin, ymax] = range({&rdf.g});
   const double xmax = rdf.r.empty() ? 1.0 : rdf.r.back() + 0.5 * rdf.binWidth;
   axes(fig, 0.0, xmax, std::min(ymin, 0.0), ymax, false, "distance between contact points r [d]",
@@ -246,10 +191,11 @@ void plotRdf(const std::string& path, const schema::ContactRdf& rdf) {
          {LegendEntry{"g(r), " + std::to_string(rdf.points) + " contact points", kBlue},
           LegendEntry{"ideal gas g = 1", kGrey, true, 2, 1.0}},
          PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
 /// A histogram drawn as steps over bins of width w centred on x.
-void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, double w,
+static void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, double w,
            PLINT colour, PLINT style) {
   std::vector<double> sx, sy;
   for (std::size_t k = 0; k < x.size(); ++k) {
@@ -261,8 +207,8 @@ void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>&
   polyline(fig, sx, sy, colour, style, 2.0);
 }
 
-void plotAngles(const std::string& path, const schema::ContactAngles& a) {
-  Figure fig(path, 720, 540);
+std::string plotAngles(const schema::ContactAngles& a) {
+  Figure fig(720, 540);
   const auto [ymin, ymax] = range({&a.all, &a.strong});
   axes(fig, 0.0, 90.0, 0.0, std::max(ymax, 1e-6), false,
        "angle of the line of centres with the vertical #gh [deg]",
@@ -276,10 +222,11 @@ void plotAngles(const std::string& path, const schema::ContactAngles& a) {
               "f#dn#u > " + format("%.3g", a.fcut) + " (" + std::to_string(a.strongCount) + ")",
               kRed, true, 2}},
          PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotNetworks(const std::string& path, const schema::ForceNetworks& n) {
-  Figure fig(path, 1200, 420, 3);
+std::string plotNetworks(const schema::ForceNetworks& n) {
+  Figure fig(1200, 420, 3);
   const double xmin = n.fcut.empty() ? 0.0 : *std::min_element(n.fcut.begin(), n.fcut.end());
   const double xmax = n.fcut.empty() ? 1.0 : *std::max_element(n.fcut.begin(), n.fcut.end());
   // the arrays follow fcutGrid's order; draw them sorted by fcut
@@ -330,11 +277,12 @@ void plotNetworks(const std::string& path, const schema::ForceNetworks& n) {
          {LegendEntry{"mean cluster size", kBlue, true, 1, 2.0},
           LegendEntry{"largest cluster", kRed, true, 2, 2.0}},
          PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-void plotProfile(const std::string& path, const schema::PhiProfile& profile,
+std::string plotProfile(const schema::PhiProfile& profile,
                  const schema::PackingScalars& scalars) {
-  Figure fig(path, 540, 720);
+  Figure fig(540, 720);
   const double zmin = profile.z.empty() ? 0.0 : profile.z.front() - 0.5 * profile.binWidth;
   const double zmax = profile.z.empty() ? 1.0 : profile.z.back() + 0.5 * profile.binWidth;
   const auto [plo, phi] = range({&profile.phi});
@@ -351,22 +299,38 @@ void plotProfile(const std::string& path, const schema::PhiProfile& profile,
         LegendEntry{"bulk, #gf#dbulk#u = " + format("%.4f", scalars.phiBulk), kRed, true, 2, 1.0});
   }
   legend(fig, entries, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
+  return fig.svg();
 }
 
-/// Fig. 13 of the seed: bonds of a slice through the middle along y, coloured red (threshold)
-/// to blue (largest) by magnitude, with the cell frame.
-void plotForceNetwork(const std::string& path, const schema::Packing& packing,
-                      const AnalysisConfig& config, bool depthNormalised) {
+namespace {
+
+/// One bond of the force-network picture: centres projected on x-z and the value shown.
+struct Segment {
+  double x0, z0, x1, z1, value;
+};
+
+/// The bonds of the slice through the middle along y above the picture's threshold, the frame
+/// and the top of the colour scale.
+struct NetworkSlice {
+  double xLo = 0.0, xHi = 0.0, zLo = 0.0, zHi = 0.0;
+  std::vector<Segment> segments;
+  double top = 0.0;  ///< the value drawn blue
+};
+
+NetworkSlice networkSlice(const schema::Packing& packing, const AnalysisConfig& config,
+                          bool depthNormalised) {
+  NetworkSlice slice;
   const BulkRegion region = bulkRegion(packing, config);
   const NormalisedForces pp =
       normalisedForces(packing, config, region, ContactSet::ParticleParticle);
   const bool periodic = region.periodic();
-  const double xLo = periodic ? region.x0 : -0.5 * packing.cell.cylinderDiameter;
-  const double xHi = periodic ? region.x0 + region.lx : 0.5 * packing.cell.cylinderDiameter;
+  slice.xLo = periodic ? region.x0 : -0.5 * packing.cell.cylinderDiameter;
+  slice.xHi = periodic ? region.x0 + region.lx : 0.5 * packing.cell.cylinderDiameter;
   const double yMid = periodic ? region.y0 + 0.5 * region.ly : 0.0;
-  double zHi = packing.cell.baseZ + 1.0;
-  for (const schema::Particle& p : packing.particles) zHi = std::max(zHi, p.position[2] + p.radius);
-  const double zLo = packing.cell.baseZ;
+  slice.zHi = packing.cell.baseZ + 1.0;
+  for (const schema::Particle& p : packing.particles)
+    slice.zHi = std::max(slice.zHi, p.position[2] + p.radius);
+  slice.zLo = packing.cell.baseZ;
 
   // index particles by id once (ids are 0..N-1 in order, else searched)
   std::vector<std::int64_t> ids;
@@ -385,10 +349,7 @@ void plotForceNetwork(const std::string& path, const schema::Packing& packing,
     return it == ids.end() ? nullptr : &packing.particles[std::size_t(it - ids.begin())];
   };
 
-  struct Segment {
-    double x0, z0, x1, z1, value;
-  };
-  std::vector<Segment> segments;
+  std::vector<Segment>& segments = slice.segments;
   const double cut = config.networkPictureCut;
   for (std::size_t k = 0; k < pp.contact.size(); ++k) {
     const schema::Contact& c = packing.contacts[pp.contact[k]];
@@ -410,18 +371,30 @@ void plotForceNetwork(const std::string& path, const schema::Packing& packing,
   // so that a few extreme forces do not wash the picture out
   std::vector<double> values;
   for (const Segment& s : segments) values.push_back(s.value);
-  double top = cut + 1.0;
+  double& top = slice.top;
+  top = cut + 1.0;
   if (!values.empty()) {
     const auto k = static_cast<std::size_t>(0.95 * static_cast<double>(values.size() - 1));
     std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
     top = std::max(values[k], cut + 1e-6 * std::max(1.0, cut));
   }
 
+  return slice;
+}
+
+/// Fig. 13 of the seed: bonds of a slice through the middle along y, coloured red (threshold)
+/// to blue (largest) by magnitude, with the cell frame.
+std::string plotForceNetwork(const schema::Packing& packing, const AnalysisConfig& config,
+                             bool depthNormalised) {
+  NetworkSlice slice = networkSlice(packing, config, depthNormalised);
+  std::vector<Segment>& segments = slice.segments;
+  const double xLo = slice.xLo, xHi = slice.xHi, zLo = slice.zLo, zHi = slice.zHi;
+  const double cut = config.networkPictureCut, top = slice.top;
   const double width = xHi - xLo, height = zHi - zLo;
   const PLINT pageHeight = 900;
   const auto pageWidth =
       static_cast<PLINT>(std::clamp(pageHeight * width / height * 1.05 + 260.0, 360.0, 1600.0));
-  Figure fig(path, pageWidth, pageHeight);
+  Figure fig(pageWidth, pageHeight);
   fig->adv(0);
   fig->vpor(0.12, 0.80, 0.09, 0.94);
   fig->wind(xLo - 0.5, xHi + 0.5, zLo - 0.5, zHi + 0.5);
@@ -468,85 +441,61 @@ void plotForceNetwork(const std::string& path, const schema::Packing& packing,
   fig->box("bc", 0.0, 0, "bcmstv", 0.0, 0);
   fig->mtex("r", 4.5, 0.5, 0.5,
             depthNormalised ? "f#dn#u (depth-normalised)" : "F#dn#u / <F#dn#u>");
+  return fig.svg();
 }
 
-std::string join(const std::string& dir, const std::string& name) {
-  return (std::filesystem::path(dir) / (name + ".svg")).string();
+/// Writes text to path through a temporary file in the same directory (created exclusively,
+/// so never through a planted file) and a rename.
+void writeAtomically(const std::filesystem::path& path, const std::string& text) {
+  static std::atomic<unsigned> counter{0};
+  const std::filesystem::path tmp =
+      path.string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0) throw std::runtime_error("renderPlots: cannot write " + tmp.string());
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  const bool closed = ::close(fd) == 0;
+  if (done != text.size() || !closed || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("renderPlots: cannot write " + path.string());
+  }
 }
 
 }  // namespace
 
+std::vector<Picture> drawPlots(const schema::Packing& packing, const schema::Statistics& stats,
+                               const AnalysisConfig& config) {
+  config.validate();
+  const std::lock_guard<std::mutex> lock(plplotMutex());
+  const PlotContext context{packing, stats, config};
+  std::vector<Picture> pictures;
+  for (const StatisticEntry* entry : statisticEntries()) entry->draw(context, pictures);
+  pictures.push_back({"force_network", plotForceNetwork(packing, config, true)});
+  pictures.push_back({"force_network_absolute", plotForceNetwork(packing, config, false)});
+  return pictures;
+}
+
 std::vector<std::string> renderPlots(const schema::Packing& packing,
                                      const schema::Statistics& stats, const std::string& dir,
                                      const AnalysisConfig& config) {
-  config.validate();
+  std::vector<Picture> pictures = drawPlots(packing, stats, config);
   std::filesystem::create_directories(dir);
-  const std::lock_guard<std::mutex> lock(plplotMutex());
   std::vector<std::string> written;
-  auto done = [&](const std::string& path) { written.push_back(path); };
-  const std::string normalisation =
-      packing.cell.scene == schema::SceneKind::Cylinder ? "F/<F>" : "F/<F>(z)";
-  if (stats.pfn) {
-    plotDistribution(join(dir, "pfn"), *stats.pfn,
-                     "normal force f#dn#u = " + normalisation + " (depth-normalised)",
-                     "P(f#dn#u), bulk, all contacts");
-    done(join(dir, "pfn"));
+  for (const Picture& picture : pictures) {
+    const std::filesystem::path path = std::filesystem::path(dir) / (picture.name + ".svg");
+    writeAtomically(path, picture.svg);
+    written.push_back(path.string());
   }
-  if (stats.pfnPartial) {
-    plotDistribution(join(dir, "pfn_partial"), *stats.pfnPartial,
-                     "normal force f#dn#u = " + normalisation + " (depth-normalised)",
-                     "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised");
-    done(join(dir, "pfn_partial"));
-  }
-  if (stats.pft) {
-    plotDistribution(join(dir, "pft"), *stats.pft,
-                     "tangential force f#dt#u = " + normalisation + " (depth-normalised)",
-                     "P(f#dt#u), bulk");
-    done(join(dir, "pft"));
-  }
-  if (stats.pfnBase) {
-    plotDistribution(join(dir, "pfn_base"), *stats.pfnBase,
-                     "normal force on the base f#dn#u = F#dn#u/<F#dn#u>", "P(f#dn#u), base");
-    done(join(dir, "pfn_base"));
-  }
-  if (stats.pfnWall) {
-    plotDistribution(join(dir, "pfn_wall"), *stats.pfnWall,
-                     "normal force on the wall f#dn#u = F#dn#u/<F#dn#u>", "P(f#dn#u), side wall");
-    done(join(dir, "pfn_wall"));
-  }
-  if (stats.forceCorrelation) {
-    plotForceCorrelation(join(dir, "force_correlation"), *stats.forceCorrelation);
-    done(join(dir, "force_correlation"));
-  }
-  if (stats.contactRdf) {
-    plotRdf(join(dir, "contact_rdf"), *stats.contactRdf);
-    done(join(dir, "contact_rdf"));
-  }
-  if (stats.contactAngles) {
-    plotAngles(join(dir, "contact_angles"), *stats.contactAngles);
-    done(join(dir, "contact_angles"));
-  }
-  if (stats.networks) {
-    plotNetworks(join(dir, "networks"), *stats.networks);
-    done(join(dir, "networks"));
-  }
-  if (stats.phiProfile) {
-    plotProfile(join(dir, "phi_profile"), *stats.phiProfile, stats.packing);
-    done(join(dir, "phi_profile"));
-  }
-  plotForceNetwork(join(dir, "force_network"), packing, config, true);
-  done(join(dir, "force_network"));
-  plotForceNetwork(join(dir, "force_network_absolute"), packing, config, false);
-  done(join(dir, "force_network_absolute"));
   return written;
 }
 
-std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
-                                          const std::string& dir, double fMax) {
-  std::filesystem::create_directories(dir);
+std::string drawSmallForcePlot(const schema::ParameterSweep& sweep, double fMax) {
   const std::lock_guard<std::mutex> lock(plplotMutex());
-  const std::string path = join(dir, "pfn_small_force");
-  Figure fig(path, 720, 540);
+  Figure fig(720, 540);
   double ymax = 0.0;
   for (const schema::StatisticsAggregate& a : sweep.aggregates) {
     auto it = a.curves.find("pfn.p");
@@ -587,21 +536,70 @@ std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
                                   colour, true, 1 + static_cast<PLINT>(v % 4), 2.0});
   }
   legend(fig, entries, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
-  return {path};
+  return fig.svg();
 }
 
-}  // namespace granular::analysis
+std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
+                                          const std::string& dir, double fMax) {
+  const std::string svg = drawSmallForcePlot(sweep, fMax);
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path path = std::filesystem::path(dir) / "pfn_small_force.svg";
+  writeAtomically(path, svg);
+  return {path.string()};
+}
 
-namespace granular::analysis {
+
 namespace {
 
-/// The speed-accuracy chart drawn to `path` (a file name or an open_memstream FILE*).
-template <class Target>
-void drawSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs, const Target& path,
-                            const std::string& title) {
+/// One series ("dt" or "kn") of quantity q on the speed-accuracy chart: the errors joined
+/// (solid for dt, dashed for kn), their markers, squares on the Pareto front.
+void drawErrorSeries(Figure& fig, const std::vector<schema::SpeedAccuracyRun>& runs,
+                     const std::string& series, const std::string& q, PLINT colour,
+                     double errorFloor) {
+  std::vector<double> x, y;
+  std::vector<PLFLT> px, py, fx, fy;
+  for (const auto& r : runs) {
+    if (r.series != series) continue;
+    const auto e = r.errors.find(q);
+    if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds)) continue;
+    x.push_back(std::log10(r.wallSeconds));
+    y.push_back(std::log10(std::max(e->second, errorFloor)));
+    px.push_back(x.back());
+    py.push_back(y.back());
+    const auto p = r.pareto.find(q);
+    if (p != r.pareto.end() && p->second) {
+      fx.push_back(x.back());
+      fy.push_back(y.back());
+    }
+  }
+  polyline(fig, x, y, colour, series == "dt" ? 1 : 2, 1.5);
+  fig->col0(colour);
+  if (!px.empty()) fig->poin(static_cast<PLINT>(px.size()), px.data(), py.data(), series == "dt" ? 4 : 7);
+  fig->col0(kBlack);
+  if (!fx.empty()) fig->poin(static_cast<PLINT>(fx.size()), fx.data(), fy.data(), 6);
+}
+
+/// The runs without a result and why ("k_n/2 refused; ..."), empty when every run succeeded.
+std::string runsWithoutResult(const std::vector<schema::SpeedAccuracyRun>& runs) {
+  std::string missing;
+  for (const auto& r : runs) {
+    if (r.state == "succeeded") continue;
+    if (!missing.empty()) missing += "; ";
+    missing += r.series == "kn" ? "k#dn#u/" + format("%.3g", 1.0 / r.knFactor)
+                                : "t#dcol#u/" + format("%.3g", r.stepsPerCollision);
+    const bool refused = r.diagnostic.find("critical time step") != std::string::npos;
+    missing += r.state == "failed" ? (refused ? " refused" : " stopped by a guard") : " " + r.state;
+  }
+  return missing;
+}
+
+}  // namespace
+
+std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
+                                     const std::string& title) {
   constexpr double kFloor = 1e-6;
   const std::lock_guard<std::mutex> lock(plplotMutex());
-  Figure fig(path, 900, 620);
+  Figure fig(900, 620);
   const auto& quantities = schema::speedAccuracyQuantities();
   double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY, reference = schema::kNotANumber;
   for (const auto& r : runs) {
@@ -643,29 +641,7 @@ void drawSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs, c
   for (std::size_t qi = 0; qi < quantities.size(); ++qi) {
     const std::string& q = quantities[qi];
     const PLINT colour = kSeriesColours[qi % std::size(kSeriesColours)];
-    for (const char* series : {"dt", "kn"}) {
-      std::vector<double> x, y;
-      std::vector<PLFLT> px, py, fx, fy;
-      for (const auto& r : runs) {
-        if (r.series != series) continue;
-        const auto e = r.errors.find(q);
-        if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds)) continue;
-        x.push_back(std::log10(r.wallSeconds));
-        y.push_back(std::log10(std::max(e->second, kFloor)));
-        px.push_back(x.back());
-        py.push_back(y.back());
-        const auto p = r.pareto.find(q);
-        if (p != r.pareto.end() && p->second) {
-          fx.push_back(x.back());
-          fy.push_back(y.back());
-        }
-      }
-      polyline(fig, x, y, colour, std::string(series) == "dt" ? 1 : 2, 1.5);
-      fig->col0(colour);
-      if (!px.empty()) fig->poin(static_cast<PLINT>(px.size()), px.data(), py.data(), std::string(series) == "dt" ? 4 : 7);
-      fig->col0(kBlack);
-      if (!fx.empty()) fig->poin(static_cast<PLINT>(fx.size()), fx.data(), fy.data(), 6);
-    }
+    for (const char* series : {"dt", "kn"}) drawErrorSeries(fig, runs, series, q, colour, kFloor);
     LegendEntry entry{q, colour, true, 1, 1.5};
     entries.push_back(entry);
   }
@@ -689,27 +665,18 @@ void drawSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs, c
   fig->schr(0.0, 0.75);
   legend(fig, entries, PL_POSITION_RIGHT | PL_POSITION_OUTSIDE);
   // runs with no result: where the engine refused or stopped them
-  std::string missing;
-  for (const auto& r : runs) {
-    if (r.state == "succeeded") continue;
-    if (!missing.empty()) missing += "; ";
-    missing += r.series == "kn" ? "k#dn#u/" + format("%.3g", 1.0 / r.knFactor)
-                                : "t#dcol#u/" + format("%.3g", r.stepsPerCollision);
-    const bool refused = r.diagnostic.find("critical time step") != std::string::npos;
-    missing += r.state == "failed" ? (refused ? " refused" : " stopped by a guard") : " " + r.state;
-  }
+  const std::string missing = runsWithoutResult(runs);
   if (!missing.empty()) {
     fig->col0(kRed);
     fig->mtex("b", 5.5, 0.0, 0.0, ("no result: " + missing).c_str());
   }
+  return fig.svg();
 }
 
-/// The stability map drawn to `path` (a file name or an open_memstream FILE*).
-template <class Target>
-void drawStabilityMap(const schema::StabilityMap& map, const Target& path) {
+std::string renderStabilityMap(const schema::StabilityMap& map) {
   const std::lock_guard<std::mutex> lock(plplotMutex());
   // one panel per law and one for the legend
-  Figure fig(path, 1500, 560, static_cast<PLINT>(map.laws.size() + 1));
+  Figure fig(1500, 560, static_cast<PLINT>(map.laws.size() + 1));
   for (const schema::StabilityLaw& law : map.laws) {
     double xmax = 0.0, ymax = 0.0;
     for (const auto& p : law.points) {
@@ -784,45 +751,16 @@ void drawStabilityMap(const schema::StabilityMap& map, const Target& path) {
     fig->mtex("b", -2.5, 0.02, 0.0, "(Hertz: vs dt = 0.002 (2/#gw)), mean over 8 phases;");
     fig->mtex("b", -1.0, 0.02, 0.0, ("energy: a held contact over " + std::to_string(map.periods) + " periods").c_str());
   }
+  return fig.svg();
 }
-
-/// What `draw` writes to a FILE*, in memory: PLplot closes the stream when the figure is done,
-/// which fixes the buffer's final size.
-template <class Draw>
-std::string drawInMemory(Draw draw) {
-  char* buffer = nullptr;
-  std::size_t size = 0;
-  std::FILE* file = ::open_memstream(&buffer, &size);
-  if (file == nullptr) throw std::runtime_error("cannot open a memory stream for a plot");
-  try {
-    draw(file);
-  } catch (...) {
-    std::free(buffer);
-    throw;
-  }
-  std::string svg(buffer != nullptr ? buffer : "", size);
-  std::free(buffer);
-  return svg;
-}
-
-}  // namespace
 
 void renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
                               const std::string& path, const std::string& title) {
-  drawSpeedAccuracyChart(runs, path, title);
-}
-
-std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>& runs,
-                                     const std::string& title) {
-  return drawInMemory([&](std::FILE* file) { drawSpeedAccuracyChart(runs, file, title); });
+  writeAtomically(path, renderSpeedAccuracyChart(runs, title));
 }
 
 void renderStabilityMap(const schema::StabilityMap& map, const std::string& path) {
-  drawStabilityMap(map, path);
-}
-
-std::string renderStabilityMap(const schema::StabilityMap& map) {
-  return drawInMemory([&](std::FILE* file) { drawStabilityMap(map, file); });
+  writeAtomically(path, renderStabilityMap(map));
 }
 
 }  // namespace granular::analysis
