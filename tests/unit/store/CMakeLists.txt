@@ -24,5 +24,8 @@ set_tests_properties(bench.store_ingest PROPERTIES LABELS bench TIMEOUT 300)
 # The dashboard's static files and the worker-log route, without sockets.
 add_executable(granular_static_files_tests StaticFilesTest.cpp)
 target_link_libraries(granular_static_files_tests PRIVATE granular_server GTest::gtest_main)
+target_compile_definitions(granular_static_files_tests PRIVATE
+  GRANULAR_TEST_WORKER="$<TARGET_FILE:granular-worker>")
+add_dependencies(granular_static_files_tests granular-worker)
 granular_warnings(granular_static_files_tests)
 gtest_discover_tests(granular_static_files_tests PROPERTIES LABELS unit)

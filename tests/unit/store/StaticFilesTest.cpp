@@ -132,6 +132,7 @@ TEST(StaticFiles, ApiServesTheFilesWithoutTheTokenAndTheDataWithIt) {
   ApiConfig config;
   config.token = "secret";
   config.planner.engineVersion = "test";
+  config.planner.worker = GRANULAR_TEST_WORKER;  // the engine's checks of a submitted study
   config.webRoot = tmp.path / "web";
   config.jobRoots = {tmp.path / "jobs"};
   Api api(store, jobs, metrics, config);
