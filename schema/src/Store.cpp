@@ -273,7 +273,7 @@ std::optional<StudyRecord> Store::study(const std::string& id) {
 std::vector<StudyRecord> Store::studies(int limit) {
   auto lease = m_impl->reader();
   auto s = lease.db().prepare(
-      "SELECT key, id, name, spec, created_at FROM studies ORDER BY key LIMIT ?");
+      "SELECT key, id, name, spec, created_at FROM studies ORDER BY key DESC LIMIT ?");
   s->bind(1, limit);
   std::vector<StudyRecord> out;
   while (s->step()) out.push_back(readStudy(*s));
@@ -304,6 +304,48 @@ std::vector<std::string> Store::studiesOfJob(const std::string& jobId) {
   return out;
 }
 
+std::optional<StudyDeleteOutcome> Store::deleteStudy(const std::string& studyId) {
+  std::lock_guard lock(m_impl->writeMutex);
+  Database& db = *m_impl->writer;
+  Transaction tx(db);
+  std::int64_t studyKey = 0;
+  {
+    auto s = db.prepare("SELECT key FROM studies WHERE id = ?");
+    s->bind(1, studyId);
+    if (!s->step()) return std::nullopt;
+    studyKey = s->columnInt(0);
+  }
+  StudyDeleteOutcome outcome;
+  std::vector<std::int64_t> orphans;
+  {
+    auto s = db.prepare(
+        "SELECT j.key, j.id, (SELECT COUNT(*) FROM study_jobs o WHERE o.job = j.key AND "
+        "o.study <> ?1) FROM study_jobs sj JOIN jobs j ON j.key = sj.job WHERE sj.study = ?1 "
+        "ORDER BY sj.position");
+    s->bind(1, studyKey);
+    while (s->step()) {
+      if (s->columnInt(2) > 0) {
+        outcome.keptJobs.push_back(s->columnText(1));
+      } else {
+        orphans.push_back(s->columnInt(0));
+        outcome.deletedJobs.push_back(s->columnText(1));
+      }
+    }
+  }
+  {
+    auto s = db.prepare("DELETE FROM studies WHERE key = ?");
+    s->bind(1, studyKey);
+    s->run();
+  }
+  for (const std::int64_t key : orphans) {
+    auto s = db.prepare("DELETE FROM jobs WHERE key = ?");
+    s->bind(1, key);
+    s->run();
+  }
+  tx.commit();
+  return outcome;
+}
+
 // ---- jobs -----------------------------------------------------------------------------------
 
 std::optional<JobRecord> Store::job(const std::string& id) {
@@ -320,7 +362,7 @@ std::vector<JobRecord> Store::jobs(const JobFilter& filter) {
       "SELECT " GRANULAR_JOB_COLUMNS
       " FROM jobs WHERE (?1 IS NULL OR state = ?1) AND (?2 IS NULL OR key IN "
       "(SELECT sj.job FROM study_jobs sj JOIN studies s ON s.key = sj.study WHERE s.id = ?2)) "
-      "ORDER BY key LIMIT ?3");
+      "ORDER BY key DESC LIMIT ?3");
   if (filter.state) s->bind(1, std::string_view(jobStateName(*filter.state)));
   if (filter.studyId) s->bind(2, *filter.studyId);
   s->bind(3, filter.limit);

@@ -107,6 +107,12 @@ struct StudyInsertOutcome {
   int requeuedJobs = 0;  ///< reused jobs that had failed or been cancelled, queued again
 };
 
+/// What deleteStudy did.
+struct StudyDeleteOutcome {
+  std::vector<std::string> deletedJobs;  ///< jobs no other study used
+  std::vector<std::string> keptJobs;     ///< jobs another study still uses
+};
+
 /// Filter of listJobs; empty fields match everything.
 struct JobFilter {
   std::optional<JobState> state;
@@ -232,13 +238,19 @@ class Store {
   /// with the same hash), all in one transaction.
   StudyInsertOutcome insertStudy(const StudyRecord& study, const std::vector<NewJob>& jobs);
   std::optional<StudyRecord> study(const std::string& id);
+  /// The newest `limit` studies, newest first.
   std::vector<StudyRecord> studies(int limit);
   std::vector<StudyMember> studyMembers(const std::string& studyId);
   /// Ids of the studies a job belongs to.
   std::vector<std::string> studiesOfJob(const std::string& jobId);
+  /// Deletes a study and, in the same transaction, those of its jobs that no other study uses
+  /// (with their results, tables and plots). Returns the ids of the deleted jobs, or nullopt
+  /// when there is no such study.
+  std::optional<StudyDeleteOutcome> deleteStudy(const std::string& studyId);
 
   // ---- jobs
   std::optional<JobRecord> job(const std::string& id);
+  /// The jobs that match `filter`, newest first.
   std::vector<JobRecord> jobs(const JobFilter& filter);
   std::map<JobState, std::int64_t> jobCounts();
   /// The next queued job, fair across studies: from the study with the fewest running jobs,
