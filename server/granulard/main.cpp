@@ -1,8 +1,13 @@
-/// granulard: the daemon of DESIGN §4-5. Prints exactly one line on stdout,
+/// granulard: the daemon. Prints exactly one line on stdout,
 /// `listening on HOST:PORT`, once it serves; diagnostics go to stderr.
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <cstdio>
 #include <cstdlib>
@@ -34,6 +39,9 @@ namespace fs = std::filesystem;
 using namespace granular::server;
 
 namespace {
+
+/// Exit code when another granulard holds the data directory's lock (EX_TEMPFAIL).
+constexpr int kExitDataDirLocked = 75;
 
 /// True when `program` is an executable path, or a name found in PATH.
 bool findExecutable(const std::string& program) {
@@ -93,12 +101,38 @@ int main(int argc, char** argv) {
               "is fastest");
     }
   }
+  int lockFd = -1;
   try {
     fs::create_directories(config->dataDir / "jobs");
+    // one daemon per data directory: an exclusive flock on DATA/lock, held until exit
+    const fs::path lockPath = config->dataDir / "lock";
+    lockFd = ::open(lockPath.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (lockFd < 0) {
+      std::cerr << "granulard: cannot open " << lockPath.string() << ": " << std::strerror(errno)
+                << "\n";
+      return 1;
+    }
+    if (::flock(lockFd, LOCK_EX | LOCK_NB) != 0) {
+      std::string holder;
+      char buf[32] = {};
+      if (::pread(lockFd, buf, sizeof buf - 1, 0) > 0) holder = buf;
+      while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+      std::cerr << "granulard: the data directory " << config->dataDir.string()
+                << " is in use by another granulard"
+                << (holder.empty() ? std::string() : " (pid " + holder + ")")
+                << "; stop it or choose another --data-dir\n";
+      ::close(lockFd);
+      return kExitDataDirLocked;
+    }
+    const std::string pidText = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(lockFd, 0) != 0 ||
+        ::pwrite(lockFd, pidText.data(), pidText.size(), 0) < 0) {
+      logLine("note: cannot write the pid into " + lockPath.string());
+    }
     granular::schema::Store store((config->dataDir / "granular.sqlite").string(),
                                   static_cast<std::size_t>(config->httpThreads) + 4);
     Metrics metrics;
-    LocalExecutor executor;
+    LocalExecutor executor(config->workerNice);
     JobManagerConfig jobConfig;
     jobConfig.dataDir = fs::absolute(config->dataDir);
     jobConfig.worker = fs::absolute(config->worker);
@@ -149,6 +183,7 @@ int main(int argc, char** argv) {
     apiConfig.query.maxSeconds = config->queryTimeoutSeconds;
     apiConfig.query.maxRows = config->queryMaxRows;
     apiConfig.version = GRANULAR_VERSION;
+    apiConfig.jobRoot = jobConfig.dataDir / "jobs";
     Api api(store, jobs, metrics, apiConfig);
 
     HttpServerConfig httpConfig;
