@@ -9,6 +9,7 @@ add_executable(granctl
   src/HttpClient.cpp
   src/ProgressView.cpp
   src/ServerAddress.cpp
+  src/Shell.cpp
   src/TextTable.cpp)
 target_include_directories(granctl PRIVATE include)
 target_link_libraries(granctl PRIVATE Boost::headers Boost::json Boost::url Threads::Threads)
@@ -17,4 +18,5 @@ if(TARGET CLI11::CLI11)
 elseif(NOT EXISTS /usr/include/CLI/CLI.hpp)
   message(FATAL_ERROR "granctl needs CLI11 (Debian: libcli11-dev; deploy/install-deps.sh)")
 endif()
+target_compile_definitions(granctl PRIVATE GRANULAR_VERSION="${PROJECT_VERSION}")
 granular_warnings(granctl)

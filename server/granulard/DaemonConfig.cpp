@@ -8,6 +8,10 @@
 #include <iostream>
 #include <sstream>
 
+#ifndef GRANULAR_VERSION
+#define GRANULAR_VERSION "unknown"
+#endif
+
 namespace granular::server {
 
 namespace fs = std::filesystem;
@@ -58,6 +62,9 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
   DaemonConfig config;
   CLI::App app{"granulard: queues granular packing jobs, runs them, stores and serves results"};
   app.set_config("--config", "", "config file (TOML or INI; keys are the long flag names)");
+  // a key that names no flag is a typo, not something to ignore
+  app.allow_config_extras(CLI::config_extras_mode::error);
+  app.set_version_flag("--version", std::string("granulard ") + GRANULAR_VERSION);
   std::string listen = "127.0.0.1:8470";
   std::string dataDir = config.dataDir.string();
   std::string tokenFile;
@@ -92,6 +99,10 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
       ->capture_default_str();
   app.add_option("--query-max-rows", config.queryMaxRows, "row limit of /v1/query")
       ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--worker-nice", config.workerNice,
+                 "how much nicer than the daemon the workers run (added to its niceness)")
+      ->check(CLI::Range(0, 19))
       ->capture_default_str();
   app.add_flag("--keep-files", config.keepFiles,
                "keep the CSV tables and checkpoint of a job after ingesting them");
@@ -129,6 +140,10 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
                  "tag in the comment of this daemon's Slurm jobs (default: from --data-dir)");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::ConfigError& e) {
+    std::cerr << "granulard: --config: " << e.what() << "\n";
+    exitCode = 2;
+    return std::nullopt;
   } catch (const CLI::ParseError& e) {
     exitCode = app.exit(e) == 0 ? 0 : 2;
     return std::nullopt;

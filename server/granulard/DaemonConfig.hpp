@@ -26,6 +26,7 @@ struct DaemonConfig {
   double queryTimeoutSeconds = 2.0;
   int queryMaxRows = 10000;
   bool keepFiles = false;
+  int workerNice = 10;  ///< workers run at the daemon's niceness plus this
 
   /// The executor of studies that name none: "local" or "slurm".
   std::string executor = "local";

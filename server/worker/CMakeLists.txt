@@ -10,4 +10,5 @@ target_link_libraries(granular-worker PRIVATE granular_jobio granular_engine gra
 if(TARGET CLI11::CLI11)
   target_link_libraries(granular-worker PRIVATE CLI11::CLI11)
 endif()
+target_compile_definitions(granular-worker PRIVATE GRANULAR_VERSION="${PROJECT_VERSION}")
 granular_warnings(granular-worker)

@@ -40,6 +40,10 @@ namespace fs = std::filesystem;
 namespace json = boost::json;
 using namespace granular;
 
+#ifndef GRANULAR_VERSION
+#define GRANULAR_VERSION "unknown"
+#endif
+
 namespace {
 
 std::atomic<int> g_signal{0};
@@ -381,6 +385,8 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
 int main(int argc, char** argv) {
   CLI::App app{"granular-worker: runs one packing job and writes its results"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("granular-worker ") + GRANULAR_VERSION +
+                                        " (engine " + GRANULAR_ENGINE_VERSION + ")");
   std::string spec, out, analysisFile;
   double checkpointSeconds = 30.0;
   bool lammpsFiles = false;
