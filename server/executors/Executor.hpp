@@ -102,9 +102,18 @@ class Executor {
 /// stdout pipe, stderr log and lock file, and holds an exclusive flock on the lock file.
 class LocalExecutor : public Executor {
  public:
+  /// How much nicer than the daemon a worker runs by default: the API stays responsive while
+  /// the workers use every core.
+  static constexpr int kDefaultNiceOffset = 10;
+  /// Workers run at the daemon's niceness plus `niceOffset` (0..19; the kernel caps the sum
+  /// at 19), so a daemon started under `nice -n 19` never gets higher-priority workers.
+  explicit LocalExecutor(int niceOffset = kDefaultNiceOffset) : m_niceOffset(niceOffset) {}
   std::string name() const override { return "local"; }
   std::unique_ptr<Execution> start(const LaunchSpec& spec, std::error_code& error,
                                    std::string& message) override;
+
+ private:
+  int m_niceOffset;
 };
 
 /// Exit code of a child that could not take its job's lock (another worker holds it).

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -36,9 +37,6 @@ std::string ExitStatus::describe() const {
 namespace {
 
 constexpr std::size_t kReadChunk = 4096;
-/// Workers run at a lower priority than the daemon, so that the API stays responsive while
-/// they use every core.
-constexpr int kWorkerNice = 10;
 
 /// A child process with its stdout pipe.
 class LocalExecution : public Execution {
@@ -169,6 +167,11 @@ std::unique_ptr<Execution> LocalExecutor::start(const LaunchSpec& spec, std::err
     closeAll();
     return nullptr;
   }
+  // the daemon's niceness plus the offset, read before the fork (getpriority returns -1
+  // both as a value and as an error; errno tells them apart)
+  errno = 0;
+  const int ownNice = ::getpriority(PRIO_PROCESS, 0);
+  const int workerNice = (errno == 0 ? ownNice : 0) + m_niceOffset;
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) {
@@ -179,7 +182,7 @@ std::unique_ptr<Execution> LocalExecutor::start(const LaunchSpec& spec, std::err
   if (pid == 0) {
     // child: own process group, SIGTERM when the daemon dies, default signal mask
     ::setpgid(0, 0);
-    ::setpriority(PRIO_PROCESS, 0, kWorkerNice);
+    ::setpriority(PRIO_PROCESS, 0, std::min(workerNice, 19));
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (::getppid() != parent) ::_exit(kExitLockHeld);
     sigset_t none;
