@@ -42,4 +42,6 @@ granular_warnings(granulard)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/worker/CMakeLists.txt)
   add_subdirectory(worker)
+  # the analysis block of a study is checked at submission with the worker's own parser
+  target_link_libraries(granular_server PUBLIC granular_jobio)
 endif()

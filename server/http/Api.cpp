@@ -19,6 +19,7 @@
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/NumberText.hpp"
+#include "JobFiles.hpp"
 #include "jobs/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/StudyPlanner.hpp"
@@ -388,6 +389,8 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
   r.add("POST", "/v1/studies", [this](const R& q, const P&) { return postStudy(q); });
   r.add("GET", "/v1/studies", [this](const R& q, const P&) { return listStudies(q); });
   r.add("GET", "/v1/studies/{id}", [this](const R&, const P& p) { return getStudy(p.at("id")); });
+  r.add("DELETE", "/v1/studies/{id}",
+        [this](const R&, const P& p) { return deleteStudy(p.at("id")); });
   r.add("GET", "/v1/studies/{id}/results",
         [this](const R&, const P& p) { return studyResults(p.at("id")); });
   r.add("GET", "/v1/studies/{id}/plots",
@@ -398,6 +401,7 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
   r.add("GET", "/v1/jobs/{id}", [this](const R&, const P& p) { return getJob(p.at("id")); });
   r.add("POST", "/v1/jobs/{id}/cancel",
         [this](const R&, const P& p) { return cancelJob(p.at("id")); });
+  r.add("GET", "/v1/jobs/{id}/log", [this](const R&, const P& p) { return jobLog(p.at("id")); });
   r.add("GET", "/v1/jobs/{id}/results",
         [this](const R&, const P& p) { return jobResults(p.at("id")); });
   r.add("GET", "/v1/jobs/{id}/contacts",
@@ -423,7 +427,9 @@ bool Api::authorised(const HttpRequest& request) const {
 }
 
 HttpResponse Api::handle(const HttpRequest& request, std::string& route) const {
-  if (!authorised(request)) {
+  // the liveness probe is open; everything else needs the token
+  const bool open = request.method == "GET" && request.path == "/healthz";
+  if (!open && !authorised(request)) {
     route = "unauthorised";
     auto response =
         errorResponse(401, "unauthorized", "a valid Authorization: Bearer token is required");
@@ -447,6 +453,46 @@ HttpResponse Api::postStudy(const HttpRequest& request) const {
   } catch (const schema::ConfigError& e) {
     if (e.field().empty()) return errorResponse(400, "invalid_spec", e.what());
     return errorResponse(400, "invalid_spec", e.what(), e.field());
+  }
+  // the analysis block, with the parser the worker runs it through (400 naming the field)
+  std::set<std::string> analyses;
+  for (const auto& job : plan.jobs) analyses.insert(job.analysis);
+  for (const auto& text : analyses) {
+    try {
+      analysisConfigFromJson(parseStored(text));
+    } catch (const schema::ConfigError& e) {
+      return errorResponse(400, "invalid_spec", e.what(), e.field());
+    }
+  }
+  if (auto bad = rejectUnknownParameters(request, {"dry_run"})) return *bad;
+  if (const auto dry = request.query.find("dry_run"); dry != request.query.end()) {
+    if (dry->second != "1" && dry->second != "true" && dry->second != "0" &&
+        dry->second != "false") {
+      return errorResponse(400, "invalid_parameter", "dry_run must be 1 or 0", "dry_run");
+    }
+    if (dry->second == "1" || dry->second == "true") {
+      json::array jobs;
+      int existing = 0;
+      for (const auto& job : plan.jobs) {
+        const auto stored = m_store.job(job.id);
+        if (stored) ++existing;
+        jobs.push_back(json::object{
+            {"id", job.id},
+            {"sweep", parseStored(job.sweep)},
+            {"params", parseStored(job.params)},
+            {"analysis", parseStored(job.analysis)},
+            {"stored_state",
+             stored ? json::value(schema::jobStateName(stored->state)) : json::value(nullptr)}});
+      }
+      const std::int64_t total = static_cast<std::int64_t>(plan.jobs.size());
+      return jsonResponse(200, jsonText(json::object{{"dry_run", true},
+                                                     {"id", plan.study.id},
+                                                     {"name", plan.study.name},
+                                                     {"exists", m_store.study(plan.study.id).has_value()},
+                                                     {"new_jobs", total - existing},
+                                                     {"reused_jobs", existing},
+                                                     {"jobs", jobs}}));
+    }
   }
   const auto outcome = m_store.insertStudy(plan.study, plan.jobs);
   m_jobs.wake();
@@ -473,6 +519,42 @@ HttpResponse Api::listStudies(const HttpRequest& request) const {
     out.push_back(json::object{{"id", s.id}, {"name", s.name}, {"created_at", s.createdAt}});
   }
   return jsonResponse(200, jsonText(json::object{{"studies", out}}));
+}
+
+HttpResponse Api::deleteStudy(const std::string& id) const {
+  const auto study = m_store.study(id);
+  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  for (const auto& member : m_store.studyMembers(id)) {
+    const auto job = m_store.job(member.jobId);
+    if (!job || (job->state != JobState::Queued && job->state != JobState::Running)) continue;
+    if (m_store.studiesOfJob(job->id).size() > 1) continue;
+    return errorResponse(409, "not_finished",
+                         "study " + id + " has unfinished job " + job->id +
+                             "; cancel the study first");
+  }
+  const auto outcome = m_store.deleteStudy(id);
+  if (!outcome) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  json::array deleted;
+  json::array kept;
+  for (const auto& j : outcome->deletedJobs) deleted.emplace_back(j);
+  for (const auto& j : outcome->keptJobs) kept.emplace_back(j);
+  return jsonResponse(200, jsonText(json::object{
+                               {"deleted", id}, {"deleted_jobs", deleted}, {"kept_jobs", kept}}));
+}
+
+HttpResponse Api::jobLog(const std::string& id) const {
+  const auto job = m_store.job(id);
+  if (!job) return jobNotFound(id);
+  std::ifstream in(m_config.jobRoot / job->id / "worker.log", std::ios::binary);
+  if (m_config.jobRoot.empty() || !in) {
+    return errorResponse(404, "not_found", "job " + job->id + " has no worker log");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  HttpResponse response;
+  response.contentType = "text/plain; charset=utf-8";
+  response.body = text.str();
+  return response;
 }
 
 HttpResponse Api::getStudy(const std::string& id) const {
@@ -693,7 +775,9 @@ HttpResponse Api::listJobs(const HttpRequest& request) const {
     filter.studyId = it->second;
   }
   json::array out;
-  for (const auto& job : m_store.jobs(filter)) out.push_back(jobJson(job, {}));
+  for (const auto& job : m_store.jobs(filter)) {
+    out.push_back(jobJson(job, m_store.studiesOfJob(job.id)));
+  }
   return jsonResponse(200, jsonText(json::object{{"jobs", out}}));
 }
 

@@ -1,4 +1,5 @@
 #pragma once
+#include <filesystem>
 /// The HTTP API of DESIGN §5 as a route table over typed handlers. No sockets here: `handle`
 /// is a function from request to response (plus the route name for metrics).
 
@@ -28,6 +29,7 @@ struct ApiConfig {
   PlannerConfig planner;
   schema::QueryLimits query;
   std::string version;  ///< daemon version, reported by /healthz
+  std::filesystem::path jobRoot;  ///< local job directories (jobRoot/<id>/worker.log)
 };
 
 /// The route table and its handlers.
@@ -45,7 +47,14 @@ class Api {
 
  private:
   HttpResponse postStudy(const HttpRequest& request) const;
+  /// POST /v1/studies[?dry_run=1]: plans and validates the whole spec (the analysis block
+  /// with the worker's parser); a dry run answers the plan without storing or queueing it.
   HttpResponse listStudies(const HttpRequest& request) const;
+  /// DELETE /v1/studies/{id}: the study and those of its jobs no other study uses; 409 while
+  /// such a job is queued or running.
+  HttpResponse deleteStudy(const std::string& id) const;
+  /// GET /v1/jobs/{id}/log: the worker's log (stderr) of a local job, as text/plain.
+  HttpResponse jobLog(const std::string& id) const;
   HttpResponse getStudy(const std::string& id) const;
   HttpResponse studyResults(const std::string& id) const;
   HttpResponse listJobs(const HttpRequest& request) const;
