@@ -1,12 +1,16 @@
 #include "granular/client/Commands.hpp"
 
 #include <algorithm>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <boost/json.hpp>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -28,6 +32,8 @@ namespace {
 
 /// Longest server message quoted on granctl's one error line.
 constexpr std::size_t kMaxMessage = 400;
+/// Longest error text in a table's ERROR cell.
+constexpr std::size_t kMaxErrorCell = 60;
 
 // ---------------------------------------------------------------------------------------------
 // small JSON accessors (absent or mistyped fields read as empty)
@@ -58,14 +64,42 @@ std::int64_t integerAt(const json::object& o, std::string_view key) {
   return v ? static_cast<std::int64_t>(std::llround(*v)) : 0;
 }
 
-/// A value as a table cell: strings bare, null as "-", the rest as compact JSON.
+/// A number for people: 4 significant digits, a plain exponent ("1e-8", "6.473", "1.39e+05").
+std::string number4(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  std::string text = buf;
+  // "1e-08" -> "1e-8", "1e+05" -> "1e+5"
+  if (const auto e = text.find('e'); e != std::string::npos && e + 2 < text.size()) {
+    std::size_t digits = e + 2;
+    while (digits + 1 < text.size() && text[digits] == '0') text.erase(digits, 1);
+  }
+  return text;
+}
+
+/// A value as a table cell: strings bare, null as "-", numbers to 4 significant digits,
+/// arrays and objects with their numbers so too ("[6.473, 13.9]").
 std::string cell(const json::value& v) {
   if (v.is_string()) return std::string(v.get_string());
   if (v.is_null()) return "-";
-  if (v.is_double()) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", v.get_double());
-    return buf;
+  if (v.is_double()) return number4(v.get_double());
+  if (v.is_array()) {
+    std::string text = "[";
+    for (const auto& item : v.get_array()) {
+      if (text.size() > 1) text += ", ";
+      text += cell(item);
+    }
+    return text + "]";
+  }
+  if (v.is_object()) {
+    std::string text = "{";
+    for (const auto& [k, item] : v.get_object()) {
+      if (text.size() > 1) text += ", ";
+      text += std::string(k) + ": " + cell(item);
+    }
+    return text + "}";
   }
   return json::serialize(v);
 }
@@ -75,6 +109,12 @@ std::string cellAt(const json::object& o, std::string_view key) {
   return v == nullptr ? "-" : cell(*v);
 }
 
+/// "m ± s" (both to 4 significant digits), or "m" without an error.
+std::string withError(double mean, std::optional<double> error) {
+  if (!error || !std::isfinite(*error)) return number4(mean);
+  return number4(mean) + " ± " + number4(*error);
+}
+
 /// {"mean": m, "stderr": s} → "m ± s"; a plain value as a cell.
 std::string meanCell(const json::value* v) {
   if (v == nullptr) return "-";
@@ -82,28 +122,24 @@ std::string meanCell(const json::value* v) {
     const auto& o = v->get_object();
     const auto mean = numberAt(o, "mean");
     if (!mean) return cellAt(o, "mean");
-    char buf[64];
-    const auto error = numberAt(o, "stderr");
-    if (error) {
-      std::snprintf(buf, sizeof buf, "%.4g ± %.2g", *mean, *error);
-    } else {
-      std::snprintf(buf, sizeof buf, "%.4g", *mean);
-    }
-    return buf;
+    return withError(*mean, numberAt(o, "stderr"));
   }
   return cell(*v);
 }
 
-/// Seconds since the epoch as local "YYYY-MM-DD HH:MM:SS".
+/// Seconds since the epoch as RFC 3339 UTC, "2025-01-31T09:15:02Z".
+std::string rfc3339(double epochSeconds) {
+  const std::time_t seconds = static_cast<std::time_t>(std::floor(epochSeconds));
+  std::tm utc{};
+  gmtime_r(&seconds, &utc);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return buf;
+}
+
 std::string timeCell(const json::object& o, std::string_view key) {
   const auto t = numberAt(o, key);
-  if (!t) return "-";
-  const std::time_t seconds = static_cast<std::time_t>(*t);
-  std::tm local{};
-  localtime_r(&seconds, &local);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", &local);
-  return buf;
+  return t ? rfc3339(*t) : "-";
 }
 
 /// "key=value key=value" of a flat object (a sweep point, or chosen params).
@@ -151,8 +187,8 @@ std::string jobErrorLine(const json::object& job) {
 // ---------------------------------------------------------------------------------------------
 // responses
 
-/// The ClientError for a non-2xx response: 4xx is the caller's input (2), except 409 (the job is
-/// not in a state that allows it: a failure, 1); 5xx and anything else is a failure (1).
+/// The ClientError for a non-2xx response: 4xx is the caller's input (2), except 404 (no such
+/// thing: 1) and 409 (not in a state that allows it: 1); 5xx and anything else is a failure (1).
 [[noreturn]] void throwHttpError(const HttpResult& r, const std::string& action) {
   std::string code;
   std::string message;
@@ -176,7 +212,7 @@ std::string jobErrorLine(const json::object& job) {
   if (!field.empty()) detail += ", field " + field;
   std::string text = action + ": " + message + " (" + detail + ")";
   if (r.status == 401) text += "; set GRANCTL_TOKEN or --token-file";
-  const bool input = r.status >= 400 && r.status < 500 && r.status != 409;
+  const bool input = r.status >= 400 && r.status < 500 && r.status != 404 && r.status != 409;
   throw ClientError(input ? kExitUsage : kExitFailure, text);
 }
 
@@ -198,10 +234,10 @@ json::object parseObject(const HttpResult& r, const std::string& action) {
   return std::move(v.get_object());
 }
 
-/// `-o json`: the body's bytes exactly (a newline is added only on a terminal).
+/// `-o json`: the body's bytes exactly, ended by a newline (added when the body has none).
 void printBody(const std::string& body) {
   std::fwrite(body.data(), 1, body.size(), stdout);
-  if (isTerminal(stdout) && (body.empty() || body.back() != '\n')) std::fputc('\n', stdout);
+  if (body.empty() || body.back() != '\n') std::fputc('\n', stdout);
   std::fflush(stdout);
 }
 
@@ -211,18 +247,65 @@ void requireId(const std::string& id) {
   if (id.empty()) throw usageError("an ID is required");
 }
 
-/// Asks the server whether `id` is a job or a study.
-IdKind resolveKind(Context& ctx, const std::string& id, std::optional<IdKind> forced) {
+/// The ids of every job and study the server lists (for prefix matching).
+std::vector<std::pair<IdKind, std::string>> knownIds(Context& ctx, std::optional<IdKind> only) {
+  std::vector<std::pair<IdKind, std::string>> out;
+  auto collect = [&](IdKind kind, const std::string& target, const char* key) {
+    if (only && *only != kind) return;
+    const json::object body = parseObject(expectOk(ctx.http.get(target), key), key);
+    if (const json::array* list = arrayAt(body, key)) {
+      for (const auto& item : *list) {
+        if (item.is_object()) out.emplace_back(kind, stringAt(item.get_object(), "id"));
+      }
+    }
+  };
+  collect(IdKind::Job, "/v1/jobs?limit=10000", "jobs");
+  collect(IdKind::Study, "/v1/studies?limit=10000", "studies");
+  return out;
+}
+
+const char* kindName(IdKind kind) { return kind == IdKind::Job ? "job" : "study"; }
+
+}  // namespace
+
+ResolvedId resolveId(Context& ctx, const std::string& id, std::optional<IdKind> only) {
   requireId(id);
-  if (forced) return *forced;
-  const HttpResult job = ctx.http.get("/v1/jobs/" + pathSegment(id));
-  if (job.ok()) return IdKind::Job;
-  if (job.status != 404) throwHttpError(job, "job " + id);
-  const HttpResult study = ctx.http.get("/v1/studies/" + pathSegment(id));
-  if (study.ok()) return IdKind::Study;
-  if (study.status != 404) throwHttpError(study, "study " + id);
-  throw usageError("no job or study " + id + " on " + ctx.http.server().url +
-                   " (granctl jobs / granctl studies list them)");
+  // the full id: one GET each
+  for (const IdKind kind : {IdKind::Job, IdKind::Study}) {
+    if (only && *only != kind) continue;
+    const std::string target = (kind == IdKind::Job ? "/v1/jobs/" : "/v1/studies/") + pathSegment(id);
+    const HttpResult r = ctx.http.get(target);
+    if (r.ok()) return {kind, id};
+    if (r.status != 404) throwHttpError(r, std::string(kindName(kind)) + " " + id);
+  }
+  // a unique prefix of one
+  std::vector<std::pair<IdKind, std::string>> matches;
+  if (id.size() < kFullIdLength) {
+    for (auto& [kind, full] : knownIds(ctx, only)) {
+      if (full.compare(0, id.size(), id) == 0) matches.emplace_back(kind, full);
+    }
+  }
+  if (matches.size() == 1) return {matches.front().first, matches.front().second};
+  if (matches.size() > 1) {
+    std::string list;
+    for (std::size_t k = 0; k < matches.size() && k < 8; ++k) {
+      list += (k == 0 ? "" : ", ") + std::string(kindName(matches[k].first)) + " " + matches[k].second;
+    }
+    if (matches.size() > 8) list += ", ... (" + std::to_string(matches.size()) + " in all)";
+    throw usageError("the ID prefix " + id + " is ambiguous: " + list + "; give more characters");
+  }
+  const std::string what = only ? std::string("no ") + kindName(*only) : std::string("no job or study");
+  throw failure(what + " " + id + " on " + ctx.http.server().url +
+                " (granctl jobs / granctl studies list them)");
+}
+
+namespace {
+
+/// Asks the server whether `id` (or a unique prefix of one) is a job or a study.
+IdKind resolveKind(Context& ctx, std::string& id, std::optional<IdKind> forced) {
+  const ResolvedId resolved = resolveId(ctx, id, forced);
+  id = resolved.id;
+  return resolved.kind;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -276,73 +359,137 @@ struct WatchOutcome {
 
 void sleepFor(const Context& ctx) { std::this_thread::sleep_for(ctx.pollInterval); }
 
-WatchOutcome watchStudy(Context& ctx, const std::string& id, ProgressView& view) {
+/// Longest a watcher waits for a daemon that went away (a restart) before giving up.
+constexpr std::chrono::seconds kRestartGrace{60};
+/// Longest pause between two attempts to reach a daemon that went away.
+constexpr std::chrono::milliseconds kMaxBackoff{5000};
+
+/// Keeps a watcher going while granulard restarts: a NetworkError pauses (the poll interval,
+/// doubled each time up to kMaxBackoff) until kRestartGrace has passed since the first one.
+class RestartTolerance {
+ public:
+  RestartTolerance(const Context& ctx, std::FILE* notes) : m_ctx(ctx), m_notes(notes) {}
+
+  /// After a failed round: says so once, pauses, or rethrows when the grace time is over.
+  void pause(const NetworkError& e) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!m_since) {
+      m_since = now;
+      m_backoff = m_ctx.pollInterval;
+      std::fprintf(m_notes, "granctl: %s; retrying for up to %llds\n", e.what(),
+                   static_cast<long long>(kRestartGrace.count()));
+      std::fflush(m_notes);
+    }
+    if (now - *m_since >= kRestartGrace) throw;
+    std::this_thread::sleep_for(m_backoff);
+    m_backoff = std::min(m_backoff * 2, kMaxBackoff);
+  }
+  /// After a good round.
+  void reset() {
+    if (m_since) {
+      std::fprintf(m_notes, "granctl: %s answers again\n", m_ctx.http.server().url.c_str());
+      std::fflush(m_notes);
+    }
+    m_since.reset();
+  }
+
+ private:
+  const Context& m_ctx;
+  std::FILE* m_notes;
+  std::optional<std::chrono::steady_clock::time_point> m_since;
+  std::chrono::milliseconds m_backoff{1000};
+};
+
+WatchOutcome watchStudy(Context& ctx, const std::string& id, ProgressView& view,
+                        std::FILE* notes) {
   const std::string action = "study " + id;
+  RestartTolerance tolerance(ctx, notes);
   for (;;) {
-    HttpResult studyResponse = expectOk(ctx.http.get("/v1/studies/" + pathSegment(id)), action);
-    const json::object study = parseObject(studyResponse, action);
-    const json::object jobsBody = parseObject(
-        expectOk(ctx.http.get("/v1/jobs?limit=10000&study=" + percentEncode(id)), action), action);
-    std::map<std::string, const json::object*> byId;
-    if (const json::array* jobs = arrayAt(jobsBody, "jobs")) {
-      for (const auto& j : *jobs) {
-        if (j.is_object()) byId[stringAt(j.get_object(), "id")] = &j.get_object();
+    try {
+      HttpResult studyResponse = expectOk(ctx.http.get("/v1/studies/" + pathSegment(id)), action);
+      const json::object study = parseObject(studyResponse, action);
+      const json::object jobsBody = parseObject(
+          expectOk(ctx.http.get("/v1/jobs?limit=10000&study=" + percentEncode(id)), action),
+          action);
+      tolerance.reset();
+      std::map<std::string, const json::object*> byId;
+      if (const json::array* jobs = arrayAt(jobsBody, "jobs")) {
+        for (const auto& j : *jobs) {
+          if (j.is_object()) byId[stringAt(j.get_object(), "id")] = &j.get_object();
+        }
       }
-    }
-    std::vector<JobProgress> list;
-    if (const json::array* members = arrayAt(study, "jobs")) {
-      for (const auto& m : *members) {
-        if (!m.is_object()) continue;
-        const json::object& member = m.get_object();
-        const std::string jobId = stringAt(member, "id");
-        const std::string label = labelOf(objectAt(member, "sweep"));
-        const auto it = byId.find(jobId);
-        list.push_back(progressOf(it != byId.end() ? *it->second : member, label));
+      std::vector<JobProgress> list;
+      if (const json::array* members = arrayAt(study, "jobs")) {
+        for (const auto& m : *members) {
+          if (!m.is_object()) continue;
+          const json::object& member = m.get_object();
+          const std::string jobId = stringAt(member, "id");
+          const std::string label = labelOf(objectAt(member, "sweep"));
+          const auto it = byId.find(jobId);
+          list.push_back(progressOf(it != byId.end() ? *it->second : member, label));
+        }
       }
+      std::string name = stringAt(study, "name");
+      const std::string headline =
+          "study " + (name.empty() ? id : name + " " + id) + ": " + countsText(list);
+      view.update(headline, list);
+      const bool pending =
+          std::any_of(list.begin(), list.end(), [](const JobProgress& j) { return j.pending(); });
+      if (!pending) return {std::move(studyResponse.body), std::move(list)};
+    } catch (const NetworkError& e) {
+      tolerance.pause(e);
+      continue;
     }
-    std::string name = stringAt(study, "name");
-    const std::string headline =
-        "study " + (name.empty() ? id : name + " " + id) + ": " + countsText(list);
-    view.update(headline, list);
-    const bool pending =
-        std::any_of(list.begin(), list.end(), [](const JobProgress& j) { return j.pending(); });
-    if (!pending) return {std::move(studyResponse.body), std::move(list)};
     sleepFor(ctx);
   }
 }
 
-WatchOutcome watchJob(Context& ctx, const std::string& id, ProgressView& view) {
+WatchOutcome watchJob(Context& ctx, const std::string& id, ProgressView& view, std::FILE* notes) {
   const std::string action = "job " + id;
+  RestartTolerance tolerance(ctx, notes);
   for (;;) {
-    HttpResult response = expectOk(ctx.http.get("/v1/jobs/" + pathSegment(id)), action);
-    const json::object job = parseObject(response, action);
-    std::vector<JobProgress> list{progressOf(job, paramsLabel(job))};
-    view.update("job " + id + ": " + list.front().state, list);
-    if (!list.front().pending()) return {std::move(response.body), std::move(list)};
+    try {
+      HttpResult response = expectOk(ctx.http.get("/v1/jobs/" + pathSegment(id)), action);
+      tolerance.reset();
+      const json::object job = parseObject(response, action);
+      std::vector<JobProgress> list{progressOf(job, paramsLabel(job))};
+      view.update("job " + id + ": " + list.front().state, list);
+      if (!list.front().pending()) return {std::move(response.body), std::move(list)};
+    } catch (const NetworkError& e) {
+      tolerance.pause(e);
+      continue;
+    }
     sleepFor(ctx);
   }
 }
 
 /// Watches every job that is queued or running now (and any that start while watching).
-WatchOutcome watchAll(Context& ctx, ProgressView& view) {
+WatchOutcome watchAll(Context& ctx, ProgressView& view, std::FILE* notes) {
   std::set<std::string> tracked;
+  RestartTolerance tolerance(ctx, notes);
   for (;;) {
-    HttpResult response = expectOk(ctx.http.get("/v1/jobs?limit=10000"), "jobs");
-    const json::object body = parseObject(response, "jobs");
-    std::vector<JobProgress> list;
-    if (const json::array* jobs = arrayAt(body, "jobs")) {
-      for (const auto& j : *jobs) {
-        if (!j.is_object()) continue;
-        JobProgress p = progressOf(j.get_object(), paramsLabel(j.get_object()));
-        if (p.pending()) tracked.insert(p.id);
-        if (tracked.contains(p.id)) list.push_back(std::move(p));
+    try {
+      HttpResult response = expectOk(ctx.http.get("/v1/jobs?limit=10000"), "jobs");
+      tolerance.reset();
+      const json::object body = parseObject(response, "jobs");
+      std::vector<JobProgress> list;
+      if (const json::array* jobs = arrayAt(body, "jobs")) {
+        for (const auto& j : *jobs) {
+          if (!j.is_object()) continue;
+          JobProgress p = progressOf(j.get_object(), paramsLabel(j.get_object()));
+          if (p.pending()) tracked.insert(p.id);
+          if (tracked.contains(p.id)) list.push_back(std::move(p));
+        }
       }
+      if (tracked.empty()) return {std::move(response.body), {}};
+      view.update("all jobs on " + ctx.http.server().url + ": " + countsText(list), list);
+      const bool pending =
+          std::any_of(list.begin(), list.end(), [](const JobProgress& j) { return j.pending(); });
+      if (!pending) return {std::move(response.body), std::move(list)};
+    } catch (const NetworkError& e) {
+      tolerance.pause(e);
+      continue;
     }
-    if (tracked.empty()) return {std::move(response.body), {}};
-    view.update("all jobs on " + ctx.http.server().url + ": " + countsText(list), list);
-    const bool pending =
-        std::any_of(list.begin(), list.end(), [](const JobProgress& j) { return j.pending(); });
-    if (!pending) return {std::move(response.body), std::move(list)};
     sleepFor(ctx);
   }
 }
@@ -432,26 +579,123 @@ void printJobTable(const json::object& job) {
   if (!p.error.empty()) std::printf("error    %s\n", p.error.c_str());
 }
 
-void printJobsTable(const json::object& body, bool pendingOnly) {
-  TextTable table({"JOB", "STATE", "PROGRESS", "SCENE", "N", "LAW", "MU", "SEED", "WALL"});
+/// Flattens a job's params into "key" → cell ("settle.max_time" for nested objects), in order.
+void flattenParams(const json::object& o, const std::string& prefix,
+                   std::vector<std::pair<std::string, std::string>>& out) {
+  for (const auto& [k, v] : o) {
+    const std::string key = prefix + std::string(k);
+    if (v.is_object()) {
+      flattenParams(v.get_object(), key + ".", out);
+    } else {
+      out.emplace_back(key, cell(v));
+    }
+  }
+}
+
+/// Whether each succeeded job settled (from the stored packing blocks, one query), "yes"/"no";
+/// empty when the query cannot be run.
+std::map<std::string, std::string> settledByJob(Context& ctx) {
+  std::map<std::string, std::string> out;
+  const std::string sql =
+      "SELECT j.id, json_extract(r.packing, '$.settled') FROM results r "
+      "JOIN jobs j ON j.key = r.job";
+  try {
+    const HttpResult r = ctx.http.get("/v1/query?sql=" + percentEncode(sql));
+    if (!r.ok()) return out;
+    const json::object body = parseObject(r, "query");
+    if (const json::array* rows = arrayAt(body, "rows")) {
+      for (const auto& row : *rows) {
+        if (!row.is_array() || row.get_array().size() < 2) continue;
+        const auto& a = row.get_array();
+        if (!a[0].is_string()) continue;
+        const bool settled = (a[1].is_int64() && a[1].get_int64() != 0) ||
+                             (a[1].is_bool() && a[1].get_bool());
+        out[std::string(a[0].get_string())] = settled ? "yes" : "no";
+      }
+    }
+  } catch (const ClientError&) {
+    out.clear();  // the listing goes on without the column's values
+  }
+  return out;
+}
+
+/// The jobs as a table: JOB, STUDY, STATE, PROGRESS, a column for every parameter that differs
+/// between the rows (scene, n, law, mu, seed when none does), SETTLED, WALL, ERROR.
+void printJobsTable(Context& ctx, const json::object& body, bool pendingOnly) {
+  struct Row {
+    JobProgress progress;
+    std::string study;
+    std::vector<std::pair<std::string, std::string>> params;
+  };
+  std::vector<Row> rows;
   std::vector<JobProgress> all;
   if (const json::array* jobs = arrayAt(body, "jobs")) {
     for (const auto& j : *jobs) {
       if (!j.is_object()) continue;
       const json::object& o = j.get_object();
-      const JobProgress p = progressOf(o, "");
-      all.push_back(p);
-      if (pendingOnly && !p.pending()) continue;
-      const json::object empty;
-      const json::object* params = objectAt(o, "params");
-      const json::object& pr = params != nullptr ? *params : empty;
-      char progress[16];
-      std::snprintf(progress, sizeof progress, "%.1f%%",
-                    100.0 * (p.state == "succeeded" ? 1.0 : p.fraction));
-      table.addRow({p.id, p.state, progress, cellAt(pr, "scene"), cellAt(pr, "n"),
-                    cellAt(pr, "law"), cellAt(pr, "mu"), cellAt(pr, "seed"),
-                    p.wallSeconds ? formatDuration(*p.wallSeconds) : "-"});
+      Row row{progressOf(o, ""), "-", {}};
+      all.push_back(row.progress);
+      if (pendingOnly && !row.progress.pending()) continue;
+      if (const json::array* studies = arrayAt(o, "studies"); studies && !studies->empty()) {
+        row.study = cell(studies->front()).substr(0, 12);
+        if (studies->size() > 1) row.study += " +" + std::to_string(studies->size() - 1);
+      }
+      if (const json::object* params = objectAt(o, "params")) flattenParams(*params, "", row.params);
+      rows.push_back(std::move(row));
     }
+  }
+  // the swept columns: keys whose values differ between the rows, in their order
+  std::vector<std::string> keys;
+  std::map<std::string, std::set<std::string>> values;
+  for (const auto& row : rows) {
+    for (const auto& [k, v] : row.params) {
+      if (!values.contains(k)) keys.push_back(k);
+      values[k].insert(v);
+    }
+  }
+  std::vector<std::string> swept;
+  for (const auto& k : keys) {
+    std::size_t present = 0;
+    for (const auto& row : rows) {
+      present += std::any_of(row.params.begin(), row.params.end(),
+                             [&k](const auto& kv) { return kv.first == k; });
+    }
+    if (values[k].size() > 1 || present < rows.size()) swept.push_back(k);
+  }
+  if (swept.empty()) {
+    for (const char* k : {"scene", "n", "law", "mu", "seed"}) {
+      if (values.contains(k)) swept.emplace_back(k);
+    }
+  }
+  const auto settled = rows.empty() ? std::map<std::string, std::string>{} : settledByJob(ctx);
+
+  std::vector<std::string> header{"JOB", "STUDY", "STATE", "PROGRESS"};
+  for (const auto& k : swept) {
+    std::string upper = k;
+    std::transform(upper.begin(), upper.end(), upper.begin(),
+                   [](unsigned char ch) { return static_cast<char>(std::toupper(ch)); });
+    header.push_back(upper);
+  }
+  for (const char* h : {"SETTLED", "WALL", "ERROR"}) header.emplace_back(h);
+  TextTable table(header);
+  for (const auto& row : rows) {
+    const JobProgress& p = row.progress;
+    char progress[16];
+    std::snprintf(progress, sizeof progress, "%.1f%%",
+                  100.0 * (p.state == "succeeded" ? 1.0 : p.fraction));
+    std::vector<std::string> cells{p.id, row.study, p.state, progress};
+    for (const auto& k : swept) {
+      const auto it = std::find_if(row.params.begin(), row.params.end(),
+                                   [&k](const auto& kv) { return kv.first == k; });
+      cells.push_back(it == row.params.end() ? "-" : it->second);
+    }
+    const auto s = settled.find(p.id);
+    cells.push_back(s == settled.end() ? "-" : s->second);
+    cells.push_back(p.wallSeconds ? formatDuration(*p.wallSeconds) : "-");
+    std::string error = p.error.empty() ? "-" : p.error;
+    if (displayWidth(error) > kMaxErrorCell) error = error.substr(0, kMaxErrorCell) + "...";
+    cells.push_back(error);
+    table.addRow(std::move(cells));
   }
   if (pendingOnly) std::printf("%s\n", countsText(all).c_str());
   if (table.size() > 0) {
@@ -462,13 +706,24 @@ void printJobsTable(const json::object& body, bool pendingOnly) {
   }
 }
 
+/// One fit line: "a=0.91 ± 0.02  b=...  beta=..."; the error from the fit's stderr block (a
+/// job) or from the aggregate over seeds (a study's {mean, stderr}).
 void printFit(const char* name, const json::object& stats) {
   const json::object* block = objectAt(stats, name);
   if (block == nullptr) return;
   const json::object* fit = objectAt(*block, "fit");
   if (fit == nullptr) return;
-  std::printf("  %-12s a=%s  b=%s  beta=%s\n", name, meanCell(fit->if_contains("a")).c_str(),
-              meanCell(fit->if_contains("b")).c_str(), meanCell(fit->if_contains("beta")).c_str());
+  const json::object* errors = objectAt(*fit, "stderr");
+  auto parameter = [&](const char* p) {
+    const json::value* v = fit->if_contains(p);
+    if (v != nullptr && v->is_number()) {
+      return withError(v->to_number<double>(),
+                       errors != nullptr ? numberAt(*errors, p) : std::nullopt);
+    }
+    return meanCell(v);
+  };
+  std::printf("  %-12s a=%s  b=%s  beta=%s\n", name, parameter("a").c_str(),
+              parameter("b").c_str(), parameter("beta").c_str());
 }
 
 void printJobResultsTable(const json::object& results) {
@@ -566,22 +821,38 @@ std::string readSpec(const std::string& file) {
   return text;
 }
 
-/// A file written as the body arrives; removed again unless `commit` is called.
+/// A file written as the body arrives: into a temporary file beside it, renamed over the
+/// target by `commit` (removed otherwise). An existing target is refused unless `force`.
 class OutputFile {
  public:
-  explicit OutputFile(const std::string& path) : m_path(path) {
+  OutputFile(const std::string& path, bool force) : m_path(path) {
     if (path.empty() || path == "-") {
       m_file = stdout;
       return;
     }
-    m_file = std::fopen(path.c_str(), "wb");
-    if (m_file == nullptr) throw usageError("cannot write " + path + ": " + std::strerror(errno));
+    struct stat info {};
+    if (::lstat(path.c_str(), &info) == 0) {
+      if (!S_ISREG(info.st_mode)) throw usageError(path + " exists and is not a regular file");
+      if (!force) throw usageError(path + " exists (--force overwrites it)");
+    }
+    const std::filesystem::path target(path);
+    const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : ".";
+    std::string pattern = (dir / ("." + target.filename().string() + ".XXXXXX")).string();
+    const int fd = ::mkstemp(pattern.data());
+    if (fd < 0) throw usageError("cannot write " + path + ": " + std::strerror(errno));
+    m_tmp = pattern;
+    m_file = ::fdopen(fd, "wb");
+    if (m_file == nullptr) {
+      ::close(fd);
+      std::remove(m_tmp.c_str());
+      throw usageError("cannot write " + path + ": " + std::strerror(errno));
+    }
     m_owned = true;
   }
   ~OutputFile() {
     if (!m_owned) return;
-    std::fclose(m_file);
-    if (!m_committed) std::remove(m_path.c_str());
+    if (m_file != nullptr) std::fclose(m_file);
+    if (!m_committed) std::remove(m_tmp.c_str());
   }
   OutputFile(const OutputFile&) = delete;
   OutputFile& operator=(const OutputFile&) = delete;
@@ -593,8 +864,17 @@ class OutputFile {
     m_bytes += piece.size();
   }
   void commit() {
-    if (std::fflush(m_file) != 0)
-      throw failure("cannot write " + describe() + ": " + std::strerror(errno));
+    if (!m_owned) {
+      if (std::fflush(m_file) != 0) throw failure("cannot write stdout: " + std::string(std::strerror(errno)));
+      m_committed = true;
+      return;
+    }
+    const bool flushed = std::fflush(m_file) == 0 && ::fsync(::fileno(m_file)) == 0;
+    const bool closed = std::fclose(m_file) == 0;
+    m_file = nullptr;
+    if (!flushed || !closed || std::rename(m_tmp.c_str(), m_path.c_str()) != 0) {
+      throw failure("cannot write " + m_path + ": " + std::strerror(errno));
+    }
     m_committed = true;
   }
   bool toStdout() const { return !m_owned; }
@@ -603,11 +883,31 @@ class OutputFile {
  private:
   std::string describe() const { return m_owned ? m_path : "stdout"; }
   std::string m_path;
+  std::string m_tmp;
   std::FILE* m_file = nullptr;
   bool m_owned = false;
   bool m_committed = false;
   std::size_t m_bytes = 0;
 };
+
+/// The per-study row of `granctl studies`: its state and job counts (GET /v1/studies/{id}).
+std::pair<std::string, std::string> studyStateAndCounts(Context& ctx, const std::string& id) {
+  const HttpResult r = ctx.http.get("/v1/studies/" + pathSegment(id));
+  if (!r.ok()) return {"-", "-"};
+  const json::object study = parseObject(r, "study " + id);
+  std::string counts;
+  std::int64_t total = 0;
+  if (const json::object* c = objectAt(study, "counts")) {
+    for (const char* s : {"running", "queued", "succeeded", "failed", "cancelled"}) {
+      const std::int64_t n = integerAt(*c, s);
+      total += n;
+      if (n == 0) continue;
+      counts += (counts.empty() ? "" : ", ") + std::to_string(n) + " " + s;
+    }
+  }
+  return {stringAt(study, "state"),
+          std::to_string(total) + (counts.empty() ? "" : " (" + counts + ")")};
+}
 
 }  // namespace
 
@@ -619,6 +919,29 @@ int submitCommand(Context& ctx, const SubmitOptions& options) {
   const std::string spec = readSpec(options.file);
   const std::string action =
       "submit " + (options.file == "-" ? std::string("stdin") : options.file);
+  if (options.dryRun) {
+    const HttpResult response =
+        expectOk(ctx.http.post("/v1/studies?dry_run=1", spec), action + " (dry run)");
+    if (mode == OutputMode::Json) {
+      printBody(response.body);
+      return kExitSuccess;
+    }
+    const json::object plan = parseObject(response, action);
+    std::printf("valid: study %s  %s: %s jobs (%s new, %s already stored); nothing queued\n",
+                stringAt(plan, "id").c_str(), stringAt(plan, "name").c_str(),
+                std::to_string(arrayAt(plan, "jobs") ? arrayAt(plan, "jobs")->size() : 0).c_str(),
+                cellAt(plan, "new_jobs").c_str(), cellAt(plan, "reused_jobs").c_str());
+    TextTable table({"JOB", "SWEEP", "STORED"});
+    if (const json::array* jobs = arrayAt(plan, "jobs")) {
+      for (const auto& j : *jobs) {
+        if (!j.is_object()) continue;
+        const json::object& o = j.get_object();
+        table.addRow({stringAt(o, "id"), labelOf(objectAt(o, "sweep")), cellAt(o, "stored_state")});
+      }
+    }
+    table.print(stdout);
+    return kExitSuccess;
+  }
   const HttpResult response = expectOk(ctx.http.post("/v1/studies", spec), action);
   const json::object study = parseObject(response, action);
   const std::string id = stringAt(study, "id");
@@ -643,7 +966,7 @@ int submitCommand(Context& ctx, const SubmitOptions& options) {
                "not the jobs)\n",
                id.c_str(), cellAt(study, "new_jobs").c_str(), cellAt(study, "reused_jobs").c_str());
   ProgressView view(progress, isTerminal(progress));
-  const WatchOutcome outcome = watchStudy(ctx, id, view);
+  const WatchOutcome outcome = watchStudy(ctx, id, view, stderr);
   if (mode == OutputMode::Json) {
     printBody(outcome.body);
   } else {
@@ -667,7 +990,7 @@ int statusCommand(Context& ctx, const StatusOptions& options) {
   if (options.id.empty()) {
     if (options.watch) {
       ProgressView view(progress, isTerminal(progress));
-      const WatchOutcome outcome = watchAll(ctx, view);
+      const WatchOutcome outcome = watchAll(ctx, view, stderr);
       if (outcome.jobs.empty()) std::fprintf(progress, "no queued or running jobs\n");
       if (mode == OutputMode::Json) printBody(outcome.body);
       return outcomeExitCode(outcome.jobs);
@@ -676,22 +999,22 @@ int statusCommand(Context& ctx, const StatusOptions& options) {
     if (mode == OutputMode::Json) {
       printBody(response.body);
     } else {
-      printJobsTable(parseObject(response, "jobs"), true);
+      printJobsTable(ctx, parseObject(response, "jobs"), true);
     }
     return kExitSuccess;
   }
 
-  const IdKind kind = resolveKind(ctx, options.id, std::nullopt);
+  std::string id = options.id;
+  const IdKind kind = resolveKind(ctx, id, std::nullopt);
   if (options.watch) {
     ProgressView view(progress, isTerminal(progress));
-    const WatchOutcome outcome =
-        kind == IdKind::Study ? watchStudy(ctx, options.id, view) : watchJob(ctx, options.id, view);
+    const WatchOutcome outcome = kind == IdKind::Study ? watchStudy(ctx, id, view, stderr)
+                                                       : watchJob(ctx, id, view, stderr);
     if (mode == OutputMode::Json) printBody(outcome.body);
     return outcomeExitCode(outcome.jobs);
   }
-  const std::string target =
-      (kind == IdKind::Study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(options.id);
-  const std::string action = (kind == IdKind::Study ? "study " : "job ") + options.id;
+  const std::string target = (kind == IdKind::Study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(id);
+  const std::string action = (kind == IdKind::Study ? "study " : "job ") + id;
   const HttpResult response = expectOk(ctx.http.get(target), action);
   if (mode == OutputMode::Json) {
     printBody(response.body);
@@ -705,11 +1028,11 @@ int statusCommand(Context& ctx, const StatusOptions& options) {
 
 int fetchResultsCommand(Context& ctx, const FetchResultsOptions& options) {
   const OutputMode mode = ctx.mode(OutputMode::Json);
-  const IdKind kind = resolveKind(ctx, options.id, options.kind);
+  std::string id = options.id;
+  const IdKind kind = resolveKind(ctx, id, options.kind);
   const bool study = kind == IdKind::Study;
-  const std::string target =
-      (study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(options.id) + "/results";
-  const std::string action = std::string("results of ") + (study ? "study " : "job ") + options.id;
+  const std::string target = (study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(id) + "/results";
+  const std::string action = std::string("results of ") + (study ? "study " : "job ") + id;
   const HttpResult response = expectOk(ctx.http.get(target), action);
   if (mode == OutputMode::Json) {
     printBody(response.body);
@@ -722,7 +1045,6 @@ int fetchResultsCommand(Context& ctx, const FetchResultsOptions& options) {
 }
 
 int fetchTableCommand(Context& ctx, const FetchTableOptions& options) {
-  requireId(options.id);
   const bool particles = options.table == "particles";
   if (options.format != "csv" && options.format != "json" && options.format != "lammps" &&
       !(particles && options.format == "lammps-data")) {
@@ -730,10 +1052,15 @@ int fetchTableCommand(Context& ctx, const FetchTableOptions& options) {
                                 : "--format must be csv, json or lammps, not ") +
                      options.format);
   }
+  if (ctx.requested) {
+    throw usageError("fetch " + options.table +
+                     " takes no -o/--output: the table's format is --format, a file is -O/--out");
+  }
+  const std::string id = resolveId(ctx, options.id, IdKind::Job).id;
   const std::string target =
-      "/v1/jobs/" + pathSegment(options.id) + "/" + options.table + "?format=" + options.format;
-  const std::string action = options.table + " of job " + options.id;
-  OutputFile out(options.outFile);
+      "/v1/jobs/" + pathSegment(id) + "/" + options.table + "?format=" + options.format;
+  const std::string action = options.table + " of job " + id;
+  OutputFile out(options.outFile, options.force);
   const HttpResult response =
       ctx.http.getStreamed(target, [&out](std::string_view piece) { out.write(piece); });
   if (!response.ok()) throwHttpError(response, action);
@@ -745,17 +1072,14 @@ int fetchTableCommand(Context& ctx, const FetchTableOptions& options) {
 }
 
 int fetchPlotCommand(Context& ctx, const FetchPlotOptions& options) {
-  const IdKind kind = resolveKind(ctx, options.id, options.kind);
+  std::string id = options.id;
+  const IdKind kind = resolveKind(ctx, id, options.kind);
   const std::string base =
-      (kind == IdKind::Study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(options.id) + "/plots";
-  const std::string owner = (kind == IdKind::Study ? "study " : "job ") + options.id;
+      (kind == IdKind::Study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(id) + "/plots";
+  const std::string owner = (kind == IdKind::Study ? "study " : "job ") + id;
   if (options.name.empty()) {
-    // listing: no file to write, so `-o json|table` after the verb is the output mode
-    OutputMode mode = ctx.mode(OutputMode::Table);
-    if (options.outFile == "json") mode = OutputMode::Json;
-    if (options.outFile == "table") mode = OutputMode::Table;
     const HttpResult response = expectOk(ctx.http.get(base), "plots of " + owner);
-    if (mode == OutputMode::Json) {
+    if (ctx.mode(OutputMode::Table) == OutputMode::Json) {
       printBody(response.body);
       return kExitSuccess;
     }
@@ -764,13 +1088,16 @@ int fetchPlotCommand(Context& ctx, const FetchPlotOptions& options) {
     if (const json::array* names = arrayAt(body, "plots")) {
       for (const auto& n : *names) std::printf("  %s\n", cell(n).c_str());
     }
-    std::printf("fetch one: granctl fetch plot %s NAME -o NAME.svg\n", options.id.c_str());
+    std::printf("fetch one: granctl fetch plot %s NAME -O NAME.svg\n", id.c_str());
     return kExitSuccess;
+  }
+  if (ctx.requested) {
+    throw usageError("fetch plot ID NAME takes no -o/--output (an SVG); a file is -O/--out");
   }
   std::string name = options.name;
   if (name.size() > 4 && name.ends_with(".svg")) name.resize(name.size() - 4);
   const std::string path = options.outFile.empty() ? name + ".svg" : options.outFile;
-  OutputFile out(path);
+  OutputFile out(path, options.force);
   const HttpResult response =
       ctx.http.getStreamed(base + "/" + percentEncode(name) + ".svg",
                            [&out](std::string_view piece) { out.write(piece); });
@@ -780,8 +1107,9 @@ int fetchPlotCommand(Context& ctx, const FetchPlotOptions& options) {
   return kExitSuccess;
 }
 
-int cancelCommand(Context& ctx, const std::string& id) {
+int cancelCommand(Context& ctx, const std::string& givenId) {
   const OutputMode mode = ctx.mode(OutputMode::Table);
+  std::string id = givenId;
   const IdKind kind = resolveKind(ctx, id, std::nullopt);
   if (kind == IdKind::Job) {
     const HttpResult response = expectOk(
@@ -826,6 +1154,48 @@ int cancelCommand(Context& ctx, const std::string& id) {
     std::printf("study %s: cancelled %zu jobs; %d had already ended\n", id.c_str(),
                 cancelled.size(), finished);
   }
+  return kExitSuccess;
+}
+
+int deleteCommand(Context& ctx, const std::string& givenId) {
+  const std::string id = resolveId(ctx, givenId, IdKind::Study).id;
+  const std::string action = "delete study " + id;
+  const HttpResult response = expectOk(ctx.http.del("/v1/studies/" + pathSegment(id)), action);
+  if (ctx.mode(OutputMode::Table) == OutputMode::Json) {
+    printBody(response.body);
+    return kExitSuccess;
+  }
+  const json::object body = parseObject(response, action);
+  const std::size_t deleted = arrayAt(body, "deleted_jobs") ? arrayAt(body, "deleted_jobs")->size() : 0;
+  const std::size_t kept = arrayAt(body, "kept_jobs") ? arrayAt(body, "kept_jobs")->size() : 0;
+  std::printf("deleted study %s and %zu jobs; kept %zu jobs another study uses\n", id.c_str(),
+              deleted, kept);
+  return kExitSuccess;
+}
+
+int logsCommand(Context& ctx, const std::string& givenId) {
+  const std::string id = resolveId(ctx, givenId, IdKind::Job).id;
+  const std::string action = "log of job " + id;
+  const HttpResult response =
+      ctx.http.getStreamed("/v1/jobs/" + pathSegment(id) + "/log", [](std::string_view piece) {
+        std::fwrite(piece.data(), 1, piece.size(), stdout);
+      });
+  if (!response.ok()) throwHttpError(response, action);
+  std::fflush(stdout);
+  return kExitSuccess;
+}
+
+int versionCommand(Context& ctx, const std::string& clientVersion) {
+  const HttpResult response = expectOk(ctx.http.get("/healthz"), "version of the server");
+  const json::object health = parseObject(response, "version of the server");
+  if (ctx.mode(OutputMode::Table) == OutputMode::Json) {
+    printBody(json::serialize(json::object{{"client", clientVersion}, {"server", health}}));
+    return kExitSuccess;
+  }
+  std::printf("client  granctl %s\n", clientVersion.c_str());
+  std::printf("server  granulard %s at %s (engine %s, schema %s)\n",
+              stringAt(health, "version").c_str(), ctx.http.server().url.c_str(),
+              stringAt(health, "engine_version").c_str(), cellAt(health, "schema_version").c_str());
   return kExitSuccess;
 }
 
@@ -875,12 +1245,13 @@ int studiesCommand(Context& ctx, std::optional<int> limit) {
     return kExitSuccess;
   }
   const json::object body = parseObject(response, "studies");
-  TextTable table({"STUDY", "NAME", "CREATED"});
+  TextTable table({"STUDY", "NAME", "STATE", "JOBS", "CREATED"});
   if (const json::array* studies = arrayAt(body, "studies")) {
     for (const auto& s : *studies) {
       if (!s.is_object()) continue;
       const json::object& o = s.get_object();
-      table.addRow({stringAt(o, "id"), stringAt(o, "name"), timeCell(o, "created_at")});
+      const auto [state, counts] = studyStateAndCounts(ctx, stringAt(o, "id"));
+      table.addRow({stringAt(o, "id"), stringAt(o, "name"), state, counts, timeCell(o, "created_at")});
     }
   }
   if (table.size() == 0) {
@@ -897,13 +1268,13 @@ int jobsCommand(Context& ctx, const JobsOptions& options) {
     query += (query.empty() ? "?" : "&") + key + "=" + percentEncode(value);
   };
   if (!options.state.empty()) add("state", options.state);
-  if (!options.study.empty()) add("study", options.study);
+  if (!options.study.empty()) add("study", resolveId(ctx, options.study, IdKind::Study).id);
   if (options.limit) add("limit", std::to_string(*options.limit));
   const HttpResult response = expectOk(ctx.http.get("/v1/jobs" + query), "jobs");
   if (ctx.mode(OutputMode::Table) == OutputMode::Json) {
     printBody(response.body);
   } else {
-    printJobsTable(parseObject(response, "jobs"), false);
+    printJobsTable(ctx, parseObject(response, "jobs"), false);
   }
   return kExitSuccess;
 }

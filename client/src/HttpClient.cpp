@@ -76,24 +76,31 @@ HttpClient::~HttpClient() {
 }
 
 HttpResult HttpClient::get(const std::string& target) {
-  return exchange(false, target, {}, nullptr);
+  return exchange(Method::Get, target, {}, nullptr);
+}
+
+HttpResult HttpClient::del(const std::string& target) {
+  return exchange(Method::Delete, target, {}, nullptr);
 }
 
 HttpResult HttpClient::post(const std::string& target, const std::string& jsonBody) {
-  return exchange(true, target, jsonBody, nullptr);
+  return exchange(Method::Post, target, jsonBody, nullptr);
 }
 
 HttpResult HttpClient::getStreamed(const std::string& target, const BodySink& sink) {
-  return exchange(false, target, {}, &sink);
+  return exchange(Method::Get, target, {}, &sink);
 }
 
-HttpResult HttpClient::exchange(bool post, const std::string& target, const std::string& body,
+HttpResult HttpClient::exchange(Method method, const std::string& target, const std::string& body,
                                 const BodySink* sink) {
   Connection& c = *m_connection;
   const std::string where = m_server.url;
 
-  http::request<http::string_body> request{post ? http::verb::post : http::verb::get,
-                                           m_server.basePath + target, 11};
+  const bool post = method == Method::Post;
+  const http::verb verb = post                       ? http::verb::post
+                          : method == Method::Delete ? http::verb::delete_
+                                                     : http::verb::get;
+  http::request<http::string_body> request{verb, m_server.basePath + target, 11};
   request.set(http::field::host, m_server.hostHeader());
   request.set(http::field::user_agent, kUserAgent);
   request.keep_alive(true);
@@ -117,7 +124,7 @@ HttpResult HttpClient::exchange(bool post, const std::string& target, const std:
                                });
       });
       if (ec) {
-        throw failure("cannot resolve " + m_server.host + " (from " + where +
+        throw NetworkError("cannot resolve " + m_server.host + " (from " + where +
                       "): " + lowerFirst(ec.message()));
       }
       c.stream.expires_after(m_timeouts.connect);
@@ -128,7 +135,7 @@ HttpResult HttpClient::exchange(bool post, const std::string& target, const std:
             ec == beast::error::timeout
                 ? "no answer within " + std::to_string(m_timeouts.connect.count()) + " s"
                 : lowerFirst(ec.message());
-        throw failure("cannot connect to " + where + ": " + reason +
+        throw NetworkError("cannot connect to " + where + ": " + reason +
                       " (is granulard running? set --server or GRANCTL_SERVER)");
       }
       c.open = true;
@@ -152,7 +159,7 @@ HttpResult HttpClient::exchange(bool post, const std::string& target, const std:
           ec == beast::error::timeout
               ? "no response within " + std::to_string(m_timeouts.io.count()) + " s"
               : lowerFirst(ec.message());
-      throw failure("request to " + where + " failed: " + reason);
+      throw NetworkError("request to " + where + " failed: " + reason);
     }
 
     HttpResult result;
@@ -174,7 +181,7 @@ HttpResult HttpClient::exchange(bool post, const std::string& target, const std:
             ec == beast::error::timeout
                 ? "the server stalled for " + std::to_string(m_timeouts.io.count()) + " s"
                 : lowerFirst(ec.message());
-        throw failure("reading the response from " + where + " failed: " + reason);
+        throw NetworkError("reading the response from " + where + " failed: " + reason);
       }
       const std::size_t n = piece.size() - parser.get().body().size;
       if (n == 0) continue;

@@ -1,7 +1,8 @@
-/// granctl: the command-line client of granulard (DESIGN §5). Parses the command line with
-/// CLI11, then runs one verb over HTTP. Exit codes: 0 success, 1 failure, 2 usage or input error.
+/// granctl: the command-line client of granulard. Parses the command line with CLI11, then runs
+/// one verb over HTTP. Exit codes: 0 success, 1 failure (also: not found), 2 usage or input error.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -13,13 +14,19 @@
 #include "granular/client/Commands.hpp"
 #include "granular/client/HttpClient.hpp"
 #include "granular/client/ServerAddress.hpp"
+#include "granular/client/Shell.hpp"
 
 namespace {
 
 using namespace granular::client;
 
-constexpr const char* kVersion = "granctl 0.2.0";
-constexpr const char* kVerbs = "submit, status, fetch, cancel, query, studies, jobs";
+#ifndef GRANULAR_VERSION
+#define GRANULAR_VERSION "unknown"
+#endif
+
+constexpr const char* kVersionNumber = GRANULAR_VERSION;
+constexpr const char* kVerbs =
+    "submit, status, fetch, cancel, delete, logs, query, studies, jobs, version, completion, man";
 
 /// The global options, shared by every verb.
 struct GlobalOptions {
@@ -45,6 +52,51 @@ std::string readToken(const GlobalOptions& options) {
   return token;
 }
 
+/// Where a command line went astray: the deepest verb it names and the first word after it
+/// that is neither a verb, a known flag nor a flag's value.
+struct StrayWord {
+  const CLI::App* app;
+  std::string path;  ///< " fetch" for `granctl fetch result`
+  std::string word;  ///< "result"; "" when every word was understood
+};
+
+StrayWord findStray(const CLI::App& root, int argc, char** argv) {
+  StrayWord stray{&root, "", ""};
+  auto findOption = [&](const std::string& flag) -> const CLI::Option* {
+    for (const CLI::App* a : {stray.app, &root}) {
+      for (const CLI::Option* o : a->get_options()) {
+        if (o->nonpositional() && o->check_name(flag)) return o;
+      }
+    }
+    return nullptr;
+  };
+  bool positionalTaken = false;
+  for (int k = 1; k < argc; ++k) {
+    const std::string token = argv[k];
+    if (token.size() > 1 && token.front() == '-') {
+      const std::string flag = token.substr(0, token.find('='));
+      const CLI::Option* option = findOption(flag);
+      if (option == nullptr) {
+        if (stray.word.empty()) stray.word = token;
+        continue;
+      }
+      if (option->get_items_expected_max() > 0 && token.find('=') == std::string::npos) ++k;
+      continue;
+    }
+    const auto verbs = stray.app->get_subcommands([](const CLI::App*) { return true; });
+    const auto verb = std::find_if(verbs.begin(), verbs.end(),
+                                   [&](const CLI::App* v) { return v->get_name() == token; });
+    if (verb != verbs.end() && !positionalTaken) {
+      stray.app = *verb;
+      stray.path += " " + token;
+      continue;
+    }
+    if (!verbs.empty() && stray.word.empty()) stray.word = token;
+    positionalTaken = true;
+  }
+  return stray;
+}
+
 /// Adds the example footer every verb's --help ends with.
 CLI::App* withExample(CLI::App* app, const std::string& examples) {
   app->footer("\nExample:\n" + examples);
@@ -54,17 +106,21 @@ CLI::App* withExample(CLI::App* app, const std::string& examples) {
 int run(int argc, char** argv) {
   CLI::App app{
       "granctl: submit granular packing studies to granulard, watch them and fetch "
-      "their results (DESIGN §5).",
+      "their results.",
       "granctl"};
   app.require_subcommand(1);
   app.fallthrough();  // global options may follow the verb
-  app.set_version_flag("--version", kVersion);
+  app.set_version_flag("--version", std::string("granctl ") + kVersionNumber +
+                                        " (granctl version shows the server's too)");
   app.footer(
-      "\nExit codes: 0 success; 1 failure (a job failed, server error, server unreachable);\n"
-      "2 usage or input error (bad flag or file, unknown verb or ID, HTTP 4xx but 409).\n"
-      "-o json prints the server's body byte for byte; -o table is for people. Default: json\n"
-      "for `fetch results`, table otherwise. Progress (--wait, --watch) goes to stdout with\n"
-      "-o table and to stderr with -o json: bars on a terminal, plain lines otherwise.\n"
+      "\nExit codes: 0 success; 1 failure (a job failed, no such job or study, server error,\n"
+      "server unreachable); 2 usage or input error (bad flag or file, unknown verb, ambiguous\n"
+      "ID prefix, HTTP 4xx but 404 and 409).\n"
+      "IDs: a full job or study id, or any unique prefix of one (the 12 characters progress shows).\n"
+      "-o json prints the server's body (with a final newline); -o table is for people. Default:\n"
+      "json for `fetch results`, table otherwise. Files are -O/--out, never -o. Progress\n"
+      "(--wait, --watch: the same) goes to stdout with -o table and to stderr with -o json: bars\n"
+      "on a terminal, plain lines otherwise; it rides out a daemon restart of up to a minute.\n"
       "\nExample:\n"
       "  granctl submit client/examples/quickstart-study.json --wait\n"
       "  granctl --server http://10.0.0.5:8470 jobs --state running");
@@ -91,12 +147,15 @@ int run(int argc, char** argv) {
   // submit
   SubmitOptions submit;
   auto* submitApp = withExample(
-      app.add_subcommand("submit", "submit a study spec (JSON, DESIGN §5); prints the study"),
+      app.add_subcommand("submit", "submit a study spec (JSON); prints the study"),
       "  granctl submit client/examples/quickstart-study.json --wait\n"
+      "  granctl submit study.json --dry-run            # validate, queue nothing\n"
       "  cat study.json | granctl submit - -o json | jq -r .id");
   submitApp->add_option("FILE", submit.file, "study spec file, or - for stdin")->required();
-  submitApp->add_flag("--wait", submit.wait,
+  submitApp->add_flag("--wait,--watch", submit.wait,
                       "wait until every job has ended, with progress; exit 1 if any failed");
+  submitApp->add_flag("--dry-run", submit.dryRun,
+                      "validate the whole spec on the server and show its jobs; queue nothing");
   submitApp->callback([&] { verb = [&](Context& c) { return submitCommand(c, submit); }; });
 
   // status
@@ -106,7 +165,7 @@ int run(int argc, char** argv) {
       "  granctl status                 # queued and running jobs\n"
       "  granctl status STUDY_ID --watch");
   statusApp->add_option("ID", status.id, "job or study ID");
-  statusApp->add_flag("--watch", status.watch,
+  statusApp->add_flag("--watch,--wait", status.watch,
                       "redraw progress until every job has ended; exit 1 if any failed");
   statusApp->callback([&] { verb = [&](Context& c) { return statusCommand(c, status); }; });
 
@@ -114,7 +173,7 @@ int run(int argc, char** argv) {
   auto* fetchApp =
       withExample(app.add_subcommand("fetch", "fetch results, contacts, particles or plots"),
                   "  granctl fetch results JOB_OR_STUDY_ID | jq .statistics.pfn\n"
-                  "  granctl fetch contacts JOB_ID -o contacts.csv");
+                  "  granctl fetch contacts JOB_ID -O contacts.csv");
   fetchApp->require_subcommand(1);
 
   FetchResultsOptions results;
@@ -141,14 +200,15 @@ int run(int argc, char** argv) {
   auto* contactsApp = withExample(
       fetchApp->add_subcommand("contacts",
                                "a job's contacts (i,j,kind,fnx..ftz,cx..cz,overlap,...), streamed"),
-      "  granctl fetch contacts JOB_ID -o contacts.csv\n"
+      "  granctl fetch contacts JOB_ID -O contacts.csv\n"
       "  granctl fetch contacts JOB_ID --format json | jq '.contacts | length'\n"
-      "  granctl fetch contacts JOB_ID --format lammps -o contacts.dump   # OVITO: dump local");
+      "  granctl fetch contacts JOB_ID --format lammps -O contacts.dump   # OVITO: dump local");
   contactsApp->add_option("ID", contacts.id, "job ID")->required();
   contactsApp->add_option("--format", contacts.format,
                           "csv (default), json, or lammps (a LAMMPS dump local frame)")
       ->check(CLI::IsMember({"csv", "json", "lammps"}));
-  contactsApp->add_option("-o,--out", contacts.outFile, "write to FILE (default stdout)");
+  contactsApp->add_option("-O,--out", contacts.outFile, "write to FILE (default stdout)");
+  contactsApp->add_flag("--force", contacts.force, "overwrite FILE if it exists");
   contactsApp->callback([&] { verb = [&](Context& c) { return fetchTableCommand(c, contacts); }; });
 
   FetchTableOptions particles;
@@ -156,9 +216,9 @@ int run(int argc, char** argv) {
   auto* particlesApp =
       withExample(fetchApp->add_subcommand(
                       "particles", "a job's particles (id,x,y,z,vx..wz,radius,frozen), streamed"),
-                  "  granctl fetch particles JOB_ID -o particles.csv\n"
-                  "  granctl fetch particles JOB_ID --format lammps -o particles.dump\n"
-                  "  granctl fetch particles JOB_ID --format lammps-data -o packing.data   "
+                  "  granctl fetch particles JOB_ID -O particles.csv\n"
+                  "  granctl fetch particles JOB_ID --format lammps -O particles.dump\n"
+                  "  granctl fetch particles JOB_ID --format lammps-data -O packing.data   "
                   "# LAMMPS read_data");
   particlesApp->add_option("ID", particles.id, "job ID")->required();
   particlesApp
@@ -166,7 +226,8 @@ int run(int argc, char** argv) {
                    "csv (default), json, lammps (a LAMMPS dump custom frame) or lammps-data (a "
                    "LAMMPS data file, atom_style sphere)")
       ->check(CLI::IsMember({"csv", "json", "lammps", "lammps-data"}));
-  particlesApp->add_option("-o,--out", particles.outFile, "write to FILE (default stdout)");
+  particlesApp->add_option("-O,--out", particles.outFile, "write to FILE (default stdout)");
+  particlesApp->add_flag("--force", particles.force, "overwrite FILE if it exists");
   particlesApp->callback(
       [&] { verb = [&](Context& c) { return fetchTableCommand(c, particles); }; });
 
@@ -175,11 +236,12 @@ int run(int argc, char** argv) {
   auto* plotApp = withExample(
       fetchApp->add_subcommand("plot", "an SVG plot of a job or a study; without NAME, list them"),
       "  granctl fetch plot JOB_ID                      # lists the plots\n"
-      "  granctl fetch plot JOB_ID force_network -o force_network.svg");
+      "  granctl fetch plot JOB_ID force_network -O force_network.svg");
   plotApp->add_option("ID", plot.id, "job or study ID")->required();
   plotApp->add_option("NAME", plot.name, "plot name: pfn, pft, force_network, ...");
-  plotApp->add_option("-o,--out", plot.outFile,
+  plotApp->add_option("-O,--out", plot.outFile,
                       "write to FILE.svg (default NAME.svg; - for stdout)");
+  plotApp->add_flag("--force", plot.force, "overwrite the file if it exists");
   plotApp->add_flag("--study", plotStudy, "ID is a study");
   plotApp->callback([&] {
     if (plotStudy) plot.kind = IdKind::Study;
@@ -193,6 +255,44 @@ int run(int argc, char** argv) {
                   "  granctl cancel JOB_ID");
   cancelApp->add_option("ID", cancelId, "job or study ID")->required();
   cancelApp->callback([&] { verb = [&](Context& c) { return cancelCommand(c, cancelId); }; });
+
+  // delete
+  std::string deleteId;
+  auto* deleteApp = withExample(
+      app.add_subcommand("delete",
+                         "delete a study and its results; jobs another study uses are kept"),
+      "  granctl delete STUDY_ID");
+  deleteApp->add_option("STUDY", deleteId, "study ID")->required();
+  deleteApp->callback([&] { verb = [&](Context& c) { return deleteCommand(c, deleteId); }; });
+
+  // logs
+  std::string logsId;
+  auto* logsApp = withExample(app.add_subcommand("logs", "print a job's worker log"),
+                              "  granctl logs JOB_ID | tail");
+  logsApp->add_option("JOB", logsId, "job ID")->required();
+  logsApp->callback([&] { verb = [&](Context& c) { return logsCommand(c, logsId); }; });
+
+  // version
+  auto* versionApp = withExample(
+      app.add_subcommand("version", "show granctl's version and the server's"),
+      "  granctl version\n  granctl --server http://10.0.0.5:8470 version -o json");
+  versionApp->callback(
+      [&] { verb = [&](Context& c) { return versionCommand(c, kVersionNumber); }; });
+
+  // completion, man: written from this very command line, no server needed
+  std::string shell;
+  auto* completionApp = withExample(
+      app.add_subcommand("completion", "print a shell completion script (bash or zsh)"),
+      "  source <(granctl completion bash)\n"
+      "  granctl completion zsh > \"${fpath[1]}/_granctl\"");
+  completionApp->add_option("SHELL", shell, "bash or zsh")
+      ->required()
+      ->check(CLI::IsMember({"bash", "zsh"}));
+  bool offline = false;
+  completionApp->callback([&] { offline = true; });
+  auto* manApp = withExample(app.add_subcommand("man", "print the manual page (roff)"),
+                             "  granctl man | man -l -");
+  manApp->callback([&] { offline = true; });
 
   // query
   std::vector<std::string> sqlWords;
@@ -236,45 +336,39 @@ int run(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
-  } catch (const CLI::ExtrasError& e) {
-    if (app.get_subcommands().empty()) {
-      const auto extras = app.remaining();
-      const std::string word = extras.empty() ? std::string("?") : extras.front();
-      std::fprintf(stderr, "granctl: unknown verb '%s' (verbs: %s; granctl --help)\n", word.c_str(),
-                   kVerbs);
-    } else {
-      std::fprintf(stderr, "granctl: %s (see granctl %s --help)\n", e.what(),
-                   app.get_subcommands().front()->get_name().c_str());
-    }
-    return kExitUsage;
   } catch (const CLI::ParseError& e) {
-    std::string where;
-    for (const CLI::App* sub = &app; sub != nullptr;) {
-      const auto subs = sub->get_subcommands();
-      if (subs.empty()) break;
-      sub = subs.front();
-      where += " " + sub->get_name();
-    }
-    if (app.get_subcommands().empty()) {
-      std::string word;
-      for (const auto& extra : app.remaining()) {
-        if (!extra.empty() && extra.front() != '-') {
-          word = extra;
-          break;
-        }
-      }
-      if (!word.empty()) {
-        std::fprintf(stderr, "granctl: unknown verb '%s' (verbs: %s; granctl --help)\n",
-                     word.c_str(), kVerbs);
-      } else if (std::string(e.what()).find("subcommand") != std::string::npos) {
-        std::fprintf(stderr, "granctl: a verb is required (%s; granctl --help)\n", kVerbs);
-      } else {
-        std::fprintf(stderr, "granctl: %s (see granctl --help)\n", e.what());
-      }
+    const StrayWord stray = findStray(app, argc, argv);
+    const std::string name = "granctl" + stray.path;
+    const bool noVerb = dynamic_cast<const CLI::RequiredError*>(&e) != nullptr &&
+                        std::string(e.what()).find("subcommand") != std::string::npos;
+    const std::vector<std::string> verbs = subcommandNames(*stray.app);
+    if (!verbs.empty() && !stray.word.empty() && stray.word.front() != '-') {
+      std::string text = "granctl: unknown verb '" + stray.word + "' for " + name;
+      const std::string suggestion = closestName(stray.word, verbs);
+      if (!suggestion.empty()) text += "; did you mean '" + suggestion + "'?";
+      text += " (" + joinNames(verbs) + "; " + name + " --help)";
+      std::fprintf(stderr, "%s\n", text.c_str());
+    } else if (!verbs.empty() && noVerb) {
+      std::fprintf(stderr, "granctl: %s needs a verb (%s; %s --help)\n", name.c_str(),
+                   joinNames(verbs).c_str(), name.c_str());
     } else {
-      std::fprintf(stderr, "granctl: %s (see granctl%s --help)\n", e.what(), where.c_str());
+      std::string text = std::string("granctl: ") + e.what();
+      if (stray.word.rfind("--", 0) == 0) {
+        const std::string flag = stray.word.substr(0, stray.word.find('='));
+        const std::string suggestion = closestName(flag, optionNames(*stray.app, app));
+        if (!suggestion.empty()) text += "; did you mean " + suggestion + "?";
+      }
+      std::fprintf(stderr, "%s (see %s --help)\n", text.c_str(), name.c_str());
     }
     return kExitUsage;
+  }
+  if (offline) {
+    if (!shell.empty()) {
+      std::fputs(completionScript(app, shell).c_str(), stdout);
+    } else {
+      std::fputs(manPage(app, kVersionNumber).c_str(), stdout);
+    }
+    return kExitSuccess;
   }
   if (!verb) {
     std::fprintf(stderr, "granctl: a verb is required (%s; granctl --help)\n", kVerbs);

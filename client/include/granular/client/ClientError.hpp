@@ -1,6 +1,6 @@
 #pragma once
-/// Errors that end a granctl command, each carrying the exit code it maps to (DESIGN §5:
-/// 0 success, 1 failure, 2 usage or input error).
+/// Errors that end a granctl command, each carrying the exit code it maps to: 0 success,
+/// 1 failure (also: no such job or study), 2 usage or input error.
 
 #include <stdexcept>
 #include <string>
@@ -25,6 +25,13 @@ class ClientError : public std::runtime_error {
 
  private:
   int m_exitCode;
+};
+
+/// The server could not be reached or the connection broke (exit code 1). A watcher retries
+/// these while the daemon restarts.
+class NetworkError : public ClientError {
+ public:
+  explicit NetworkError(const std::string& message) : ClientError(kExitFailure, message) {}
 };
 
 /// Shorthand for a usage or input error.

@@ -49,6 +49,8 @@ class HttpClient {
   HttpResult get(const std::string& target);
   /// POST a JSON body.
   HttpResult post(const std::string& target, const std::string& jsonBody);
+  /// DELETE `target`.
+  HttpResult del(const std::string& target);
   /// GET whose body, if the status is 2xx, is passed to `sink` as it arrives; any other
   /// status's body is collected into the result as usual.
   HttpResult getStreamed(const std::string& target, const BodySink& sink);
@@ -58,7 +60,8 @@ class HttpClient {
 
  private:
   struct Connection;
-  HttpResult exchange(bool post, const std::string& target, const std::string& body,
+  enum class Method { Get, Post, Delete };
+  HttpResult exchange(Method method, const std::string& target, const std::string& body,
                       const BodySink* sink);
 
   ServerAddress m_server;
