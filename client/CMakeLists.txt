@@ -20,3 +20,23 @@ elseif(NOT EXISTS /usr/include/CLI/CLI.hpp)
 endif()
 target_compile_definitions(granctl PRIVATE GRANULAR_VERSION="${PROJECT_VERSION}")
 granular_warnings(granctl)
+
+# The manual page and the shell completions, written by granctl itself from its command line.
+include(GNUInstallDirs)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/granctl.1 ${CMAKE_CURRENT_BINARY_DIR}/granctl.bash
+         ${CMAKE_CURRENT_BINARY_DIR}/_granctl
+  COMMAND granctl man > ${CMAKE_CURRENT_BINARY_DIR}/granctl.1
+  COMMAND granctl completion bash > ${CMAKE_CURRENT_BINARY_DIR}/granctl.bash
+  COMMAND granctl completion zsh > ${CMAKE_CURRENT_BINARY_DIR}/_granctl
+  DEPENDS granctl
+  COMMENT "granctl: manual page and shell completions")
+add_custom_target(granctl_docs ALL
+  DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/granctl.1 ${CMAKE_CURRENT_BINARY_DIR}/granctl.bash
+          ${CMAKE_CURRENT_BINARY_DIR}/_granctl)
+install(TARGETS granctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/granctl.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/granctl.bash
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions RENAME granctl)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_granctl
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/zsh/site-functions)

@@ -39,6 +39,8 @@ target_compile_definitions(granulard PRIVATE
   GRANULAR_VERSION="${PROJECT_VERSION}"
   $<$<NOT:$<TARGET_EXISTS:granular_engine>>:GRANULAR_ENGINE_VERSION="${GRANULAR_ENGINE_VERSION}">)
 granular_warnings(granulard)
+include(GNUInstallDirs)
+install(TARGETS granulard RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/worker/CMakeLists.txt)
   add_subdirectory(worker)

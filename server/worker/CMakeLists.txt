@@ -12,3 +12,6 @@ if(TARGET CLI11::CLI11)
 endif()
 target_compile_definitions(granular-worker PRIVATE GRANULAR_VERSION="${PROJECT_VERSION}")
 granular_warnings(granular-worker)
+# beside granulard, where the daemon looks for it
+include(GNUInstallDirs)
+install(TARGETS granular-worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
