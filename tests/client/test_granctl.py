@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Integration tests of granctl (issue [4]): the real granctl against the real granulard and its
+"""Integration tests of granctl: the real granctl against the real granulard and its
 real granular-worker, on 127.0.0.1 with a free port and a temporary data dir.
 
     GRANCTL=... GRANULARD=... GRANULAR_WORKER=... GRANULAR_SOURCE_DIR=... \
-        python3 tests/client/test_granctl.py -v [Results|ExitCodes|Progress]
+        python3 tests/client/test_granctl.py -v [Results|ExitCodes|Progress|Polish|Daemons|Restart]
 
 CTest sets the environment (tests/client/CMakeLists.txt). Python 3 standard library only.
 """
@@ -30,6 +30,8 @@ import urllib.parse
 import urllib.request
 
 GRANCTL = os.environ.get("GRANCTL", "granctl")
+# the examples use the granular package, which needs NumPy: the system's Python has it
+EXAMPLE_PYTHON = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
 GRANULARD = os.environ.get("GRANULARD", "granulard")
 WORKER = os.environ.get("GRANULAR_WORKER", "")
 SOURCE_DIR = os.environ.get(
@@ -90,14 +92,18 @@ def free_port():
 class Daemon:
     """A granulard on 127.0.0.1:0 with a temporary data dir, stopped by its pid."""
 
-    def __init__(self):
-        self.root = tempfile.mkdtemp(prefix="granctl-test-")
+    def __init__(self, extra=(), port=0, root=None, prefix=()):
+        """`extra`: more flags; `port`: a fixed port; `root`: reuse a data dir; `prefix`: a
+        command to run the daemon under (e.g. nice)."""
+        self.root = root or tempfile.mkdtemp(prefix="granctl-test-")
+        self.owns_root = root is None
+        self.data_dir = os.path.join(self.root, "data")
         self.log_path = os.path.join(self.root, "granulard.log")
-        command = [GRANULARD, "--listen", "127.0.0.1:0", "--data-dir",
-                   os.path.join(self.root, "data"), "--jobs", "2", "--threads", "1"]
+        command = [*prefix, GRANULARD, "--listen", f"127.0.0.1:{port}", "--data-dir",
+                   self.data_dir, "--jobs", "2", "--threads", "1", *extra]
         if WORKER:
             command += ["--worker", WORKER]
-        self.log = open(self.log_path, "wb")
+        self.log = open(self.log_path, "ab")
         self.proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=self.log)
         self.url = None
         deadline = time.monotonic() + 60
@@ -137,7 +143,8 @@ class Daemon:
                 os.kill(self.proc.pid, signal.SIGKILL)
                 self.proc.wait()
         self.log.close()
-        shutil.rmtree(self.root, ignore_errors=True)
+        if self.owns_root:
+            shutil.rmtree(self.root, ignore_errors=True)
 
 
 class DaemonTestCase(unittest.TestCase):
@@ -250,7 +257,7 @@ class Results(DaemonTestCase):
                 self.assertEqual(result.returncode, 0, result.stderr.decode())
                 status, body = self.http_get(path)
                 self.assertEqual(status, 200)
-                self.assertEqual(result.stdout, body)
+                self.assertEqual(result.stdout, body if body.endswith(b"\n") else body + b"\n")
                 json.loads(result.stdout)
 
     def test_study_results_aggregate_over_seeds(self):
@@ -278,7 +285,7 @@ class Results(DaemonTestCase):
     def test_fetch_contacts_streams_csv_and_json(self):
         job = self.job_ids[1]
         path = os.path.join(self.work, "contacts.csv")
-        result = self.granctl("fetch", "contacts", job, "-o", path)
+        result = self.granctl("fetch", "contacts", job, "-O", path)
         self.assertEqual(result.returncode, 0, result.stderr.decode())
         with open(path, "rb") as f:
             written = f.read()
@@ -300,7 +307,7 @@ class Results(DaemonTestCase):
 
         def fetch(table, fmt):
             path = os.path.join(self.work, f"{table}.{fmt}")
-            result = self.granctl("fetch", table, job, "--format", fmt, "-o", path)
+            result = self.granctl("fetch", table, job, "--format", fmt, "-O", path, "--force")
             self.assertEqual(result.returncode, 0, result.stderr.decode())
             with open(path) as f:
                 return path, f.read()
@@ -395,18 +402,18 @@ class Results(DaemonTestCase):
         listing = json.loads(self.granctl("-o", "json", "fetch", "plot", job).stdout)
         self.assertIn("pfn", listing["plots"])
         path = os.path.join(self.work, "pfn.svg")
-        result = self.granctl("fetch", "plot", job, "pfn", "-o", path)
+        result = self.granctl("fetch", "plot", job, "pfn", "-O", path)
         self.assertEqual(result.returncode, 0, result.stderr.decode())
         with open(path, "rb") as f:
             self.assertIn(b"<svg", f.read(4096))
-        missing = self.granctl("fetch", "plot", job, "no_such_plot", "-o",
+        missing = self.granctl("fetch", "plot", job, "no_such_plot", "-O",
                                os.path.join(self.work, "x.svg"))
-        self.assertOneLineError(missing, 2, "no_such_plot")
+        self.assertOneLineError(missing, 1, "no_such_plot")
         self.assertFalse(os.path.exists(os.path.join(self.work, "x.svg")))
 
     def test_fetch_pfn_example(self):
         script = os.path.join(SOURCE_DIR, "client", "examples", "fetch_pfn.py")
-        result = subprocess.run([sys.executable, script, self.url, self.study_id],
+        result = subprocess.run([EXAMPLE_PYTHON, script, self.url, self.study_id],
                                 capture_output=True, timeout=60)
         self.assertEqual(result.returncode, 0, result.stderr.decode())
         text = result.stdout.decode()
@@ -446,11 +453,15 @@ class ExitCodes(DaemonTestCase):
         result = self.granctl("submit", self.write_spec("bad-range.json", spec))
         self.assertOneLineError(result, 2, "mu", "HTTP 400")
 
-    def test_unknown_id_exit_2(self):
+    def test_unknown_id_exit_1(self):
+        """Not found is a failure (1), not a usage error (2)."""
         for args in (["status", "0123456789abcdef"], ["fetch", "results", "0123456789abcdef"],
-                     ["cancel", "0123456789abcdef"]):
+                     ["cancel", "0123456789abcdef"], ["fetch", "contacts", "0123456789abcdef"],
+                     ["logs", "0123456789abcdef"], ["delete", "0123456789abcdef"]):
             with self.subTest(args=args):
-                self.assertOneLineError(self.granctl(*args), 2, "0123456789abcdef")
+                self.assertOneLineError(self.granctl(*args), 1, "0123456789abcdef")
+        # usage stays 2
+        self.assertOneLineError(self.granctl("status", "--no-such-flag"), 2)
 
     def test_server_down_exit_1(self):
         port = free_port()
@@ -485,7 +496,8 @@ class ExitCodes(DaemonTestCase):
     def test_help_on_every_verb(self):
         verbs = [[], ["submit"], ["status"], ["fetch"], ["fetch", "results"],
                  ["fetch", "contacts"], ["fetch", "particles"], ["fetch", "plot"], ["cancel"],
-                 ["query"], ["studies"], ["jobs"]]
+                 ["query"], ["studies"], ["jobs"], ["delete"], ["logs"], ["version"],
+                 ["completion"], ["man"]]
         for verb in verbs:
             with self.subTest(verb=verb):
                 result = self.granctl(*verb, "--help")
@@ -569,7 +581,7 @@ class Progress(DaemonTestCase):
         # -o json: lines on stderr, the study's body on stdout
         result = self.granctl("status", study["id"], "--watch", "-o", "json")
         self.assertEqual(result.returncode, 0)
-        self.assertEqual(result.stdout, self.http_get(f"/v1/studies/{study['id']}")[1])
+        self.assertEqual(result.stdout, self.http_get(f"/v1/studies/{study['id']}")[1] + b"\n")
         self.assertIn(b"succeeded", result.stderr)
 
     def test_cancel(self):
@@ -590,6 +602,346 @@ class Progress(DaemonTestCase):
         watch = self.granctl("status", study["id"], "--watch")
         self.assertEqual(watch.returncode, 1)
         self.assertIn(b"cancelled", watch.stderr)
+
+
+BUILD_DIR = os.environ.get("GRANULAR_BUILD_DIR", "")
+
+
+def http_request(url, method="GET", body=None, token=None):
+    """(status, body bytes, content type) of one request."""
+    request = urllib.request.Request(url, data=body, method=method)
+    if body is not None:
+        request.add_header("Content-Type", "application/json")
+    if token:
+        request.add_header("Authorization", "Bearer " + token)
+    try:
+        with urllib.request.urlopen(request, timeout=60) as response:
+            return response.status, response.read(), response.headers.get("Content-Type", "")
+    except urllib.error.HTTPError as error:
+        return error.code, error.read(), error.headers.get("Content-Type", "")
+
+
+def too_precise(text):
+    """The decimal numbers in `text` with more than 4 significant digits."""
+    return [m for m in re.findall(r"\d+\.\d+", text)
+            if len(m.replace(".", "").lstrip("0")) > 4]
+
+
+class Polish(DaemonTestCase):
+    """One test per friction point of granctl's interface (files, validation, order, tables,
+    prefixes, exit codes, output, the extra verbs)."""
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.spec = {"name": "dt-sweep", "base": SMALL_BASE, "sweep": {"dt": [1e-4, 2e-4]}}
+        cls.study, result = cls.submit(cls.spec, "--wait")
+        if result.returncode != 0:
+            raise AssertionError(result.stderr.decode() + cls.daemon.tail())
+        cls.study_id = cls.study["id"]
+        cls.job_ids = [j["id"] for j in cls.study["jobs"]]
+        # a pile with a bulk, so that its P(f_n) has a fit with standard errors
+        fitted, result = cls.submit({"name": "fitted", "base": dict(CYLINDER_BASE, n=600),
+                                     "analysis": CYLINDER_ANALYSIS}, "--wait")
+        if result.returncode != 0:
+            raise AssertionError(result.stderr.decode() + cls.daemon.tail())
+        cls.fitted_job = fitted["jobs"][0]["id"]
+
+    def test_files_are_capital_O_and_never_overwritten_silently(self):
+        job = self.job_ids[0]
+        result = self.granctl("fetch", "contacts", job, "-o", "json")
+        self.assertOneLineError(result, 2, "-O")
+        self.assertFalse(os.path.exists(os.path.join(self.work, "json")))
+        path = os.path.join(self.work, "c.csv")
+        self.assertEqual(self.granctl("fetch", "contacts", job, "-O", path).returncode, 0)
+        with open(path, "rb") as f:
+            first = f.read()
+        self.assertTrue(first.startswith(b"i,j,kind"))
+        again = self.granctl("fetch", "plot", job, "pfn", "-O", path)
+        self.assertOneLineError(again, 2, "exists", "--force")
+        with open(path, "rb") as f:
+            self.assertEqual(f.read(), first)
+        forced = self.granctl("fetch", "plot", job, "pfn", "-O", path, "--force")
+        self.assertEqual(forced.returncode, 0, forced.stderr.decode())
+        with open(path, "rb") as f:
+            self.assertIn(b"<svg", f.read(4096))
+        self.assertEqual([n for n in os.listdir(self.work) if n.startswith(".c.csv")], [])
+
+    def test_analysis_block_validated_at_submit_and_dry_run(self):
+        bad = {"name": "typo", "base": SMALL_BASE, "analysis": {"f_cut": 2}}
+        result = self.granctl("submit", self.write_spec("typo.json", bad))
+        self.assertOneLineError(result, 2, "analysis.f_cut", "HTTP 400")
+        status, body, _ = http_request(self.url + "/v1/studies", "POST", json.dumps(bad).encode())
+        self.assertEqual(status, 400)
+        self.assertEqual(json.loads(body)["error"]["field"], "analysis.f_cut")
+        dry = self.write_spec("dry.json", {"name": "dry", "base": dict(SMALL_BASE, seed=99)})
+        result = self.granctl("submit", dry, "--dry-run", "-o", "json")
+        self.assertEqual(result.returncode, 0, result.stderr.decode())
+        plan = json.loads(result.stdout)
+        self.assertTrue(plan["dry_run"])
+        self.assertEqual(plan["new_jobs"], 1)
+        listed = json.loads(self.http_get("/v1/studies")[1])["studies"]
+        self.assertNotIn(plan["id"], [s["id"] for s in listed])
+        self.assertOneLineError(self.granctl("submit", self.write_spec("typo.json", bad),
+                                             "--dry-run"), 2, "analysis.f_cut")
+
+    def test_lists_are_newest_first(self):
+        ids = []
+        for k in range(3):
+            study, result = self.submit(dict(self.spec, name=f"order-{k}"))
+            ids.append(study["id"])
+            time.sleep(0.01)
+        listed = json.loads(self.granctl("studies", "--limit", "2", "-o", "json").stdout)
+        self.assertEqual([s["id"] for s in listed["studies"]], [ids[2], ids[1]])
+        table = self.granctl("studies").stdout.decode().splitlines()
+        self.assertTrue(table[1].startswith(ids[2]), table)
+        newest = json.loads(self.granctl("jobs", "--limit", "1", "-o", "json").stdout)["jobs"]
+        all_jobs = json.loads(self.http_get("/v1/jobs")[1])["jobs"]
+        self.assertEqual(newest[0]["id"], all_jobs[0]["id"])
+        created = [j["created_at"] for j in all_jobs]
+        self.assertEqual(created, sorted(created, reverse=True))
+
+    def test_jobs_table_shows_swept_parameters_study_settled_error(self):
+        result = self.granctl("jobs", "--study", self.study_id)
+        self.assertEqual(result.returncode, 0, result.stderr.decode())
+        lines = result.stdout.decode().splitlines()
+        header = lines[0].split()
+        for column in ("JOB", "STUDY", "STATE", "DT", "SETTLED", "ERROR"):
+            self.assertIn(column, header)
+        rows = lines[1:]
+        self.assertEqual(len(rows), 2)
+        self.assertNotEqual(rows[0].split()[1:], rows[1].split()[1:])  # the dt column differs
+        dt = header.index("DT")
+        self.assertEqual(sorted(r.split()[dt] for r in rows), ["0.0001", "0.0002"])
+        self.assertTrue(all(r.split()[1] == self.study_id[:12] for r in rows))
+        self.assertTrue(all(r.split()[header.index("SETTLED")] in ("yes", "no") for r in rows))
+        studies = self.granctl("studies").stdout.decode()
+        row = next(l for l in studies.splitlines() if l.startswith(self.study_id))
+        self.assertIn("succeeded", row)
+        self.assertIn("2 (2 succeeded)", row)
+        self.assertIn("STATE", studies.splitlines()[0])
+
+    def test_unique_prefixes_are_accepted(self):
+        job = self.job_ids[0]
+        for args in (["status", job[:12]], ["fetch", "results", job[:8]],
+                     ["status", self.study_id[:12], "-o", "json"], ["logs", job[:12]],
+                     ["jobs", "--study", self.study_id[:10]]):
+            with self.subTest(args=args):
+                result = self.granctl(*args)
+                self.assertEqual(result.returncode, 0, result.stderr.decode())
+        self.assertEqual(json.loads(self.granctl("fetch", "results", job[:10]).stdout)["job"], job)
+        # seventeen ids share a first hex digit with another one: ambiguous, candidates listed
+        for k in range(17):
+            self.submit(dict(self.spec, name=f"many-{k}"))
+        ids = [s["id"] for s in json.loads(self.http_get("/v1/studies?limit=100")[1])["studies"]]
+        ids += [j["id"] for j in json.loads(self.http_get("/v1/jobs")[1])["jobs"]]
+        first = next(c for c in "0123456789abcdef" if sum(i.startswith(c) for i in ids) > 1)
+        result = self.granctl("status", first)
+        self.assertOneLineError(result, 2, "ambiguous")
+        for candidate in [i for i in ids if i.startswith(first)][:2]:
+            self.assertIn(candidate, result.stderr.decode())
+
+    def test_output_newline_times_numbers_errors(self):
+        result = self.granctl("studies", "-o", "json")
+        self.assertTrue(result.stdout.endswith(b"\n"))
+        job = self.job_ids[0]
+        table = self.granctl("status", job).stdout.decode()
+        self.assertRegex(table, r"created\s+\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ")
+        self.assertNotRegex(table, r"\dE-?\d")  # no 1E-8, no 6.47E0
+        self.assertEqual(too_precise(table), [])
+        results = json.loads(self.granctl("fetch", "results", self.fitted_job).stdout)
+        fit = results["statistics"]["pfn"]["fit"]
+        self.assertIsInstance(fit["stderr"]["beta"], float)
+        text = self.granctl("fetch", "results", self.fitted_job, "-o", "table").stdout.decode()
+        line = next(l for l in text.splitlines() if l.strip().startswith("pfn "))
+        self.assertRegex(line, r"a=\S+ ± \S+  b=\S+ ± \S+  beta=\S+ ± \S+")
+        self.assertNotRegex(text, r"\dE-?\d")
+        self.assertEqual(too_precise(text), [])
+
+    def test_logs_delete_version(self):
+        job = self.job_ids[1]
+        result = self.granctl("logs", job)
+        self.assertEqual(result.returncode, 0, result.stderr.decode())
+        with open(os.path.join(self.daemon.data_dir, "jobs", job, "worker.log"), "rb") as f:
+            self.assertEqual(result.stdout, f.read())
+        # two studies share the jobs: deleting one keeps them, deleting the other removes them
+        a, _ = self.submit(dict(self.spec, name="share-a", base=dict(SMALL_BASE, seed=5)), "--wait")
+        b, _ = self.submit(dict(self.spec, name="share-b", base=dict(SMALL_BASE, seed=5)))
+        shared = [j["id"] for j in a["jobs"]]
+        result = self.granctl("delete", a["id"])
+        self.assertEqual(result.returncode, 0, result.stderr.decode())
+        self.assertIn("kept 2", result.stdout.decode())
+        self.assertOneLineError(self.granctl("status", a["id"]), 1, a["id"])
+        for j in shared:
+            self.assertEqual(self.granctl("status", j).returncode, 0)
+        self.assertEqual(self.granctl("delete", b["id"][:12]).returncode, 0)
+        for j in shared:
+            self.assertEqual(self.granctl("status", j).returncode, 1)
+        version = self.granctl("version")
+        self.assertEqual(version.returncode, 0, version.stderr.decode())
+        self.assertRegex(version.stdout.decode(), r"client\s+granctl \d+\.\d+")
+        self.assertRegex(version.stdout.decode(), r"server\s+granulard \d+\.\d+")
+
+    def test_watch_and_wait_are_one_flag_and_suggestions(self):
+        for args in (["status", self.study_id, "--wait"], ["status", self.job_ids[0], "--watch"]):
+            self.assertEqual(self.granctl(*args).returncode, 0)
+        study, result = self.submit(dict(self.spec, name="watch-flag"), "--watch")
+        self.assertEqual(result.returncode, 0, result.stderr.decode())
+        self.assertOneLineError(self.granctl("fetch", "result", self.study_id), 2,
+                                "did you mean 'results'")
+        self.assertOneLineError(self.granctl("fetch", "plots", self.study_id), 2,
+                                "did you mean 'plot'")
+        self.assertOneLineError(self.granctl("stauts"), 2, "did you mean 'status'")
+        self.assertOneLineError(self.granctl("status", "--wach"), 2, "did you mean --watch")
+
+    def test_completion_and_man_page(self):
+        script = self.granctl("completion", "bash").stdout.decode()
+        probe = ('source /dev/stdin; COMP_WORDS=(granctl fetch co); COMP_CWORD=2; _granctl; '
+                 'echo "${COMPREPLY[@]}"; COMP_WORDS=(granctl fetch plot J --f); COMP_CWORD=4; '
+                 '_granctl; echo "${COMPREPLY[@]}"')
+        out = subprocess.run(["bash", "-c", probe], input=script.encode(), capture_output=True,
+                             timeout=30)
+        self.assertEqual(out.stdout.decode().splitlines(), ["contacts", "--force"],
+                         out.stderr.decode())
+        self.assertTrue(self.granctl("completion", "zsh").stdout.startswith(b"#compdef granctl"))
+        man = self.granctl("man").stdout.decode()
+        self.assertTrue(man.startswith(".TH GRANCTL 1"))
+        for verb in ("submit", "status", "fetch contacts", "delete", "logs", "completion"):
+            self.assertIn(f'.SS "granctl {verb}', man)
+        self.assertIn("\\-\\-dry\\-run", man)
+        if shutil.which("groff"):
+            render = subprocess.run(["groff", "-man", "-Tutf8", "-ww"], input=man.encode(),
+                                    capture_output=True, timeout=30)
+            self.assertEqual(render.returncode, 0)
+            self.assertEqual(render.stderr, b"", render.stderr.decode())
+
+    def test_cmake_install_puts_programs_man_page_and_completions(self):
+        if not BUILD_DIR:
+            self.skipTest("GRANULAR_BUILD_DIR not set")
+        prefix = tempfile.mkdtemp(prefix="granctl-install-")
+        self.addCleanup(shutil.rmtree, prefix, True)
+        result = subprocess.run(["cmake", "--install", BUILD_DIR, "--prefix", prefix],
+                                capture_output=True, timeout=120)
+        self.assertEqual(result.returncode, 0, result.stderr.decode())
+        for program in ("granctl", "granulard", "granular-worker"):
+            path = os.path.join(prefix, "bin", program)
+            self.assertTrue(os.access(path, os.X_OK), path)
+            version = subprocess.run([path, "--version"], capture_output=True, timeout=30)
+            self.assertEqual(version.returncode, 0, program)
+            self.assertIn(program.encode(), version.stdout)
+        with open(os.path.join(prefix, "share", "man", "man1", "granctl.1")) as f:
+            self.assertTrue(f.read().startswith(".TH GRANCTL 1"))
+        for path in ("share/bash-completion/completions/granctl", "share/zsh/site-functions/_granctl"):
+            with open(os.path.join(prefix, path)) as f:
+                self.assertIn("_granctl", f.read())
+
+
+class Daemons(unittest.TestCase):
+    """The daemon's side of the interface: data-dir lock, config keys, versions, /healthz,
+    the workers' niceness."""
+
+    def start(self, **kwargs):
+        daemon = Daemon(**kwargs)
+        self.addCleanup(daemon.stop)
+        return daemon
+
+    def test_data_dir_is_locked(self):
+        first = self.start()
+        second = subprocess.run([GRANULARD, "--listen", "127.0.0.1:0", "--data-dir",
+                                 first.data_dir] + (["--worker", WORKER] if WORKER else []),
+                                capture_output=True, timeout=30)
+        self.assertEqual(second.returncode, 75, second.stdout.decode() + second.stderr.decode())
+        self.assertIn(b"in use by another granulard", second.stderr)
+        self.assertIn(str(first.proc.pid).encode(), second.stderr)
+        self.assertEqual(second.stdout, b"")
+
+    def test_unknown_config_key_and_versions(self):
+        root = tempfile.mkdtemp(prefix="granctl-config-")
+        self.addCleanup(shutil.rmtree, root, True)
+        config = os.path.join(root, "granulard.toml")
+        with open(config, "w") as f:
+            f.write("jobs = 2\njobz = 3\n")
+        result = subprocess.run([GRANULARD, "--config", config, "--data-dir",
+                                 os.path.join(root, "data"), "--listen", "127.0.0.1:0"],
+                                capture_output=True, timeout=30)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn(b"jobz", result.stderr)
+        for program, name in ((GRANULARD, b"granulard"), (WORKER or "granular-worker",
+                                                         b"granular-worker"),
+                              (GRANCTL, b"granctl")):
+            version = subprocess.run([program, "--version"], capture_output=True, timeout=30)
+            self.assertEqual(version.returncode, 0, program)
+            self.assertRegex(version.stdout, name + rb" \d+\.\d+\.\d+")
+
+    def test_healthz_is_open_and_the_rest_needs_the_token(self):
+        root = tempfile.mkdtemp(prefix="granctl-token-")
+        self.addCleanup(shutil.rmtree, root, True)
+        token_file = os.path.join(root, "token")
+        with open(token_file, "w") as f:
+            f.write("s3cret\n")
+        daemon = self.start(extra=["--token-file", token_file])
+        status, body, _ = http_request(daemon.url + "/healthz")
+        self.assertEqual(status, 200)
+        self.assertEqual(json.loads(body)["status"], "ok")
+        self.assertEqual(http_request(daemon.url + "/v1/jobs")[0], 401)
+        self.assertEqual(http_request(daemon.url + "/metrics")[0], 401)
+        self.assertEqual(http_request(daemon.url + "/v1/jobs", token="s3cret")[0], 200)
+
+    def test_workers_inherit_the_daemons_niceness(self):
+        daemon = self.start(extra=["--worker-nice", "3"], prefix=["nice", "-n", "5"])
+        spec = {"name": "nice", "base": dict(SMALL_BASE, n=3000, box=[10, 10],
+                                             settle={"max_time": 200})}
+        status, body, _ = http_request(daemon.url + "/v1/studies", "POST", json.dumps(spec).encode())
+        self.assertIn(status, (201, 202), body)
+        job = json.loads(body)["jobs"][0]["id"]
+        niceness = None
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and niceness is None:
+            record = json.loads(http_request(daemon.url + "/v1/jobs/" + job)[1])
+            pid = record.get("worker_pid")
+            if record["state"] == "running" and pid:
+                try:
+                    with open(f"/proc/{pid}/stat") as f:
+                        niceness = int(f.read().rsplit(")", 1)[1].split()[16])
+                except OSError:
+                    pass
+            time.sleep(0.2)
+        http_request(daemon.url + f"/v1/jobs/{job}/cancel", "POST", b"{}")
+        self.assertEqual(niceness, 8)
+
+
+class Restart(unittest.TestCase):
+    """A watcher rides out a daemon restart."""
+
+    def test_watch_survives_a_daemon_restart(self):
+        port = free_port()
+        daemon = Daemon(port=port)
+        root = daemon.root
+        self.addCleanup(shutil.rmtree, root, True)
+        env = {k: v for k, v in os.environ.items() if not k.startswith("GRANCTL_")}
+        env["GRANCTL_SERVER"] = daemon.url
+        spec = {"name": "restart", "base": dict(CYLINDER_BASE, seed=11)}
+        status, body, _ = http_request(daemon.url + "/v1/studies", "POST", json.dumps(spec).encode())
+        self.assertIn(status, (201, 202), body)
+        study = json.loads(body)["id"]
+        watcher = subprocess.Popen([GRANCTL, "status", study, "--watch", "--interval", "0.2"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+        try:
+            time.sleep(1.5)
+            daemon.owns_root = False
+            daemon.stop()
+            time.sleep(3)
+            self.assertIsNone(watcher.poll(), "the watcher gave up while the daemon was away")
+            daemon = Daemon(port=port, root=root)
+            out, err = watcher.communicate(timeout=240)
+        finally:
+            if watcher.poll() is None:
+                watcher.kill()
+                watcher.wait()
+            daemon.stop()
+        self.assertEqual(watcher.returncode, 0, err.decode())
+        self.assertIn(b"retrying", err)
+        self.assertIn(b"succeeded", out)
 
 
 if __name__ == "__main__":

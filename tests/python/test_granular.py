@@ -111,10 +111,11 @@ class Package(unittest.TestCase):
         with open(os.path.join(self.daemon.data_dir, "jobs", job.id, "worker.log")) as f:
             self.assertEqual(job.log(), f.read())
         rows = self.client.query("SELECT count(*) AS n FROM jobs")
-        self.assertEqual(rows, [{"n": 2}])
+        self.assertEqual(rows, [{"n": len(self.client.jobs())}])
         plan = self.client.submit({"name": "dry", "base": dict(SMALL_BASE, seed=42)}, dry_run=True)
         self.assertTrue(plan["dry_run"])
-        self.assertEqual(self.client.query("SELECT count(*) AS n FROM jobs"), [{"n": 2}])
+        self.assertEqual(plan["new_jobs"], 1)
+        self.assertEqual(self.client.query("SELECT count(*) AS n FROM jobs"), rows)
         path = os.path.join(tempfile.mkdtemp(), "spec.json")
         self.addCleanup(shutil.rmtree, os.path.dirname(path), True)
         with open(path, "w") as f:
