@@ -92,10 +92,10 @@ jobs=$("$granctl" jobs --study "$study" --state succeeded -o json |
   python3 -c 'import json, sys; print(" ".join(j["id"] for j in json.load(sys.stdin)["jobs"]))')
 for job in $jobs; do
   for name in pfn force_network; do
-    "$granctl" fetch plot "$job" "$name" -o "$plots/$job-$name.svg" 2>/dev/null || true
+    "$granctl" fetch plot "$job" "$name" -O "$plots/$job-$name.svg" --force 2>/dev/null || true
   done
 done
-"$granctl" fetch plot "$study" pfn_small_force --study -o "$plots/$study-pfn_small_force.svg" \
+"$granctl" fetch plot "$study" pfn_small_force --study -O "$plots/$study-pfn_small_force.svg" --force \
   2>/dev/null || true
 
 elapsed=$(($(date +%s) - started))
@@ -103,7 +103,7 @@ cat <<DONE
 
 Plots: $plots/ (every plot of a job: granctl fetch plot JOB_ID lists them;
        over HTTP: $server/v1/jobs/JOB_ID/plots/NAME.svg)
-More:  granctl status $study ; granctl fetch results JOB_ID ; granctl fetch contacts JOB_ID -o c.csv
+More:  granctl status $study ; granctl fetch results JOB_ID ; granctl fetch contacts JOB_ID -O c.csv
        python3 client/examples/fetch_pfn.py $server $study
 Daemon: granulard is still running (pid $pid) on $server, store in $data.
         Use it: export GRANCTL_SERVER=$server

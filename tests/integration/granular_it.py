@@ -646,10 +646,12 @@ def test_auth(tmp):
                               ({"Authorization": "Bearer s3cret-toke"}, 401),
                               ({"Authorization": "Basic s3cret-token"}, 401),
                               ({"Authorization": "Bearer s3cret-token"}, 200)]:
-            status, _, body = d.request("GET", "/healthz", headers=headers)
+            status, _, body = d.request("GET", "/v1/studies", headers=headers)
             check(status == want, "auth %s: %d" % (headers, status))
             if want == 401:
                 check(json.loads(body)["error"]["code"] == "unauthorized", "401 body")
+        status, _, _ = d.request("GET", "/healthz")  # the liveness probe needs no token
+        check(status == 200, "healthz without a token: %d" % status)
     finally:
         d.stop()
     proc = subprocess.run([ARGS.granulard, "--listen", "0.0.0.0:0", "--data-dir",
@@ -783,7 +785,7 @@ def test_speed_accuracy(tmp):
         if ARGS.granctl:
             out = os.path.join(tmp, "chart.svg")
             proc = subprocess.run([ARGS.granctl, "--server", "http://%s:%d" % (d.host, d.port),
-                                   "fetch", "plot", study["id"], "speed-accuracy", "-o", out],
+                                   "fetch", "plot", study["id"], "speed-accuracy", "-O", out],
                                   capture_output=True, text=True, timeout=60)
             check(proc.returncode == 0 and b"<svg" in open(out, "rb").read()[:2000],
                   "granctl fetch plot: %d %s" % (proc.returncode, proc.stderr))
