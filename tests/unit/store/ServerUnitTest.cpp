@@ -308,7 +308,9 @@ TEST(Api, HandlersWithoutSockets) {
     config.token = "secret";
     Api api(store, jobs, metrics, config);
     std::string route;
-    auto request = get("/healthz");
+    auto health = get("/healthz");  // the liveness probe is open
+    EXPECT_EQ(api.handle(health, route).status, 200);
+    auto request = get("/v1/jobs");
     EXPECT_EQ(api.handle(request, route).status, 401);
     request.authorization = "Bearer secret";
     EXPECT_EQ(api.handle(request, route).status, 200);

@@ -130,6 +130,28 @@ TEST(StoreStudies, IdenticalJobsAreReused) {
   EXPECT_EQ(store.jobs(byStudy).size(), 2u);
 }
 
+TEST(StoreStudies, ListsNewestFirstAndDeleteKeepsSharedJobs) {
+  TempDir dir;
+  Store store(dir.file("db.sqlite"));
+  store.insertStudy(makeStudy("a"), {makeJob("j1", 1), makeJob("j2", 2)});
+  store.insertStudy(makeStudy("b"), {makeJob("j2", 2), makeJob("j3", 3)});
+  ASSERT_EQ(store.studies(1).size(), 1u);
+  EXPECT_EQ(store.studies(1)[0].id, "b");
+  JobFilter one;
+  one.limit = 1;
+  EXPECT_EQ(store.jobs(one)[0].id, "j3");
+
+  EXPECT_FALSE(store.deleteStudy("nope").has_value());
+  const auto deleted = store.deleteStudy("a");
+  ASSERT_TRUE(deleted.has_value());
+  EXPECT_EQ(deleted->deletedJobs, std::vector<std::string>{"j1"});
+  EXPECT_EQ(deleted->keptJobs, std::vector<std::string>{"j2"});
+  EXPECT_FALSE(store.study("a").has_value());
+  EXPECT_FALSE(store.job("j1").has_value());
+  EXPECT_EQ(store.studiesOfJob("j2"), std::vector<std::string>{"b"});
+  EXPECT_EQ(store.jobs({}).size(), 2u);
+}
+
 TEST(StoreQueue, RoundRobinAcrossStudies) {
   TempDir dir;
   Store store(dir.file("db.sqlite"));
