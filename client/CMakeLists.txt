@@ -1,4 +1,4 @@
-# client/: granctl, the command-line client. It speaks only HTTP (DESIGN §4): Boost.Beast for
+# client/: granctl, the command-line client. It speaks only HTTP: Boost.Beast for
 # the connection, Boost.URL for --server, Boost.JSON for bodies, CLI11 for the command line.
 # It never links the store (no SQLite here).
 find_package(Threads REQUIRED)

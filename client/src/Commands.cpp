@@ -795,7 +795,7 @@ std::string readSpec(const std::string& file) {
   }
   const std::string name = file == "-" ? "stdin" : file;
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
-    throw usageError(name + " is empty (expected a study spec, DESIGN §5)");
+    throw usageError(name + " is empty (expected a study spec)");
   }
   json::stream_parser parser;
   boost::system::error_code ec;
@@ -816,7 +816,7 @@ std::string readSpec(const std::string& file) {
                      ": not valid JSON: " + ec.message());
   }
   if (!parser.release().is_object()) {
-    throw usageError(name + " is not a JSON object (expected a study spec, DESIGN §5)");
+    throw usageError(name + " is not a JSON object (expected a study spec)");
   }
   return text;
 }

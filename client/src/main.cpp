@@ -319,7 +319,7 @@ int run(int argc, char** argv) {
 
   // jobs
   JobsOptions jobs;
-  auto* jobsApp = withExample(app.add_subcommand("jobs", "list jobs"),
+  auto* jobsApp = withExample(app.add_subcommand("jobs", "list jobs, newest first"),
                               "  granctl jobs --state failed\n"
                               "  granctl jobs --study STUDY_ID -o json | jq '.jobs[].state'");
   jobsApp->add_option("--state", jobs.state, "queued, running, succeeded, failed or cancelled")

@@ -41,7 +41,7 @@ SOURCE_DIR = os.environ.get(
 SMALL_BASE = {"scene": "periodic-rough", "n": 200, "box": [5, 5], "law": "hooke", "mu": 0.5,
               "seed": 1, "settle": {"max_time": 5}}
 
-# Every name of DESIGN section 5's job results; a list names the keys of an object.
+# Every name of a job's results; a list names the keys of an object.
 RESULT_NAMES = {
     "job": None, "state": None, "params": None,
     "packing": ["n", "phi_bulk", "z_mean", "z_mean_no_rattlers", "height", "contacts",

@@ -5,7 +5,7 @@
 
 namespace granular::client {
 
-/// The default server: the local daemon's default listen address (DESIGN §5).
+/// The default server: the local daemon's default listen address.
 inline constexpr const char* kDefaultServer = "http://127.0.0.1:8470";
 
 /// A parsed `http://HOST[:PORT][/PREFIX]` URL.
