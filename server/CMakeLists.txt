@@ -41,7 +41,11 @@ granular_warnings(granulard)
 # the dashboard's files, copied next to granulard (its default --web-root)
 include(web/web.cmake)
 add_dependencies(granulard granular_web)
+include(GNUInstallDirs)
+install(TARGETS granulard RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/worker/CMakeLists.txt)
   add_subdirectory(worker)
+  # the analysis block of a study is checked at submission with the worker's own parser
+  target_link_libraries(granular_server PUBLIC granular_jobio)
 endif()

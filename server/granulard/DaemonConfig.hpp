@@ -29,6 +29,7 @@ struct DaemonConfig {
   /// The dashboard's files (served at /); default: `web` next to granulard (the build tree),
   /// else `../share/granular/web` from it (an installed tree).
   std::filesystem::path webRoot;
+  int workerNice = 10;  ///< workers run at the daemon's niceness plus this
 
   /// The executor of studies that name none: "local" or "slurm".
   std::string executor = "local";

@@ -50,7 +50,14 @@ class Api {
 
  private:
   HttpResponse postStudy(const HttpRequest& request) const;
+  /// POST /v1/studies[?dry_run=1]: plans and validates the whole spec (the analysis block
+  /// with the worker's parser); a dry run answers the plan without storing or queueing it.
   HttpResponse listStudies(const HttpRequest& request) const;
+  /// DELETE /v1/studies/{id}: the study and those of its jobs no other study uses; 409 while
+  /// such a job is queued or running.
+  HttpResponse deleteStudy(const std::string& id) const;
+  /// GET /v1/jobs/{id}/log: the worker's log (stderr) of a local job, as text/plain.
+  HttpResponse jobLog(const std::string& id) const;
   HttpResponse getStudy(const std::string& id) const;
   HttpResponse studyResults(const std::string& id) const;
   HttpResponse listJobs(const HttpRequest& request) const;
@@ -97,7 +104,6 @@ class Api {
   HttpResponse jobPlot(const std::string& id, const std::string& name) const;
   HttpResponse jobPlotList(const std::string& id) const;
   /// GET /v1/jobs/{id}/log: the tail of the worker's stderr log (text/plain).
-  HttpResponse jobLog(const std::string& id) const;
   HttpResponse query(const HttpRequest& request) const;
   HttpResponse health() const;
   HttpResponse metrics() const;
