@@ -1,6 +1,8 @@
-// The pair loop and the contact kernel (DESIGN §1; paper Eqs. 1-2). One kernel, specialised at
-// compile time by the law (Hooke/Hertz), friction (mu > 0) and tangential damping (gamma_t > 0).
-// The order is fixed here: normal spring + damping -> tangential spring + damping -> Coulomb cap.
+// The pair loop, the wall contacts and the contact output; the contact law itself (paper
+// Eqs. 1-2, in the fixed order normal -> damping -> tangential spring -> Coulomb cap) is
+// ContactLaws.hpp's contactKernel, which every path here calls: in SIMD lanes for the pairs,
+// once per contact for the walls and the output. The kernels are specialised at compile time
+// by the law, friction (mu > 0) and tangential damping (gamma_t > 0) and chosen once per run.
 
 #include <omp.h>
 
@@ -9,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <variant>
 
 #include "State.hpp"
 #include "granular/engine/ContactLaws.hpp"
@@ -16,68 +19,31 @@
 namespace granular::engine {
 namespace {
 
-/// Coefficients the kernel reads, copied once per evaluation so the loop sees locals.
-struct Coefficients {
-  double kn, kt, gammaN, gammaT, mu, dt;
-};
+using Coefficients = ContactCoefficients;
 
 Coefficients coefficientsOf(const SceneSpec& s) {
   return {s.kn, s.kt, s.gammaN, s.gammaT, s.mu, s.dt};
 }
 
-/// Forces of one contact on i. n: unit normal from j (or the wall) to i; overlap delta > 0;
-/// contactDiameter: d of f(delta/d); effectiveMass m_eff; relativeVelocity v_i - v_j;
-/// rolledSpin r_i w_i + r_j w_j. With Advance the spring is integrated, projected into the
-/// tangent plane and truncated; without it (output) the spring is only read.
-/// Returns |F_t| / (mu |F_n|) after the cap for a contact at the Coulomb limit, 0 otherwise
-/// (an uncapped contact is below 1 by construction, and skipping its ratio saves a division).
+/// contactKernel for one contact given as vectors (the walls and the contact output). n: unit
+/// normal from j (or the wall) to i; overlap delta > 0; contactDiameter: d of f(delta/d);
+/// effectiveMass m_eff; relativeVelocity v_i - v_j; rolledSpin r_i w_i + r_j w_j. With Advance
+/// the spring is advanced in place; without it (output) it is only read. Returns the Coulomb
+/// ratio of ContactLane (|F_t| / (mu |F_n|) at the cap, 0 below it).
 template <class Law, bool Friction, bool Damped, bool Advance>
 inline double contactForce(const Coefficients& c, const V3& n, double overlap,
                            double contactDiameter, double effectiveMass,
                            const V3& relativeVelocity, const V3& rolledSpin, V3& spring,
                            V3& normalForce, V3& tangentialForce) {
-  const double f = Law::factor(overlap, contactDiameter);
-  // normal: f (k_n delta - m_eff gamma_n v_n) n
-  const double vn = dot(relativeVelocity, n);
-  const double normalMagnitude = f * (c.kn * overlap - effectiveMass * c.gammaN * vn);
-  normalForce = normalMagnitude * n;
-  if constexpr (!Friction) {
-    tangentialForce = {};
-    return 0.0;
-  } else {
-    // relative surface velocity, tangential part: v_t - (r_i w_i + r_j w_j) x n
-    const V3 vt = relativeVelocity - vn * n;
-    const V3 vSurface = vt - cross(rolledSpin, n);
-    if constexpr (Advance) {
-      // integrate the spring, then rotate it into the current tangent plane
-      spring += c.dt * vSurface;
-      spring -= dot(spring, n) * n;
-    }
-    V3 ft = -(f * c.kt) * spring;
-    if constexpr (Damped) ft -= (f * effectiveMass * c.gammaT) * vSurface;
-    const double cap = c.mu * std::fabs(normalMagnitude);
-    const double ft2 = dot(ft, ft);
-    double ratio = 0.0;  // only contacts at the cap report their ratio (the others are < 1)
-    if (ft2 > cap * cap) {
-      // Coulomb: rescale so that |F_t| = mu |F_n|, the damping part included
-      const double scale = cap / std::sqrt(ft2);
-      if constexpr (Advance) {
-        const double springNorm2 = dot(spring, spring);
-        if (springNorm2 != 0.0) {
-          if constexpr (Damped) {
-            const V3 dampingShift = (effectiveMass * c.gammaT / c.kt) * vSurface;
-            spring = scale * (spring + dampingShift) - dampingShift;
-          } else {
-            spring = scale * spring;
-          }
-        }
-      }
-      ft = scale * ft;
-      ratio = cap > 0.0 ? std::sqrt(dot(ft, ft)) / cap : 0.0;
-    }
-    tangentialForce = ft;
-    return ratio;
-  }
+  ContactLane l{n.x, n.y, n.z, overlap, contactDiameter, effectiveMass,
+                relativeVelocity.x, relativeVelocity.y, relativeVelocity.z,
+                rolledSpin.x, rolledSpin.y, rolledSpin.z, spring.x, spring.y, spring.z,
+                0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  contactKernel<Law, Friction, Damped, Advance>(c, l);
+  if constexpr (Friction && Advance) spring = {l.sx, l.sy, l.sz};
+  normalForce = {l.fnx, l.fny, l.fnz};
+  tangentialForce = {l.tx, l.ty, l.tz};
+  return l.coulombRatio;
 }
 
 using Diagnostics = Simulation::State::ForceDiagnostics;
@@ -104,85 +70,53 @@ struct alignas(64) PairBatch {
   std::int32_t row[kBatch], j[kBatch], k[kBatch];
 };
 
-/// Pass 2: the contact law (paper Eqs. 1-2, the order of contactForce) over lanes [0, count),
-/// count a multiple of 8 (padded), so no lane runs in a scalar remainder loop.
+/// Pass 2: the contact geometry and contactKernel over lanes [0, count), count a multiple of
+/// 8 (padded), so no lane runs in a scalar remainder loop.
 template <class Law, bool Friction, bool Damped, bool Advance>
 void batchForces(PairBatch& b, const Coefficients& c, int count) {
 #pragma omp simd
   for (int m = 0; m < count; ++m) {
+    // geometry: the overlap and the unit normal from j to i
     const double r = std::sqrt(b.dx[m] * b.dx[m] + b.dy[m] * b.dy[m] + b.dz[m] * b.dz[m]);
     const double overlap = b.radsum[m] - r;
     const double inv = 1.0 / r;
-    const double nx = inv * b.dx[m], ny = inv * b.dy[m], nz = inv * b.dz[m];
-    const double f = Law::factor(overlap, b.radsum[m]);
-    const double meff = 1.0 / b.meff[m];
-    const double vx = b.vx[m], vy = b.vy[m], vz = b.vz[m];
-    const double vn = vx * nx + vy * ny + vz * nz;
-    const double normalMagnitude = f * (c.kn * overlap - meff * c.gammaN * vn);
-    double fx = normalMagnitude * nx, fy = normalMagnitude * ny, fz = normalMagnitude * nz;
-    b.overlap[m] = overlap;
+    ContactLane l;
+    l.nx = inv * b.dx[m];
+    l.ny = inv * b.dy[m];
+    l.nz = inv * b.dz[m];
+    l.overlap = overlap;
+    l.contactDiameter = b.radsum[m];
+    l.effectiveMass = 1.0 / b.meff[m];
+    l.vx = b.vx[m];
+    l.vy = b.vy[m];
+    l.vz = b.vz[m];
     if constexpr (Friction) {
-      const double wx = b.wx[m], wy = b.wy[m], wz = b.wz[m];
-      // v_surface = v_t - (r_i w_i + r_j w_j) x n
-      const double vsx = (vx - vn * nx) - (wy * nz - wz * ny);
-      const double vsy = (vy - vn * ny) - (wz * nx - wx * nz);
-      const double vsz = (vz - vn * nz) - (wx * ny - wy * nx);
-      double sx = b.sx[m], sy = b.sy[m], sz = b.sz[m];
+      l.wx = b.wx[m];
+      l.wy = b.wy[m];
+      l.wz = b.wz[m];
+      l.sx = b.sx[m];
+      l.sy = b.sy[m];
+      l.sz = b.sz[m];
+    } else {
+      l.wx = l.wy = l.wz = l.sx = l.sy = l.sz = 0.0;
+    }
+    contactKernel<Law, Friction, Damped, Advance>(c, l);
+    b.overlap[m] = overlap;
+    double fx = l.fnx, fy = l.fny, fz = l.fnz;
+    if constexpr (Friction) {
       if constexpr (Advance) {
-        sx += c.dt * vsx;
-        sy += c.dt * vsy;
-        sz += c.dt * vsz;
-        const double sn = sx * nx + sy * ny + sz * nz;
-        sx -= sn * nx;
-        sy -= sn * ny;
-        sz -= sn * nz;
+        b.sx[m] = l.sx;
+        b.sy[m] = l.sy;
+        b.sz[m] = l.sz;
       }
-      const double fkt = f * c.kt;
-      double tx = -fkt * sx, ty = -fkt * sy, tz = -fkt * sz;
-      if constexpr (Damped) {
-        const double g = f * meff * c.gammaT;
-        tx -= g * vsx;
-        ty -= g * vsy;
-        tz -= g * vsz;
-      }
-      const double cap = c.mu * std::fabs(normalMagnitude);
-      const double ft2 = tx * tx + ty * ty + tz * tz;
-      const bool capped = ft2 > cap * cap;
-      // computed in every lane (0/0 in lanes that are not capped is selected away)
-      const double capScale = cap / std::sqrt(ft2);
-      const double scale = capped ? capScale : 1.0;
-      if constexpr (Advance) {
-        const bool rescale = capped & ((sx * sx + sy * sy + sz * sz) != 0.0);
-        if constexpr (Damped) {
-          const double h = meff * c.gammaT / c.kt;
-          const double hx = h * vsx, hy = h * vsy, hz = h * vsz;
-          const double cx = scale * (sx + hx) - hx, cy = scale * (sy + hy) - hy,
-                       cz = scale * (sz + hz) - hz;
-          sx = rescale ? cx : sx;
-          sy = rescale ? cy : sy;
-          sz = rescale ? cz : sz;
-        } else {
-          const double cx = scale * sx, cy = scale * sy, cz = scale * sz;
-          sx = rescale ? cx : sx;
-          sy = rescale ? cy : sy;
-          sz = rescale ? cz : sz;
-        }
-        b.sx[m] = sx;
-        b.sy[m] = sy;
-        b.sz[m] = sz;
-      }
-      tx *= scale;
-      ty *= scale;
-      tz *= scale;
-      const double capOrOne = cap > 0.0 ? cap : 1.0;
-      const double cappedRatio = std::sqrt(tx * tx + ty * ty + tz * tz) / capOrOne;
-      b.ratio[m] = (capped & (cap > 0.0)) ? cappedRatio : 0.0;
-      b.lx[m] = ny * tz - nz * ty;
-      b.ly[m] = nz * tx - nx * tz;
-      b.lz[m] = nx * ty - ny * tx;
-      fx += tx;
-      fy += ty;
-      fz += tz;
+      b.ratio[m] = l.coulombRatio;
+      // the lever n x F_t of the torques
+      b.lx[m] = l.ny * l.tz - l.nz * l.ty;
+      b.ly[m] = l.nz * l.tx - l.nx * l.tz;
+      b.lz[m] = l.nx * l.ty - l.ny * l.tx;
+      fx += l.tx;
+      fy += l.ty;
+      fz += l.tz;
     }
     b.fx[m] = fx;
     b.fy[m] = fy;
@@ -740,54 +674,50 @@ void selectFriction(Simulation::State& s) {
   }
 }
 
-}  // namespace
-
-void Simulation::State::selectKernels() {
-  if (spec.law == ContactLaw::Hooke) {
-    selectFriction<HookeLaw>(*this);
-  } else {
-    selectFriction<HertzLaw>(*this);
-  }
-}
-
-double Simulation::State::elasticEnergy() const {
+/// Elastic energy of every contact under Law: the normal springs and, with friction, the
+/// tangential ones (ContactLaws.hpp) [m g d].
+template <class Law>
+double elasticEnergyT(const Simulation::State& s) {
+  const SceneSpec& spec = s.spec;
+  const bool friction = spec.mu > 0.0;
   double e = 0.0;
-  const bool hooke = spec.law == ContactLaw::Hooke;
-  auto normal = [&](double overlap, double diameter) {
-    return hooke ? HookeLaw::normalEnergy(spec.kn, overlap, diameter)
-                 : HertzLaw::normalEnergy(spec.kn, overlap, diameter);
+  auto add = [&](const V3& spring, double overlap, double diameter) {
+    e += Law::normalEnergy(spec.kn, overlap, diameter);
+    if (friction) e += Law::tangentialEnergy(spec.kt, overlap, diameter, dot(spring, spring));
   };
-  auto tangential = [&](const V3& spring, double overlap, double diameter) {
-    const double f = hooke ? 1.0 : HertzLaw::factor(overlap, diameter);
-    return 0.5 * f * spec.kt * dot(spring, spring);
-  };
-  for (std::size_t i = 0; i < nTotal; ++i) {
-    for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
-      const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
-      const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
-      const double radsum = radius[i] + radius[j];
+  for (std::size_t i = 0; i < s.nTotal; ++i) {
+    for (std::int32_t k = s.list.start[i]; k < s.list.start[i + 1]; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      const auto j = static_cast<std::size_t>(s.list.j[kk]);
+      const V3 d = s.pos[i] - s.pos[j] + s.shiftTable[s.list.shift[kk]];
+      const double radsum = s.radius[i] + s.radius[j];
       const double r = std::sqrt(dot(d, d));
-      if (r >= radsum) continue;
-      e += normal(radsum - r, radsum);
-      if (spec.mu > 0.0) e += tangential(list.spring[static_cast<std::size_t>(k)], radsum - r, radsum);
+      if (r < radsum) add(s.list.spring[kk], radsum - r, radsum);
     }
   }
-  for (std::size_t i = 0; i < nMobile; ++i) {
-    if (baseWall && pos[i].z - baseZ < radius[i]) {
-      const double overlap = radius[i] - (pos[i].z - baseZ);
-      e += normal(overlap, 2.0 * radius[i]);
-      if (spec.mu > 0.0) e += tangential(baseSpring[i], overlap, 2.0 * radius[i]);
+  for (std::size_t i = 0; i < s.nMobile; ++i) {
+    const double diameter = 2.0 * s.radius[i];
+    if (s.baseWall && s.pos[i].z - s.baseZ < s.radius[i]) {
+      add(s.baseSpring[i], s.radius[i] - (s.pos[i].z - s.baseZ), diameter);
     }
-    if (cylinderWall) {
-      const double rho = std::sqrt(pos[i].x * pos[i].x + pos[i].y * pos[i].y);
-      const double overlap = rho + radius[i] - cylinderRadius;
-      if (overlap > 0.0) {
-        e += normal(overlap, 2.0 * radius[i]);
-        if (spec.mu > 0.0) e += tangential(cylinderSpring[i], overlap, 2.0 * radius[i]);
-      }
+    if (s.cylinderWall) {
+      const double rho = std::sqrt(s.pos[i].x * s.pos[i].x + s.pos[i].y * s.pos[i].y);
+      const double overlap = rho + s.radius[i] - s.cylinderRadius;
+      if (overlap > 0.0) add(s.cylinderSpring[i], overlap, diameter);
     }
   }
   return e;
+}
+
+}  // namespace
+
+void Simulation::State::selectKernels() {
+  std::visit([&]<class Law>(Law) { selectFriction<Law>(*this); }, contactLawModel(spec.law));
+}
+
+double Simulation::State::elasticEnergy() const {
+  return std::visit([&]<class Law>(Law) { return elasticEnergyT<Law>(*this); },
+                    contactLawModel(spec.law));
 }
 
 }  // namespace granular::engine

@@ -1,5 +1,6 @@
-// Two-body probes and the stability map (issue [6]). Every number comes from running the
-// engine: Simulation with two or three particles, its own validation and runtime guards.
+// Two-body probes and the stability map. Every number comes from running the engine:
+// Simulation with two or three particles, its own validation and runtime guards; what a law
+// contributes (stiffness, energy, collision time) is its own code in ContactLaws.hpp.
 
 #include "granular/engine/Probe.hpp"
 
@@ -7,7 +8,10 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <type_traits>
+#include <variant>
 
+#include "granular/engine/ContactLaws.hpp"
 #include "granular/engine/Errors.hpp"
 #include "granular/engine/Simulation.hpp"
 #include "granular/schema/ConfigError.hpp"
@@ -42,10 +46,11 @@ double gap(const V3& a, const V3& b) {
   return std::sqrt(dx * dx + dy * dy + dz * dz) - 1.0;
 }
 
-/// The relative speed at which an elastic Hertz collision of two unit spheres reaches the peak
-/// overlap delta: (2/5) k delta^{5/2} = (1/2) m_eff v^2, m_eff = 1/2.
-double hertzSpeedForOverlap(double kn, double delta) {
-  return std::sqrt(1.6 * kn * std::pow(delta, 2.5));
+/// The relative speed at which an elastic collision of two unit spheres under Law reaches the
+/// peak overlap delta: Law's elastic energy at delta = (1/2) m_eff v^2, m_eff = 1/2.
+template <class Law>
+double speedForPeakOverlap(double kn, double delta) {
+  return std::sqrt(4.0 * Law::normalEnergy(kn, delta, 1.0));
 }
 
 }  // namespace
@@ -128,7 +133,9 @@ ContactProbe sustainedContact(const SceneSpec& model, double overlap, std::int64
   const SceneSpec spec = freeSpace(model);
   ContactProbe out;
   // the linearised mode: two springs of stiffness dF/d(delta) on a mass m = 1
-  const double stiffness = spec.law == ContactLaw::Hooke ? spec.kn : 1.5 * spec.kn * std::sqrt(overlap);
+  const double stiffness = std::visit(
+      [&]<class Law>(Law) { return Law::normalStiffness(spec.kn, overlap, 1.0); },
+      contactLawModel(spec.law));
   const double omega = std::sqrt(2.0 * stiffness);
   ParticleState left, middle, right;
   left.position = {10.0 - (1.0 - overlap), 10.0, 10.0};
@@ -163,10 +170,11 @@ ContactProbe sustainedContact(const SceneSpec& model, double overlap, std::int64
 }
 
 double collisionTime(const SceneSpec& model, double speed) {
-  // a first estimate from the elastic law, then a measurement at 2000 steps per collision
-  const double estimate = model.law == ContactLaw::Hooke
-                              ? std::numbers::pi / std::sqrt(2.0 * model.kn)
-                              : 3.2145 * std::pow(0.5 / model.kn, 0.4) * std::pow(speed, -0.2);
+  // a first estimate from the elastic law (m_eff = 1/2, d = 1), then a measurement at 2000
+  // steps per collision
+  const double estimate = std::visit(
+      [&]<class Law>(Law) { return Law::elasticCollisionTime(model.kn, 0.5, 1.0, speed); },
+      contactLawModel(model.law));
   SceneSpec fine = model;
   fine.dt = estimate / 2000.0;
   const CollisionProbe c = binaryCollision(fine, speed, 1'000'000);
@@ -179,9 +187,20 @@ struct LawSetup {
   ContactLaw law;
   double dtUnit;          ///< 2/omega
   double overlap;         ///< the sustained contact's pre-compression [d]
-  double dampingFactor;   ///< f(delta/d) at that overlap: Hertz damps with f m_eff gamma_n
+  double dampingFactor;   ///< f(delta/d) at that overlap: the law damps with f m_eff gamma_n
   double speed;           ///< of the binary collisions [d/tau]
 };
+
+/// Law's row of the map: the sustained contact pre-compressed by `overlap`, omega^2 = 2 k_eff
+/// with k_eff = Law::normalStiffness there; a linear law collides at o.impactSpeed, a
+/// nonlinear one at the speed whose elastic peak overlap is `overlap`.
+template <class Law>
+LawSetup lawSetup(const StabilityMapOptions& o, double overlap) {
+  const double stiffness = Law::normalStiffness(o.kn, overlap, 1.0);
+  const double speed =
+      Law::kForceExponent == 1.0 ? o.impactSpeed : speedForPeakOverlap<Law>(o.kn, overlap);
+  return {Law::kId, 2.0 / std::sqrt(2.0 * stiffness), overlap, Law::scale(overlap, 1.0), speed};
+}
 
 SceneSpec probeModel(const StabilityMapOptions& o, const LawSetup& law, double x, double y) {
   SceneSpec s;
@@ -208,10 +227,15 @@ bool refusedAt(const StabilityMapOptions& o, const LawSetup& law, double x, doub
   }
 }
 
+/// The restitution a collision of the setting should have: for the linear spring the damped
+/// oscillator's exp(-gamma t_col / 2) in closed form; for any other law the same collision
+/// measured at dt = 0.002 (2/omega).
 double referenceRestitution(const StabilityMapOptions& o, const LawSetup& law, double x, double y) {
   const double dt = x * law.dtUnit;
   const double gamma = y / dt;
-  if (law.law == ContactLaw::Hooke) {
+  const bool linear = std::visit(
+      []<class Law>(Law) { return std::is_same_v<Law, HookeLaw>; }, contactLawModel(law.law));
+  if (linear) {
     const double omega2 = 2.0 * o.kn - 0.25 * gamma * gamma;
     if (omega2 <= 0.0) return kNaN;  // overdamped: no bounce in continuous time
     return std::exp(-0.5 * gamma * std::numbers::pi / std::sqrt(omega2));
@@ -287,14 +311,11 @@ schema::StabilityMap stabilityMap(const StabilityMapOptions& options) {
   map.periods = o.periods;
   map.overlapBound = SceneSpec{}.overlapBound;
   // the sustained contact is pre-compressed to half the overlap bound: growth past the
-  // contact's opening trips the overlap guard. Hertz's omega is taken at that overlap, and its
-  // collisions are made at the speed whose elastic peak overlap it is.
+  // contact's opening trips the overlap guard. A nonlinear law's omega is taken at that
+  // overlap, and its collisions are made at the speed whose elastic peak overlap it is.
   const double overlap = 0.5 * map.overlapBound;
-  const double hertzSpeed = hertzSpeedForOverlap(o.kn, overlap);
-  const LawSetup laws[] = {
-      {ContactLaw::Hooke, 2.0 / std::sqrt(2.0 * o.kn), overlap, 1.0, o.impactSpeed},
-      {ContactLaw::Hertz, 2.0 / std::sqrt(2.0 * 1.5 * o.kn * std::sqrt(overlap)), overlap,
-       std::sqrt(overlap), hertzSpeed}};
+  std::vector<LawSetup> laws;
+  forEachContactLaw([&]<class Law>(Law) { laws.push_back(lawSetup<Law>(o, overlap)); });
   for (const LawSetup& law : laws) {
     schema::StabilityLaw out;
     out.law = law.law;

@@ -1,12 +1,52 @@
 #include "granular/lammps/LammpsModel.hpp"
 
 #include <charconv>
-#include <cmath>
+#include <numbers>
 #include <sstream>
+#include <variant>
 
+#include "granular/engine/ContactLaws.hpp"
 #include "granular/schema/ConfigError.hpp"
 
 namespace granular::lammps {
+
+namespace {
+
+/// How LAMMPS writes one of our contact laws (LAMMPS manual, pair gran/* and fix wall/gran):
+/// the style, the factor on every coefficient between two spheres and at a wall (LAMMPS'
+/// scale of the contact over ours), and whether fix wall/gran scales a cylinder wall as we do.
+/// Left undefined for a law without a mapping, so that adding a law to ContactLawModel does
+/// not compile until it has one here.
+template <class Law>
+struct LammpsLaw;
+
+template <>
+struct LammpsLaw<engine::HookeLaw> {
+  static constexpr const char* kStyle = "hooke/history";
+  static constexpr double kPairFactor = 1.0;
+  static constexpr double kWallFactor = 1.0;
+  static constexpr bool kSameCylinder = true;
+};
+
+/// LAMMPS scales a Hertz contact by sqrt(delta R_i R_j / (R_i + R_j)) = sqrt(delta)/2 between
+/// unit spheres and by sqrt(delta R) = sqrt(delta/2) at a flat wall, ours by sqrt(delta/d);
+/// on a cylinder fix wall/gran takes the curvature-corrected radius, ours the flat-wall one.
+template <>
+struct LammpsLaw<engine::HertzLaw> {
+  static constexpr const char* kStyle = "hertz/history";
+  static constexpr double kPairFactor = 2.0;
+  static constexpr double kWallFactor = std::numbers::sqrt2;
+  static constexpr bool kSameCylinder = false;
+};
+
+/// Calls visit(LammpsLaw<Law>{}) for the law of the spec.
+template <class Visitor>
+auto visitLammpsLaw(const engine::SceneSpec& spec, Visitor&& visit) {
+  return std::visit([&]<class Law>(Law) { return visit(LammpsLaw<Law>{}); },
+                    engine::contactLawModel(spec.law));
+}
+
+}  // namespace
 
 std::string lammpsNumber(double value) {
   char buf[32];
@@ -15,11 +55,15 @@ std::string lammpsNumber(double value) {
 }
 
 void checkLammpsCanModel(const engine::SceneSpec& spec) {
-  if (spec.scene == schema::SceneKind::Cylinder && spec.law == schema::ContactLaw::Hertz) {
+  const bool sameCylinder =
+      visitLammpsLaw(spec, []<class LawMapping>(LawMapping) { return LawMapping::kSameCylinder; });
+  if (spec.scene == schema::SceneKind::Cylinder && !sameCylinder) {
     throw schema::ConfigError(
-        "engine", "engine = lammps cannot model a cylinder with Hertz contacts identically: "
-                  "LAMMPS fix wall/gran scales Hertz on a cylinder with the curvature-corrected "
-                  "radius, ours with the flat-wall one; use law = hooke or engine = granular");
+        "engine", std::string("engine = lammps cannot model a cylinder with law = ") +
+                      schema::contactLawName(spec.law) +
+                      " identically: LAMMPS fix wall/gran scales it on a cylinder with the "
+                      "curvature-corrected radius, ours with the flat-wall one; use law = hooke "
+                      "or engine = granular");
   }
   if (spec.periodicZ) {
     throw schema::ConfigError("engine", "engine = lammps needs a base wall (no z-periodic box)");
@@ -30,9 +74,13 @@ void checkLammpsCanModel(const engine::SceneSpec& spec) {
 }
 
 std::string lammpsModelCommands(const engine::SceneSpec& s, bool hasFrozen, bool wallContacts) {
-  const bool hertz = s.law == schema::ContactLaw::Hertz;
-  const double pair = hertz ? 2.0 : 1.0, wall = hertz ? std::sqrt(2.0) : 1.0;
-  const char* style = hertz ? "hertz/history" : "hooke/history";
+  struct Mapping {
+    const char* style;
+    double pair, wall;
+  };
+  const auto [style, pair, wall] = visitLammpsLaw(s, []<class LawMapping>(LawMapping) {
+    return Mapping{LawMapping::kStyle, LawMapping::kPairFactor, LawMapping::kWallFactor};
+  });
   auto coefficients = [&](double factor) {
     return lammpsNumber(factor * s.kn) + ' ' + lammpsNumber(factor * s.kt) + ' ' +
            lammpsNumber(factor * s.gammaN) + ' ' + lammpsNumber(factor * s.gammaT) + ' ' +

@@ -1,5 +1,5 @@
 #pragma once
-/// Two-body probes of a contact model, measured by running the engine itself (issue [6]):
+/// Two-body probes of a contact model, measured by running the engine itself:
 /// the restitution of one head-on collision at a setting, the energy of one sustained contact,
 /// and from both the stability map of velocity Verlet against dt and gamma_n dt.
 
@@ -67,8 +67,9 @@ ContactProbe sustainedContact(const SceneSpec& model, double overlap, std::int64
 /// The grid and probes of a stability map.
 struct StabilityMapOptions {
   double kn = 2e5;
-  double impactSpeed = 1.0;  ///< of the Hooke collisions (Hertz: the speed that reaches the
-                             ///< sustained contact's overlap, half the overlap bound)
+  double impactSpeed = 1.0;  ///< of a linear law's collisions (a nonlinear law, Hertz: the
+                             ///< speed that reaches the sustained contact's overlap, half the
+                             ///< overlap bound)
   std::vector<double> dtFractions;  ///< dt / (2/omega); empty: 0.05, 0.10, ..., 1.20
   std::vector<double> gammaDts;     ///< gamma_n dt rows; empty: 0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.4, 0.8
   int periods = 40;                 ///< length of the sustained-contact runs
@@ -77,9 +78,9 @@ struct StabilityMapOptions {
   int phases = 8;                   ///< contact phases each restitution is averaged over
 };
 
-/// The stability map for Hooke and Hertz: for each (dt / (2/omega), gamma_n dt) the restitution
+/// The stability map for every contact law (ContactLawModel; Hooke and Hertz): for each (dt / (2/omega), gamma_n dt) the restitution
 /// of a binary collision against its reference (Hooke: the damped oscillator exp(-gamma t_col/2);
-/// Hertz: the same collision at dt = 0.002 (2/omega)), the energy growth and guard outcome of a
+/// any other law: the same collision at dt = 0.002 (2/omega)), the energy growth and guard outcome of a
 /// sustained contact, and whether validation refuses the dt; and per gamma_n dt row the dt where
 /// each first happens (bisected between grid points), with sqrt(1 - gamma_eff dt / 2), the exact
 /// limit of velocity Verlet with the half-step velocity in the damping, beside them.

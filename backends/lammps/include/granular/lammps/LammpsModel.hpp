@@ -1,9 +1,10 @@
 #pragma once
-/// The physics mapping between granular and LAMMPS (established by issue [5], checked by
-/// tests/lammps): the commands that give LAMMPS exactly our contact model, and the scenes
+/// The physics mapping between granular and LAMMPS (checked by tests/lammps): the commands that give LAMMPS exactly our contact model, and the scenes
 /// it cannot model identically. Facts of the LAMMPS manual (pair gran/*, fix wall/gran,
 /// fix freeze); no LAMMPS code.
 ///
+/// - Each law of engine::ContactLawModel has its LAMMPS style and coefficient factors in
+///   LammpsModel.cpp (`LammpsLaw`); a law without one does not compile.
 /// - Hooke: pair gran/hooke/history kn kt gamma_n gamma_t mu 1 with our numbers as they are.
 /// - Hertz: LAMMPS scales the whole contact by sqrt(delta R_i R_j / (R_i + R_j)) = sqrt(delta)/2
 ///   between unit spheres and by sqrt(delta R) = sqrt(delta/2) at a flat wall, where ours is
@@ -23,8 +24,8 @@ namespace granular::lammps {
 inline constexpr double kParticleRadius = 0.5;
 
 /// Throws schema::ConfigError naming the field when LAMMPS cannot run the scene with our
-/// physics: a cylinder with Hertz contacts (fix wall/gran uses a curvature-corrected radius on
-/// a cylinder), a z-periodic test box, or no base wall.
+/// physics: a cylinder with a law whose wall LAMMPS scales otherwise on a cylinder (Hertz: fix
+/// wall/gran uses a curvature-corrected radius), a z-periodic test box, or no base wall.
 void checkLammpsCanModel(const engine::SceneSpec& spec);
 
 /// The commands from `neighbor` to `timestep` that set up the contact model of `spec`:
