@@ -197,233 +197,294 @@ bool previousSpring(const NeighbourList& old, std::int32_t i, std::int32_t j, V3
   return false;
 }
 
-}  // namespace
-
-void Simulation::State::buildNeighbours() {
-  predictionStep = -1;
-  wrapPositions();
-  const double cutoff = 2.0 * maxRadius + spec.skin;
-
-  // the grid: periodic axes are split evenly, open axes span the particles
+/// The cell grid of a build: periodic axes split evenly into cells of at least the cutoff,
+/// open axes spanning the particles; cells numbered with the axis of most cells varying
+/// slowest (z on a tie), so that a cell's forward neighbours are at most a slab of the
+/// shortest extent away in memory, not a whole layer of a wide base.
+struct CellGrid {
   std::array<int, 3> cells{};
   std::array<double, 3> origin{}, size{};
+  std::array<int, 3> axis{0, 1, 2};  ///< fast, middle, slow
+  std::size_t count = 0;
+  std::vector<std::int32_t> cellOf;         ///< per particle
+  std::vector<std::int32_t> cellStart;      ///< cell c holds cellParticles[cellStart[c], cellStart[c+1])
+  std::vector<std::int32_t> cellParticles;  ///< particles by cell, stable within a cell
+
+  int index(const int* idx) const {
+    return idx[axis[0]] + cells[axis[0]] * (idx[axis[1]] + cells[axis[1]] * idx[axis[2]]);
+  }
+  void coordinates(int c, int* ci) const {
+    ci[axis[0]] = c % cells[axis[0]];
+    ci[axis[1]] = (c / cells[axis[0]]) % cells[axis[1]];
+    ci[axis[2]] = c / (cells[axis[0]] * cells[axis[1]]);
+  }
+};
+
+/// The grid's cells, sizes and numbering for the particles' current extent (no more than
+/// max(4096, 8 N) cells: the cell size grows by 1.25 until they fit).
+CellGrid makeGrid(const Simulation::State& s, double cutoff) {
+  CellGrid g;
   std::array<double, 3> lo{}, hi{};
   lo.fill(std::numeric_limits<double>::max());
   hi.fill(std::numeric_limits<double>::lowest());
-  for (std::size_t i = 0; i < nTotal; ++i) {
-    const double c[3] = {pos[i].x, pos[i].y, pos[i].z};
+  for (std::size_t i = 0; i < s.nTotal; ++i) {
+    const double c[3] = {s.pos[i].x, s.pos[i].y, s.pos[i].z};
     for (std::size_t a = 0; a < 3; ++a) {
       lo[a] = std::min(lo[a], c[a]);
       hi[a] = std::max(hi[a], c[a]);
     }
   }
   double scale = 1.0;
-  const double maxCells = std::max<double>(4096.0, 8.0 * static_cast<double>(nTotal));
+  const double maxCells = std::max<double>(4096.0, 8.0 * static_cast<double>(s.nTotal));
   for (;;) {
     double total = 1.0;
     for (std::size_t a = 0; a < 3; ++a) {
-      if (periodic[a]) {
+      if (s.periodic[a]) {
         // at least 3 cells so that the half stencil never meets the same cell twice
-        cells[a] = std::max(3, static_cast<int>(std::floor(length[a] / (cutoff * scale))));
-        size[a] = length[a] / cells[a];
-        origin[a] = 0.0;
+        g.cells[a] = std::max(3, static_cast<int>(std::floor(s.length[a] / (cutoff * scale))));
+        g.size[a] = s.length[a] / g.cells[a];
+        g.origin[a] = 0.0;
       } else {
-        size[a] = cutoff * scale;
-        origin[a] = lo[a] - 1e-9;
-        cells[a] = std::max(1, static_cast<int>(std::floor((hi[a] - origin[a]) / size[a])) + 1);
+        g.size[a] = cutoff * scale;
+        g.origin[a] = lo[a] - 1e-9;
+        g.cells[a] = std::max(1, static_cast<int>(std::floor((hi[a] - g.origin[a]) / g.size[a])) + 1);
       }
-      total *= cells[a];
+      total *= g.cells[a];
     }
     if (total <= maxCells) break;
     scale *= 1.25;
   }
-  const std::size_t cellCount = static_cast<std::size_t>(cells[0]) * cells[1] * cells[2];
-  // cell order: the axis with the most cells varies slowest (z on a tie), so that a cell's
-  // forward neighbours are at most a slab of the shortest extent away in memory, not a whole
-  // layer of a wide base
-  std::array<int, 3> axis{0, 1, 2};  // fast, middle, slow
-  if (cells[0] > cells[2] && cells[0] >= cells[1]) {
-    axis = {2, 1, 0};
-  } else if (cells[1] > cells[2] && cells[1] > cells[0]) {
-    axis = {2, 0, 1};
+  g.count = static_cast<std::size_t>(g.cells[0]) * g.cells[1] * g.cells[2];
+  if (g.cells[0] > g.cells[2] && g.cells[0] >= g.cells[1]) {
+    g.axis = {2, 1, 0};
+  } else if (g.cells[1] > g.cells[2] && g.cells[1] > g.cells[0]) {
+    g.axis = {2, 0, 1};
   }
-  auto cellIndex = [&](const int* idx) {
-    return idx[axis[0]] + cells[axis[0]] * (idx[axis[1]] + cells[axis[1]] * idx[axis[2]]);
-  };
+  return g;
+}
 
-  // counting sort of particles into cells (stable: deterministic order)
-  std::vector<std::int32_t> cellOf(nTotal);
-  std::vector<std::int32_t> cellStart(cellCount + 1, 0);
-  for (std::size_t i = 0; i < nTotal; ++i) {
+/// Counting sort of the particles into the grid's cells (stable: a deterministic order).
+void sortIntoCells(CellGrid& g, const std::vector<V3>& pos) {
+  const std::size_t n = pos.size();
+  g.cellOf.assign(n, 0);
+  g.cellStart.assign(g.count + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
     const double c[3] = {pos[i].x, pos[i].y, pos[i].z};
     int idx[3];
     for (std::size_t a = 0; a < 3; ++a) {
-      idx[a] = static_cast<int>(std::floor((c[a] - origin[a]) / size[a]));
-      idx[a] = std::clamp(idx[a], 0, cells[a] - 1);
+      idx[a] = static_cast<int>(std::floor((c[a] - g.origin[a]) / g.size[a]));
+      idx[a] = std::clamp(idx[a], 0, g.cells[a] - 1);
     }
-    cellOf[i] = cellIndex(idx);
-    ++cellStart[static_cast<std::size_t>(cellOf[i]) + 1];
+    g.cellOf[i] = g.index(idx);
+    ++g.cellStart[static_cast<std::size_t>(g.cellOf[i]) + 1];
   }
-  for (std::size_t c = 0; c < cellCount; ++c) cellStart[c + 1] += cellStart[c];
-  std::vector<std::int32_t> cellParticles(nTotal);
-  {
-    std::vector<std::int32_t> fillPos(cellStart.begin(), cellStart.end() - 1);
-    for (std::size_t i = 0; i < nTotal; ++i) {
-      cellParticles[static_cast<std::size_t>(fillPos[static_cast<std::size_t>(cellOf[i])]++)] =
-          static_cast<std::int32_t>(i);
-    }
+  for (std::size_t c = 0; c < g.count; ++c) g.cellStart[c + 1] += g.cellStart[c];
+  g.cellParticles.assign(n, 0);
+  std::vector<std::int32_t> fillPos(g.cellStart.begin(), g.cellStart.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    g.cellParticles[static_cast<std::size_t>(fillPos[static_cast<std::size_t>(g.cellOf[i])]++)] =
+        static_cast<std::int32_t>(i);
   }
+}
 
-  // every sortEvery builds, renumber the particles in cell order, so that neighbours are near
-  // in memory (the frozen ones among themselves, after the mobile ones)
-  if (spec.sortEvery > 0 && builds % spec.sortEvery == 0) {
-    std::vector<std::int32_t> newToOld;
-    newToOld.reserve(nTotal);
-    for (const std::int32_t k : cellParticles) {
-      if (static_cast<std::size_t>(k) < nMobile) newToOld.push_back(k);
+/// `list` with its rows and partners in a new numbering (newToOld and its inverse oldToNew).
+NeighbourList renumberedList(const NeighbourList& list, const std::vector<std::int32_t>& newToOld,
+                             const std::vector<std::int32_t>& oldToNew) {
+  NeighbourList renumbered;
+  const std::size_t n = newToOld.size();
+  renumbered.start.assign(n + 1, 0);
+  for (std::size_t a = 0; a < n; ++a) {
+    const auto o = static_cast<std::size_t>(newToOld[a]);
+    for (std::int32_t k = list.start[o]; k < list.start[o + 1]; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      renumbered.j.push_back(oldToNew[static_cast<std::size_t>(list.j[kk])]);
+      renumbered.shift.push_back(list.shift[kk]);
+      renumbered.spring.push_back(list.spring[kk]);
     }
-    for (const std::int32_t k : cellParticles) {
-      if (static_cast<std::size_t>(k) >= nMobile) newToOld.push_back(k);
-    }
-    std::vector<std::int32_t> oldToNew(nTotal);
-    for (std::size_t a = 0; a < nTotal; ++a) {
-      oldToNew[static_cast<std::size_t>(newToOld[a])] = static_cast<std::int32_t>(a);
-    }
-    auto permute = [&](auto& v) {
-      auto copy = v;
-      for (std::size_t a = 0; a < v.size(); ++a) v[a] = copy[static_cast<std::size_t>(newToOld[a])];
-    };
-    permute(pos), permute(vel), permute(spin), permute(force), permute(torque);
-    permute(radius), permute(mass), permute(invMass), permute(invInertia), permute(tag);
-    permute(baseSpring), permute(cylinderSpring), permute(settle.snapshot);
-    for (std::size_t a = 0; a < nTotal; ++a) index[static_cast<std::size_t>(tag[a])] = static_cast<std::int32_t>(a);
-    permute(cellOf);
-    for (std::int32_t& k : cellParticles) k = oldToNew[static_cast<std::size_t>(k)];
-    // the previous list in the new numbering, so that springs are found again below
-    if (!list.start.empty()) {
-      NeighbourList renumbered;
-      renumbered.start.assign(nTotal + 1, 0);
-      for (std::size_t a = 0; a < nTotal; ++a) {
-        const auto o = static_cast<std::size_t>(newToOld[a]);
-        for (std::int32_t k = list.start[o]; k < list.start[o + 1]; ++k) {
-          renumbered.j.push_back(oldToNew[static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)])]);
-          renumbered.shift.push_back(list.shift[static_cast<std::size_t>(k)]);
-          renumbered.spring.push_back(list.spring[static_cast<std::size_t>(k)]);
-        }
-        renumbered.start[a + 1] = static_cast<std::int32_t>(renumbered.j.size());
-      }
-      list = std::move(renumbered);
-    }
+    renumbered.start[a + 1] = static_cast<std::int32_t>(renumbered.j.size());
   }
+  return renumbered;
+}
 
-  // the half stencil: self + 13 neighbours with a positive lexicographic offset
-  struct Offset {
-    int x, y, z;
+/// Renumbers the particles in cell order, so that neighbours are near in memory (the frozen
+/// ones among themselves, after the mobile ones): every per-particle array, the grid and the
+/// previous list (so that the springs are found again).
+void renumberInCellOrder(Simulation::State& s, CellGrid& g) {
+  std::vector<std::int32_t> newToOld;
+  newToOld.reserve(s.nTotal);
+  for (const std::int32_t k : g.cellParticles) {
+    if (static_cast<std::size_t>(k) < s.nMobile) newToOld.push_back(k);
+  }
+  for (const std::int32_t k : g.cellParticles) {
+    if (static_cast<std::size_t>(k) >= s.nMobile) newToOld.push_back(k);
+  }
+  std::vector<std::int32_t> oldToNew(s.nTotal);
+  for (std::size_t a = 0; a < s.nTotal; ++a) {
+    oldToNew[static_cast<std::size_t>(newToOld[a])] = static_cast<std::int32_t>(a);
+  }
+  auto permute = [&](auto& v) {
+    auto copy = v;
+    for (std::size_t a = 0; a < v.size(); ++a) v[a] = copy[static_cast<std::size_t>(newToOld[a])];
   };
+  permute(s.pos), permute(s.vel), permute(s.spin), permute(s.force), permute(s.torque);
+  permute(s.radius), permute(s.mass), permute(s.invMass), permute(s.invInertia), permute(s.tag);
+  permute(s.baseSpring), permute(s.cylinderSpring), permute(s.settle.snapshot);
+  for (std::size_t a = 0; a < s.nTotal; ++a) {
+    s.index[static_cast<std::size_t>(s.tag[a])] = static_cast<std::int32_t>(a);
+  }
+  permute(g.cellOf);
+  for (std::int32_t& k : g.cellParticles) k = oldToNew[static_cast<std::size_t>(k)];
+  if (!s.list.start.empty()) s.list = renumberedList(s.list, newToOld, oldToNew);
+}
+
+/// A cell offset of the stencil.
+struct Offset {
+  int x, y, z;
+};
+
+/// The half stencil: the 13 neighbour cells with a positive lexicographic offset in the grid's
+/// numbering (slow, middle, fast).
+std::vector<Offset> halfStencil(const CellGrid& g) {
   std::vector<Offset> stencil;
   for (int os = -1; os <= 1; ++os)
     for (int om = -1; om <= 1; ++om)
       for (int of = -1; of <= 1; ++of)
         if (os > 0 || (os == 0 && (om > 0 || (om == 0 && of > 0)))) {
           int o[3];
-          o[axis[0]] = of;
-          o[axis[1]] = om;
-          o[axis[2]] = os;
+          o[g.axis[0]] = of;
+          o[g.axis[1]] = om;
+          o[g.axis[2]] = os;
           stencil.push_back({o[0], o[1], o[2]});
         }
+  return stencil;
+}
 
-  NeighbourList old = std::move(list);
-  const bool carry = !old.start.empty() && spec.mu > 0.0;
-  list = NeighbourList{};
-  list.start.assign(nTotal + 1, 0);
-  list.j.reserve(old.j.size() + nTotal);
-  list.shift.reserve(old.j.size() + nTotal);
-  const double cut2 = cutoff * cutoff;
+/// Finds the pairs within the cutoff, row by row, into a fresh list (springs not yet set).
+/// A pair of a mobile and a frozen particle is always in the mobile particle's row (frozen
+/// rows are empty): each thread then handles the base under its own particles.
+class PairFinder {
+ public:
+  PairFinder(const Simulation::State& s, const CellGrid& g, double cutoff)
+      : m_s(s), m_g(g), m_cut2(cutoff * cutoff), m_stencil(halfStencil(g)),
+        m_cellHasFrozen(g.count, 0) {
+    for (std::size_t i = s.nMobile; i < s.nTotal; ++i) {
+      m_cellHasFrozen[static_cast<std::size_t>(g.cellOf[i])] = 1;
+    }
+  }
 
-  auto consider = [&](std::size_t i, std::int32_t j, int shiftCode) {
-    if (i >= nMobile && static_cast<std::size_t>(j) >= nMobile) return;  // frozen-frozen
-    const V3 d = pos[i] - pos[static_cast<std::size_t>(j)] + shiftTable[static_cast<std::size_t>(shiftCode)];
-    if (dot(d, d) >= cut2) return;
-    list.j.push_back(j);
-    list.shift.push_back(static_cast<std::uint8_t>(shiftCode));
-  };
-  // a pair of a mobile and a frozen particle is always in the mobile particle's row (frozen
-  // rows are empty): each thread then handles the base under its own particles
-  std::vector<std::uint8_t> cellHasFrozen(cellCount, 0);
-  for (std::size_t i = nMobile; i < nTotal; ++i) cellHasFrozen[static_cast<std::size_t>(cellOf[i])] = 1;
-  // the neighbour cell at offset o of cell ci, with the shift code of its periodic image
-  auto neighbourCell = [&](const int* ci, const Offset& o, std::size_t& cc, int& shiftCode) {
-    int idx[3] = {ci[0] + o.x, ci[1] + o.y, ci[2] + o.z};
-    int sh[3] = {0, 0, 0};
-    for (std::size_t a = 0; a < 3; ++a) {
-      if (idx[a] >= 0 && idx[a] < cells[a]) continue;
-      if (!periodic[a]) return false;
-      if (idx[a] < 0) {
-        idx[a] += cells[a];
-        sh[a] = 1;  // the partner's image is x_j - L: d = x_i - x_j + L
-      } else {
-        idx[a] -= cells[a];
-        sh[a] = -1;
-      }
+  NeighbourList find(std::size_t reserve) {
+    m_list.start.assign(m_s.nTotal + 1, 0);
+    m_list.j.reserve(reserve);
+    m_list.shift.reserve(reserve);
+    for (std::size_t i = 0; i < m_s.nTotal; ++i) {
+      if (i < m_s.nMobile) addRow(i);
+      m_list.start[i + 1] = static_cast<std::int32_t>(m_list.j.size());
     }
-    cc = static_cast<std::size_t>(cellIndex(idx));
-    shiftCode = (sh[0] + 1) + 3 * (sh[1] + 1) + 9 * (sh[2] + 1);
-    return true;
-  };
-  for (std::size_t i = 0; i < nTotal; ++i) {
-    if (i >= nMobile) {
-      list.start[i + 1] = static_cast<std::int32_t>(list.j.size());
-      continue;
-    }
-    const int c = cellOf[i];
+    return std::move(m_list);
+  }
+
+ private:
+  /// The pairs of mobile particle i: its own cell, the forward half of the stencil (every
+  /// partner) and the backward half (frozen partners only, their rows being empty).
+  void addRow(std::size_t i) {
+    const int c = m_g.cellOf[i];
     int ci[3];
-    ci[axis[0]] = c % cells[axis[0]];
-    ci[axis[1]] = (c / cells[axis[0]]) % cells[axis[1]];
-    ci[axis[2]] = c / (cells[axis[0]] * cells[axis[1]]);
+    m_g.coordinates(c, ci);
     // same cell: mobile partners later in the cell's order, frozen ones anywhere in it
     const auto self = static_cast<std::size_t>(c);
     bool after = false;
-    for (std::int32_t k = cellStart[self]; k < cellStart[self + 1]; ++k) {
-      const std::int32_t j = cellParticles[static_cast<std::size_t>(k)];
+    for (std::int32_t k = m_g.cellStart[self]; k < m_g.cellStart[self + 1]; ++k) {
+      const std::int32_t j = m_g.cellParticles[static_cast<std::size_t>(k)];
       if (static_cast<std::size_t>(j) == i) {
         after = true;
-      } else if (after || static_cast<std::size_t>(j) >= nMobile) {
+      } else if (after || static_cast<std::size_t>(j) >= m_s.nMobile) {
         consider(i, j, 13);
       }
     }
-    for (const Offset& o : stencil) {
+    const bool anyFrozen = m_s.nTotal > m_s.nMobile;
+    for (const Offset& o : m_stencil) {
       std::size_t cc = 0;
       int shiftCode = 13;
-      // the forward half: every partner
       if (neighbourCell(ci, o, cc, shiftCode)) {
-        for (std::int32_t k = cellStart[cc]; k < cellStart[cc + 1]; ++k) {
-          consider(i, cellParticles[static_cast<std::size_t>(k)], shiftCode);
+        for (std::int32_t k = m_g.cellStart[cc]; k < m_g.cellStart[cc + 1]; ++k) {
+          consider(i, m_g.cellParticles[static_cast<std::size_t>(k)], shiftCode);
         }
       }
-      // the backward half: frozen partners only (their rows are empty)
-      if (nTotal > nMobile && neighbourCell(ci, Offset{-o.x, -o.y, -o.z}, cc, shiftCode) &&
-          cellHasFrozen[cc]) {
-        for (std::int32_t k = cellStart[cc]; k < cellStart[cc + 1]; ++k) {
-          const std::int32_t j = cellParticles[static_cast<std::size_t>(k)];
-          if (static_cast<std::size_t>(j) >= nMobile) consider(i, j, shiftCode);
+      if (anyFrozen && neighbourCell(ci, Offset{-o.x, -o.y, -o.z}, cc, shiftCode) &&
+          m_cellHasFrozen[cc]) {
+        for (std::int32_t k = m_g.cellStart[cc]; k < m_g.cellStart[cc + 1]; ++k) {
+          const std::int32_t j = m_g.cellParticles[static_cast<std::size_t>(k)];
+          if (static_cast<std::size_t>(j) >= m_s.nMobile) consider(i, j, shiftCode);
         }
       }
     }
-    list.start[i + 1] = static_cast<std::int32_t>(list.j.size());
   }
 
-  // carry the springs over by identity
-  list.spring.assign(list.j.size(), V3{});
-  if (carry) {
-    for (std::size_t i = 0; i < nTotal; ++i) {
-      for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
-        V3 spring;
-        if (previousSpring(old, static_cast<std::int32_t>(i), list.j[static_cast<std::size_t>(k)], spring)) {
-          list.spring[static_cast<std::size_t>(k)] = spring;
-        }
+  /// Appends (i, j) with its periodic image if within the cutoff (never frozen-frozen).
+  void consider(std::size_t i, std::int32_t j, int shiftCode) {
+    if (i >= m_s.nMobile && static_cast<std::size_t>(j) >= m_s.nMobile) return;
+    const V3 d = m_s.pos[i] - m_s.pos[static_cast<std::size_t>(j)] +
+                 m_s.shiftTable[static_cast<std::size_t>(shiftCode)];
+    if (dot(d, d) >= m_cut2) return;
+    m_list.j.push_back(j);
+    m_list.shift.push_back(static_cast<std::uint8_t>(shiftCode));
+  }
+
+  /// The neighbour cell cc at offset o of cell ci, with the shift code of its periodic image;
+  /// false past an open boundary.
+  bool neighbourCell(const int* ci, const Offset& o, std::size_t& cc, int& shiftCode) const {
+    int idx[3] = {ci[0] + o.x, ci[1] + o.y, ci[2] + o.z};
+    int sh[3] = {0, 0, 0};
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (idx[a] >= 0 && idx[a] < m_g.cells[a]) continue;
+      if (!m_s.periodic[a]) return false;
+      if (idx[a] < 0) {
+        idx[a] += m_g.cells[a];
+        sh[a] = 1;  // the partner's image is x_j - L: d = x_i - x_j + L
+      } else {
+        idx[a] -= m_g.cells[a];
+        sh[a] = -1;
+      }
+    }
+    cc = static_cast<std::size_t>(m_g.index(idx));
+    shiftCode = (sh[0] + 1) + 3 * (sh[1] + 1) + 9 * (sh[2] + 1);
+    return true;
+  }
+
+  const Simulation::State& m_s;
+  const CellGrid& m_g;
+  double m_cut2;
+  std::vector<Offset> m_stencil;
+  std::vector<std::uint8_t> m_cellHasFrozen;
+  NeighbourList m_list;
+};
+
+/// The springs of `list` carried over from `old` by particle identity.
+void carrySprings(NeighbourList& list, const NeighbourList& old) {
+  for (std::size_t i = 0; i + 1 < list.start.size(); ++i) {
+    for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
+      V3 spring;
+      if (previousSpring(old, static_cast<std::int32_t>(i), list.j[static_cast<std::size_t>(k)], spring)) {
+        list.spring[static_cast<std::size_t>(k)] = spring;
       }
     }
   }
+}
+
+}  // namespace
+
+void Simulation::State::buildNeighbours() {
+  predictionStep = -1;
+  wrapPositions();
+  const double cutoff = 2.0 * maxRadius + spec.skin;
+  CellGrid grid = makeGrid(*this, cutoff);
+  sortIntoCells(grid, pos);
+  if (spec.sortEvery > 0 && builds % spec.sortEvery == 0) renumberInCellOrder(*this, grid);
+
+  NeighbourList old = std::move(list);
+  list = PairFinder(*this, grid, cutoff).find(old.j.size() + nTotal);
+  list.spring.assign(list.j.size(), V3{});
+  if (!old.start.empty() && spec.mu > 0.0) carrySprings(list, old);
 
   // split the threads' rows by their cost: a row, each pair (the sweep) and each touching
   // pair once more (gather, contact law, write-back), as the list finds them now; later
