@@ -380,37 +380,93 @@ double Simulation::State::predictedDrift() const {
   return m2;
 }
 
+namespace {
+
+/// A fused step by thread t of the team (early part, sweep, late part, with barriers between);
+/// the thread's working time, not its waits, goes to its clock (rebalanceRows reads it).
+void fusedStepOnThread(Simulation::State& s, int t, StepBarrier& barrier) {
+  const double started = omp_get_wtime();
+  s.fusedEarly(s, t);
+  double worked = omp_get_wtime() - started;
+  barrier.arriveAndWait();
+  double resumed = omp_get_wtime();
+  s.fusedSweep(s, t);
+  worked += omp_get_wtime() - resumed;
+  barrier.arriveAndWait();
+  resumed = omp_get_wtime();
+  s.fusedLate(s, t);
+  s.threadClock[static_cast<std::size_t>(t)].seconds += worked + (omp_get_wtime() - resumed);
+}
+
+/// A step of thread t of the team that may rebuild: kick + drift everything, rebuild on thread
+/// 0 if some particle moved more than `trigger` (the others wait at the next barrier), then the
+/// same sweep without its drift. False when the rebuild threw (into `error`): every thread sees
+/// that after the barrier, so all leave together.
+bool phasedStepOnThread(Simulation::State& s, int t, StepBarrier& barrier, double trigger,
+                        std::exception_ptr& error) {
+  const auto [lo, hi] = s.mobileRange(t);
+  s.threadDisplacement[static_cast<std::size_t>(t)] = s.kickDrift(lo, hi);
+  barrier.arriveAndWait();
+  const double moved = *std::max_element(s.threadDisplacement.begin(), s.threadDisplacement.end());
+  if (t == 0) {
+    try {
+      if (moved > trigger) s.buildNeighbours();
+    } catch (...) {
+      error = std::current_exception();
+    }
+    s.sweepDrifts = false;
+  }
+  barrier.arriveAndWait();
+  if (error) return false;
+  s.fusedEarly(s, t);
+  barrier.arriveAndWait();
+  s.fusedSweep(s, t);
+  barrier.arriveAndWait();
+  s.fusedLate(s, t);
+  return true;
+}
+
+}  // namespace
+
 void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
   // velocity Verlet: half kick + drift, forces at the new positions, half kick
   const double trigger = 0.25 * spec.skin * spec.skin;  // some particle moved > skin/2
-  const int nt = threadCount();
   // a step that will rebuild the list (known ahead: the closing kick predicts the next
   // drift) runs phase by phase; the others are fused
-  double predicted = predictionStep == step ? prediction : predictedDrift();
-  if (nt == 1) {
-    for (std::int64_t k = 0; k < count && end == RunEnd::Running; ++k) {
-      if (spec.fusedSteps && predicted <= trigger) {
-        fusedEarly(*this, 0);
-        fusedSweep(*this, 0);
-        fusedLate(*this, 0);
-        ++fusedStepCount;
-      } else {
-        if (kickDrift(0, nMobile) > trigger) buildNeighbours();
-        pairPhase(*this, 0);
-        finishKickPhase(*this, 0);
-      }
-      predicted = threadPrediction[0];
-      endStep(monitor);
+  const double predicted = predictionStep == step ? prediction : predictedDrift();
+  // the next call starts from the last prediction (a pass less for step(1))
+  prediction = threadCount() == 1 ? advanceOnOneThread(count, monitor, trigger, predicted)
+                                  : advanceOnTeam(count, monitor, trigger, predicted);
+  predictionStep = step;
+}
+
+double Simulation::State::advanceOnOneThread(std::int64_t count, bool monitor, double trigger,
+                                             double predicted) {
+  for (std::int64_t k = 0; k < count && end == RunEnd::Running; ++k) {
+    if (spec.fusedSteps && predicted <= trigger) {
+      fusedEarly(*this, 0);
+      fusedSweep(*this, 0);
+      fusedLate(*this, 0);
+      ++fusedStepCount;
+    } else {
+      if (kickDrift(0, nMobile) > trigger) buildNeighbours();
+      pairPhase(*this, 0);
+      finishKickPhase(*this, 0);
     }
-    prediction = predicted;  // the next call starts from it (a pass less for step(1))
-    predictionStep = step;
-    return;
+    predicted = threadPrediction[0];
+    endStep(monitor);
   }
+  return predicted;
+}
+
+double Simulation::State::advanceOnTeam(std::int64_t count, bool monitor, double trigger,
+                                        double predicted) {
   // one parallel region for all the steps; the serial parts (list builds, bookkeeping) run
   // on thread 0 between barriers, and an exception there is carried out of the region. Every thread
   // reads the same `predicted` (after a barrier), so all take the same branch. Either branch
   // sweeps with the shared particles' sums logged (SharedEntry): the result is the one-thread
   // result, whatever the split, so the split may follow the threads' measured speed.
+  const int nt = threadCount();
   std::exception_ptr error;
   bool stop = end != RunEnd::Running;
   StepBarrier barrier(nt);  // not OpenMP's: it sleeps soon (see StepBarrier)
@@ -421,42 +477,12 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
     // the barrier and the row chunks are for nt threads: with fewer, none steps
     const bool team = omp_get_num_threads() == nt;
     if (!team && t == 0) teamShort = true;
-    const auto tt = static_cast<std::size_t>(t);
     for (std::int64_t k = 0; team && k < count && !stop; ++k) {
       const bool fused = spec.fusedSteps && predicted <= trigger;
       if (fused) {
-        const double started = omp_get_wtime();
-        fusedEarly(*this, t);
-        double worked = omp_get_wtime() - started;
-        barrier.arriveAndWait();
-        double resumed = omp_get_wtime();
-        fusedSweep(*this, t);
-        worked += omp_get_wtime() - resumed;
-        barrier.arriveAndWait();
-        resumed = omp_get_wtime();
-        fusedLate(*this, t);
-        threadClock[tt].seconds += worked + (omp_get_wtime() - resumed);
-      } else {
-        // kick + drift everything, rebuild if needed, then the same sweep without its drift
-        const auto [lo, hi] = mobileRange(t);
-        threadDisplacement[tt] = kickDrift(lo, hi);
-        barrier.arriveAndWait();
-        const double moved = *std::max_element(threadDisplacement.begin(), threadDisplacement.end());
-        if (t == 0) {  // serial parts on thread 0, the others wait at the next barrier
-          try {
-            if (moved > trigger) buildNeighbours();
-          } catch (...) {
-            error = std::current_exception();
-          }
-          sweepDrifts = false;
-        }
-        barrier.arriveAndWait();
-        if (error) break;  // every thread sees it after the barrier: all leave together
-        fusedEarly(*this, t);
-        barrier.arriveAndWait();
-        fusedSweep(*this, t);
-        barrier.arriveAndWait();
-        fusedLate(*this, t);
+        fusedStepOnThread(*this, t, barrier);
+      } else if (!phasedStepOnThread(*this, t, barrier, trigger, error)) {
+        break;
       }
       barrier.arriveAndWait();
       if (t == 0) {
@@ -482,8 +508,7 @@ void Simulation::State::advanceSteps(std::int64_t count, bool monitor) {
   }
   sweepDrifts = true;
   if (error) std::rethrow_exception(error);
-  prediction = predicted;
-  predictionStep = step;
+  return predicted;
 }
 
 void Simulation::step(std::int64_t steps) {

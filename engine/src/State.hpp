@@ -216,6 +216,11 @@ struct Simulation::State {
   /// Runs up to `count` steps (fewer if the run ends); with `monitor` the settle criteria are
   /// checked after each step. Threads > 1: one parallel region for all the steps.
   void advanceSteps(std::int64_t count, bool monitor);
+  /// advanceSteps on one thread, and on a team of threads > 1: from the predicted drift of
+  /// the first step (`predicted`), returns that of the step after the last; `trigger`: the
+  /// squared drift that rebuilds the list.
+  double advanceOnOneThread(std::int64_t count, bool monitor, double trigger, double predicted);
+  double advanceOnTeam(std::int64_t count, bool monitor, double trigger, double predicted);
 
   // helpers
   void selectKernels();
