@@ -1,4 +1,4 @@
-# backends/lammps/: the LAMMPS backend (issue [7]): a job written as a LAMMPS deck with the same
+# backends/lammps/: the LAMMPS backend: a job written as a LAMMPS deck with the same
 # physics, run with MPI as a child process, its final state read back into a schema::Packing.
 # Links the engine for the pour (both engines start from the identical column), LammpsIO and the
 # scene checks; no JSON, HTTP or SQLite. LAMMPS is GPL: we drive its executable, we link no code.

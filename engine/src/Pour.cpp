@@ -1,4 +1,4 @@
-// The pour protocol (DESIGN §2): a rough base of frozen particles made from the seed, then N
+// The pour protocol: a rough base of frozen particles made from the seed, then N
 // particles placed at random without overlap in a dilute column above the base, at rest.
 
 #include <algorithm>

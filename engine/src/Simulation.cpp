@@ -1,5 +1,5 @@
 // Simulation lifecycle, velocity Verlet (translation and rotation, as LAMMPS fix nve/sphere),
-// invariant checks and the settle monitor (DESIGN §2).
+// invariant checks and the settle monitor (kinetic and structural criteria).
 
 #include "granular/engine/Simulation.hpp"
 

@@ -44,7 +44,8 @@ struct NeighbourList {
   std::vector<V3> spring;
 };
 
-/// Settle monitor (DESIGN §2); part of the checkpointed state.
+/// Settle monitor (the kinetic and structural criteria of Simulation::run); part of the
+/// checkpointed state.
 struct SettleMonitor {
   std::int64_t keBelowSince = -1;       ///< first step of the current run of low-KE checks
   std::int64_t snapshotStep = -1;       ///< step of the structural snapshot (-1: none)

@@ -1,4 +1,4 @@
-# Benchmarks: never timed assertions in tests. granular-scene-bench makes the issue [5] scene
+# Benchmarks: never timed assertions in tests. granular-scene-bench makes the benchmark scene
 # and times granular on it; side_by_side.py runs it against LAMMPS on the identical state.
 add_executable(granular-scene-bench SceneBench.cpp)
 target_link_libraries(granular-scene-bench PRIVATE granular_engine)

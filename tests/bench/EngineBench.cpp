@@ -1,4 +1,4 @@
-// Google Benchmark micro-benchmarks of the engine (issue [5]): neighbour build, the force
+// Google Benchmark micro-benchmarks of the engine: neighbour build, the force
 // kernel per law and friction, and a whole step. Scenes are fcc crystals compressed by 0.1 %
 // in a fully periodic box (deterministic, stable, all 12 neighbours in contact: denser than a
 // pour's z ~ 4.7, so figures per particle-step are lower than in a packing).

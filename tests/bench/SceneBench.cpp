@@ -1,12 +1,12 @@
 // granular-scene-bench: makes the benchmark scene and times granular on it, so that
-// tests/bench/side_by_side.py can run LAMMPS on the identical state (issue [5]).
+// tests/bench/side_by_side.py can run LAMMPS on the identical state.
 //   granular-scene-bench pour --n N --box L --mu MU --out FILE.data [--seed S] [--threads T]
 //       pours on a rough L x L base until settled (default criteria) and writes a LAMMPS
 //       data file (type 1 mobile, type 2 frozen)
 //   granular-scene-bench run FILE.data --box L --mu MU --steps K [--threads T] [--law hooke|hertz] [--fused 0|1] [--hash]
 //       reads the data file, runs K steps, prints one JSON line with particle_steps_per_s
 //   granular-scene-bench simplifications FILE.data --box L --steps K [--threads T] [--repeat R]
-//       the same state under each model simplification (issue [6]): Hertz or Hooke, with
+//       the same state under each model simplification: Hertz or Hooke, with
 //       friction and tangential damping, without the damping, without friction; one JSON line
 //       per variant with the kernel that ran (Simulation::model) and the speed-up over the full
 //       model (median of R alternating repeats)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Time per particle-step of granular over the benchmark sizes, the sizes interleaved in each
 round (so that a slow minute of a shared machine falls on all of them alike), medians over the
-rounds (issue [5], target 2). One thread is pinned to CPU 1 with taskset (the vCPUs of the
+rounds. One thread is pinned to CPU 1 with taskset (the vCPUs of the
 development VM are not equally fast); more threads are left to the OS. Usage:
 
     tests/bench/interleaved_sizes.py [--bench build/tests/bench/granular-scene-bench]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""granular against LAMMPS on the identical scene, side by side (issue [5]).
+"""granular against LAMMPS on the identical scene, side by side.
 
 For each scene (a settled mu = 0.5 Hooke packing on a periodic rough base, made by
 granular-scene-bench pour and written as a LAMMPS data file), runs K steps in granular

@@ -1,4 +1,5 @@
-// Two-body collisions against their analytic answers (DESIGN §1; issue [1] points 1-2).
+// Two-body collisions against their analytic answers (the force at a known overlap, the
+// restitution and the collision time).
 
 #include <gtest/gtest.h>
 

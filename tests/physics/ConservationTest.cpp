@@ -1,4 +1,4 @@
-// Conservation laws of the undamped, frictionless model (issue [1] point 3).
+// Conservation laws of the undamped, frictionless model.
 
 #include <gtest/gtest.h>
 

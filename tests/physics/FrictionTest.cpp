@@ -1,4 +1,4 @@
-// Friction: sliding to rolling at 5/7 of the launch speed; the Coulomb cap (issue [1] point 4).
+// Friction: sliding to rolling at 5/7 of the launch speed; the Coulomb cap.
 
 #include <gtest/gtest.h>
 

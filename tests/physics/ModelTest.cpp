@@ -1,4 +1,4 @@
-// The model a simulation reports (run.model, issue [6] point 4) against what it did: no
+// The model a simulation reports (run.model) against what it did: no
 // tangential force or spin without friction, the boundaries of each scene, frozen particles
 // only under a rough base.
 

@@ -1,5 +1,5 @@
-// Pours of the paper's protocol against the known packing fractions and coordination numbers
-// (issue [1] point 7). CTest label `validation`: each pour is N = 2000 on a 10x10 rough base.
+// Pours of the paper's protocol against the known packing fractions and coordination numbers.
+// CTest label `validation`: each pour is N = 2000 on a 10x10 rough base.
 // GRANULAR_VALIDATION_THREADS sets the engine threads (default 1).
 
 #include <gtest/gtest.h>
@@ -59,7 +59,7 @@ TEST(PourValidation, FrictionalPileMatchesTheKnownPackingFractionAndCoordination
 }
 
 TEST(PourValidation, FrictionlessPileIsDenserAndNearlyIsostatic) {
-  // frictionless piles creep for a long time (DESIGN §2); 200 tau (the default time limit) covers the 1-2.5e6 steps
+  // frictionless piles creep for a long time; 200 tau (the default time limit) covers the 1-2.5e6 steps
   // that the same model needs in LAMMPS
   const PourResult r = pour(0.0, 200.0);
   EXPECT_GE(r.phi, 0.625);

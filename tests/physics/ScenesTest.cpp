@@ -1,4 +1,4 @@
-// Scenes, determinism, checkpoint/restore and stability guards (issue [1] points 5, 6, 8).
+// Scenes, determinism, checkpoint/restore and stability guards.
 
 #include <gtest/gtest.h>
 

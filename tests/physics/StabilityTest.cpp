@@ -1,5 +1,5 @@
 // The stability map against velocity Verlet's analytic limit, and both sides of every guard:
-// the validation's refusal, the overlap bound and the kinetic-energy bound (issue [6] points 2-4).
+// the validation's refusal, the overlap bound and the kinetic-energy bound.
 
 #include <gtest/gtest.h>
 

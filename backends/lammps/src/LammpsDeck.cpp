@@ -26,7 +26,7 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
   const auto n = [](double v) { return lammpsNumber(v); };
 
   std::ostringstream in;
-  in << "# granular pour on LAMMPS (issue [7]): written by granular-worker, do not edit\n"
+  in << "# granular pour on LAMMPS: written by granular-worker, do not edit\n"
      << "echo none\nunits lj\natom_style sphere\n"
      << "boundary " << (cylinder ? "f f f" : "p p f") << "\nprocessors * * 1\n"
      << "comm_modify vel yes\n"
@@ -70,7 +70,7 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << deck.checkEvery << ")*" << deck.checkEvery << ")\n"
      << "run ${chunk} pre ${pre} post no\n"
      << "variable pre string no\n"
-     // guards (issue [1]): NaN or kinetic energy above the bound; overlap above the bound
+     // guards: NaN or kinetic energy above the bound; overlap above the bound
      << "if \"$(v_ketotal<=" << n(o.energyBound) << ") == 0\" then "
      << "\"print 'GRANULAR_FAIL code=energy step=$(step) ke=$(v_ketotal) bound=" << n(o.energyBound)
      << "'\" \"jump SELF granular_failed\"\n"

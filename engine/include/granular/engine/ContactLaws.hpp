@@ -9,8 +9,8 @@
 ///     F_t = f(delta/d) (-k_t Delta s_t - m_eff gamma_t v_t),  |F_t| <= mu |F_n|.
 /// `contactKernel` composes a law in the fixed order normal -> damping -> tangential spring ->
 /// Coulomb cap. It works on one contact in plain doubles (`ContactLane`): the pair loop calls it
-/// inside an `omp simd` loop (one call is one SIMD lane, every branch a select), the walls, the
-/// contact output and the probes call it for a single contact, so the forces are written once.
+/// inside an `omp simd` loop (one call is one SIMD lane, every branch a select), the walls and
+/// the contact output call it for a single contact, so the forces are written once.
 ///
 /// The law of a run is a `ContactLawModel` alternative, chosen once from `schema::ContactLaw`
 /// by `contactLawModel` and dispatched with `std::visit`; every visit instantiates every law,

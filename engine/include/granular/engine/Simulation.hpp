@@ -69,7 +69,7 @@ struct RunMetrics {
 };
 
 /// The model a simulation integrates, as the engine selected it at construction (the
-/// `run.model` block of a job's results, issue [6]): the force kernel, what is integrated and
+/// `run.model` block of a job's results): the force kernel, what is integrated and
 /// which boundaries exist. Mirrors State::selectKernels and the integrator's own tests.
 struct ModelDescription {
   ContactLaw law = ContactLaw::Hooke;
@@ -87,7 +87,7 @@ struct ModelDescription {
 
 class Simulation {
  public:
-  /// A pour (DESIGN §2): builds the scene (and a rough base from the seed), places spec.n
+  /// A pour: builds the scene (and a rough base from the seed), places spec.n
   /// particles at random without overlap in a dilute column at volume fraction spec.fill,
   /// at rest. Throws schema::ConfigError for a bad spec or an unstable dt.
   static Simulation pour(const SceneSpec& spec);

@@ -1,5 +1,5 @@
 #pragma once
-/// The LAMMPS backend of a job (issue [7], `"engine": "lammps"`): the same pour as granular's
+/// The LAMMPS backend of a job (`"engine": "lammps"`): the same pour as granular's
 /// (Simulation::pour from the seed: rough base and dilute column), written as a LAMMPS data
 /// file; a deck with the same physics, settle criteria and guards (LammpsDeck); LAMMPS run on
 /// K MPI ranks as a child process in the job directory; its final state and contact forces read

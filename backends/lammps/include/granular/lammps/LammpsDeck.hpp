@@ -1,6 +1,6 @@
 #pragma once
 /// The LAMMPS input deck of a pour: the same scene, physics, settle criteria and guards as
-/// granular's Simulation::run (DESIGN §2, issue [1]), written as a loop of short `run`s with
+/// granular's Simulation::run (settle criteria and runtime guards), written as a loop of short `run`s with
 /// the checks between them (LAMMPS `if`/`jump`), then the final state and contact forces.
 ///
 /// Files in the run directory: reads `initial.data`; writes `log.lammps` (with the lines
