@@ -25,25 +25,43 @@ Coefficients coefficientsOf(const SceneSpec& s) {
   return {s.kn, s.kt, s.gammaN, s.gammaT, s.mu, s.dt};
 }
 
+/// contactKernel's outputs for a single contact (the walls and the contact output).
+struct SingleContact {
+  V3 spring, normalForce, tangentialForce;
+  double ratio = 0.0;
+  void storeSpring(int, double x, double y, double z) { spring = {x, y, z}; }
+  void storeNormalForce(int, double fnx, double fny, double fnz) {
+    normalForce = {fnx, fny, fnz};
+    tangentialForce = {};
+    ratio = 0.0;
+  }
+  void storeForces(int, double, double, double, double fnx, double fny, double fnz, double tx,
+                   double ty, double tz, double coulombRatio) {
+    normalForce = {fnx, fny, fnz};
+    tangentialForce = {tx, ty, tz};
+    ratio = coulombRatio;
+  }
+};
+
 /// contactKernel for one contact given as vectors (the walls and the contact output). n: unit
 /// normal from j (or the wall) to i; overlap delta > 0; contactDiameter: d of f(delta/d);
 /// effectiveMass m_eff; relativeVelocity v_i - v_j; rolledSpin r_i w_i + r_j w_j. With Advance
 /// the spring is advanced in place; without it (output) it is only read. Returns the Coulomb
-/// ratio of ContactLane (|F_t| / (mu |F_n|) at the cap, 0 below it).
+/// ratio (|F_t| / (mu |F_n|) at the cap, 0 below it).
 template <class Law, bool Friction, bool Damped, bool Advance>
 inline double contactForce(const Coefficients& c, const V3& n, double overlap,
                            double contactDiameter, double effectiveMass,
                            const V3& relativeVelocity, const V3& rolledSpin, V3& spring,
                            V3& normalForce, V3& tangentialForce) {
-  ContactLane l{n.x, n.y, n.z, overlap, contactDiameter, effectiveMass,
-                relativeVelocity.x, relativeVelocity.y, relativeVelocity.z,
-                rolledSpin.x, rolledSpin.y, rolledSpin.z, spring.x, spring.y, spring.z,
-                0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  contactKernel<Law, Friction, Damped, Advance>(c, l);
-  if constexpr (Friction && Advance) spring = {l.sx, l.sy, l.sz};
-  normalForce = {l.fnx, l.fny, l.fnz};
-  tangentialForce = {l.tx, l.ty, l.tz};
-  return l.coulombRatio;
+  SingleContact out;
+  contactKernel<Law, Friction, Damped, Advance>(
+      c, out, 0, n.x, n.y, n.z, overlap, contactDiameter, effectiveMass, relativeVelocity.x,
+      relativeVelocity.y, relativeVelocity.z, rolledSpin.x, rolledSpin.y, rolledSpin.z, spring.x,
+      spring.y, spring.z);
+  if constexpr (Friction && Advance) spring = out.spring;
+  normalForce = out.normalForce;
+  tangentialForce = out.tangentialForce;
+  return out.ratio;
 }
 
 using Diagnostics = Simulation::State::ForceDiagnostics;
@@ -68,6 +86,28 @@ struct alignas(64) PairBatch {
   alignas(64) double lx[kBatch], ly[kBatch], lz[kBatch];
   alignas(64) double overlap[kBatch], ratio[kBatch];
   std::int32_t row[kBatch], j[kBatch], k[kBatch];
+
+  // contactKernel's outputs into lane m
+  void storeSpring(int m, double x, double y, double z) {
+    sx[m] = x;
+    sy[m] = y;
+    sz[m] = z;
+  }
+  void storeNormalForce(int m, double fnx, double fny, double fnz) {
+    fx[m] = fnx;
+    fy[m] = fny;
+    fz[m] = fnz;
+  }
+  void storeForces(int m, double nx, double ny, double nz, double fnx, double fny, double fnz,
+                   double tx, double ty, double tz, double coulombRatio) {
+    ratio[m] = coulombRatio;
+    lx[m] = ny * tz - nz * ty;
+    ly[m] = nz * tx - nx * tz;
+    lz[m] = nx * ty - ny * tx;
+    fx[m] = fnx + tx;
+    fy[m] = fny + ty;
+    fz[m] = fnz + tz;
+  }
 };
 
 /// Pass 2: the contact geometry and contactKernel over lanes [0, count), count a multiple of
@@ -80,47 +120,12 @@ void batchForces(PairBatch& b, const Coefficients& c, int count) {
     const double r = std::sqrt(b.dx[m] * b.dx[m] + b.dy[m] * b.dy[m] + b.dz[m] * b.dz[m]);
     const double overlap = b.radsum[m] - r;
     const double inv = 1.0 / r;
-    ContactLane l;
-    l.nx = inv * b.dx[m];
-    l.ny = inv * b.dy[m];
-    l.nz = inv * b.dz[m];
-    l.overlap = overlap;
-    l.contactDiameter = b.radsum[m];
-    l.effectiveMass = 1.0 / b.meff[m];
-    l.vx = b.vx[m];
-    l.vy = b.vy[m];
-    l.vz = b.vz[m];
-    if constexpr (Friction) {
-      l.wx = b.wx[m];
-      l.wy = b.wy[m];
-      l.wz = b.wz[m];
-      l.sx = b.sx[m];
-      l.sy = b.sy[m];
-      l.sz = b.sz[m];
-    } else {
-      l.wx = l.wy = l.wz = l.sx = l.sy = l.sz = 0.0;
-    }
-    contactKernel<Law, Friction, Damped, Advance>(c, l);
     b.overlap[m] = overlap;
-    double fx = l.fnx, fy = l.fny, fz = l.fnz;
-    if constexpr (Friction) {
-      if constexpr (Advance) {
-        b.sx[m] = l.sx;
-        b.sy[m] = l.sy;
-        b.sz[m] = l.sz;
-      }
-      b.ratio[m] = l.coulombRatio;
-      // the lever n x F_t of the torques
-      b.lx[m] = l.ny * l.tz - l.nz * l.ty;
-      b.ly[m] = l.nz * l.tx - l.nx * l.tz;
-      b.lz[m] = l.nx * l.ty - l.ny * l.tx;
-      fx += l.tx;
-      fy += l.ty;
-      fz += l.tz;
-    }
-    b.fx[m] = fx;
-    b.fy[m] = fy;
-    b.fz[m] = fz;
+    contactKernel<Law, Friction, Damped, Advance>(
+        c, b, m, inv * b.dx[m], inv * b.dy[m], inv * b.dz[m], overlap, b.radsum[m],
+        1.0 / b.meff[m], b.vx[m], b.vy[m], b.vz[m], Friction ? b.wx[m] : 0.0,
+        Friction ? b.wy[m] : 0.0, Friction ? b.wz[m] : 0.0, Friction ? b.sx[m] : 0.0,
+        Friction ? b.sy[m] : 0.0, Friction ? b.sz[m] : 0.0);
   }
 }
 

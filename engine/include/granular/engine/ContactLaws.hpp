@@ -8,9 +8,9 @@
 ///     F_n = f(delta/d) (k_n delta n - m_eff gamma_n v_n),
 ///     F_t = f(delta/d) (-k_t Delta s_t - m_eff gamma_t v_t),  |F_t| <= mu |F_n|.
 /// `contactKernel` composes a law in the fixed order normal -> damping -> tangential spring ->
-/// Coulomb cap. It works on one contact in plain doubles (`ContactLane`): the pair loop calls it
-/// inside an `omp simd` loop (one call is one SIMD lane, every branch a select), the walls and
-/// the contact output call it for a single contact, so the forces are written once.
+/// Coulomb cap. It works on one contact in plain doubles: the pair loop calls it inside an
+/// `omp simd` loop (one call is one SIMD lane, every branch a select), the walls and the
+/// contact output call it for a single contact, so the forces are written once.
 ///
 /// The law of a run is a `ContactLawModel` alternative, chosen once from `schema::ContactLaw`
 /// by `contactLawModel` and dispatched with `std::visit`; every visit instantiates every law,
@@ -157,51 +157,49 @@ void forEachContactLaw(Visitor&& visit) {
       static_cast<ContactLawModel*>(nullptr));
 }
 
-/// One contact's inputs and outputs in plain doubles: a SIMD lane of the pair loop, or a wall
-/// contact. Inputs: the unit normal n from j (or the wall) to i, the overlap delta > 0 [d], the
-/// contact diameter d of f(delta/d) [d], m_eff [m], v_i - v_j [d/tau], the rolled spin
-/// r_i w_i + r_j w_j [d/tau], the tangential spring Delta s_t [d] (advanced in place with
-/// Advance). Outputs: F_n . n, F_t (both on i) [m g], and |F_t| / (mu |F_n|) for a contact at
-/// the Coulomb limit (0 for the others, which are below 1 by construction).
-struct ContactLane {
-  double nx, ny, nz, overlap, contactDiameter, effectiveMass;
-  double vx, vy, vz, wx, wy, wz, sx, sy, sz;
-  double normalForce, fnx, fny, fnz, tx, ty, tz, coulombRatio;
-};
-
 /// The contact law of one contact, in the fixed order: normal spring + damping -> tangential
 /// spring (integrated over dt and rotated into the tangent plane with Advance; only read
 /// without) + damping -> Coulomb cap on spring and damping together (as LAMMPS gran/*/history).
 /// Friction false (mu = 0): no tangential part; Damped false (gamma_t = 0): no tangential
 /// dashpot. Branch-free: each branch is a select, so that it vectorises in a SIMD loop.
-template <class Law, bool Friction, bool Damped, bool Advance>
-[[gnu::always_inline]] inline void contactKernel(const ContactCoefficients& c, ContactLane& l) {
-  const double f = Law::scale(l.overlap, l.contactDiameter);
-  const double meff = l.effectiveMass;
+///
+/// Inputs, all by value: the unit normal n from j (or the wall) to i, the overlap delta > 0
+/// [d], the contact diameter d of f(delta/d) [d], m_eff [m], v_i - v_j [d/tau], the rolled
+/// spin r_i w_i + r_j w_j [d/tau], the tangential spring Delta s_t [d]. Outputs go to `out`
+/// at lane m (a SIMD lane of the pair loop's batch, or a single contact):
+///   out.storeSpring(m, s) with Friction and Advance: the advanced spring;
+///   out.storeForces(m, n, F_n, F_t, ratio) with Friction: the normal and tangential force on
+///   i [m g] and |F_t| / (mu |F_n|) for a contact at the Coulomb limit (0 for the others,
+///   which are below 1 by construction); out.storeNormalForce(m, F_n) without.
+/// No aggregate is made per contact: inside an `omp simd` loop one would be kept in memory
+/// per lane instead of in registers.
+template <class Law, bool Friction, bool Damped, bool Advance, class Out>
+[[gnu::always_inline]] inline void contactKernel(const ContactCoefficients& c, Out& out, int m,
+                                                 double nx, double ny, double nz, double overlap,
+                                                 double contactDiameter, double meff, double vx,
+                                                 double vy, double vz, double wx, double wy,
+                                                 double wz, double sx, double sy, double sz) {
+  const double f = Law::scale(overlap, contactDiameter);
   // normal: spring and dashpot
-  const double vn = l.vx * l.nx + l.vy * l.ny + l.vz * l.nz;
-  l.normalForce = Law::normalForce(c, f, l.overlap, meff, vn);
-  l.fnx = l.normalForce * l.nx;
-  l.fny = l.normalForce * l.ny;
-  l.fnz = l.normalForce * l.nz;
+  const double vn = vx * nx + vy * ny + vz * nz;
+  const double normalForce = Law::normalForce(c, f, overlap, meff, vn);
+  const double fnx = normalForce * nx, fny = normalForce * ny, fnz = normalForce * nz;
   if constexpr (!Friction) {
-    l.tx = l.ty = l.tz = 0.0;
-    l.coulombRatio = 0.0;
+    out.storeNormalForce(m, fnx, fny, fnz);
   } else {
     // relative surface velocity: v_t - (r_i w_i + r_j w_j) x n
-    const double vsx = (l.vx - vn * l.nx) - (l.wy * l.nz - l.wz * l.ny);
-    const double vsy = (l.vy - vn * l.ny) - (l.wz * l.nx - l.wx * l.nz);
-    const double vsz = (l.vz - vn * l.nz) - (l.wx * l.ny - l.wy * l.nx);
-    double sx = l.sx, sy = l.sy, sz = l.sz;
+    const double vsx = (vx - vn * nx) - (wy * nz - wz * ny);
+    const double vsy = (vy - vn * ny) - (wz * nx - wx * nz);
+    const double vsz = (vz - vn * nz) - (wx * ny - wy * nx);
     if constexpr (Advance) {
       // integrate the spring, then rotate it into the current tangent plane
       sx += c.dt * vsx;
       sy += c.dt * vsy;
       sz += c.dt * vsz;
-      const double sn = sx * l.nx + sy * l.ny + sz * l.nz;
-      sx -= sn * l.nx;
-      sy -= sn * l.ny;
-      sz -= sn * l.nz;
+      const double sn = sx * nx + sy * ny + sz * nz;
+      sx -= sn * nx;
+      sy -= sn * ny;
+      sz -= sn * nz;
     }
     // tangential: spring, then dashpot
     const double stiffness = Law::tangentialStiffness(c, f);
@@ -213,7 +211,7 @@ template <class Law, bool Friction, bool Damped, bool Advance>
       tz -= g * vsz;
     }
     // Coulomb: rescale so that |F_t| = mu |F_n|, the dashpot included
-    const double cap = c.mu * std::fabs(l.normalForce);
+    const double cap = c.mu * std::fabs(normalForce);
     const double ft2 = tx * tx + ty * ty + tz * tz;
     const bool capped = ft2 > cap * cap;
     const double capScale = cap / std::sqrt(ft2);  // 0/0 where not capped: selected away
@@ -221,32 +219,29 @@ template <class Law, bool Friction, bool Damped, bool Advance>
     if constexpr (Advance) {
       // the spring that gives the capped force with the same dashpot part
       const bool rescale = capped & ((sx * sx + sy * sy + sz * sz) != 0.0);
-      double hx = 0.0, hy = 0.0, hz = 0.0;
       if constexpr (Damped) {
         const double h = Law::dampingOverStiffness(c, meff);
-        hx = h * vsx;
-        hy = h * vsy;
-        hz = h * vsz;
+        const double hx = h * vsx, hy = h * vsy, hz = h * vsz;
+        const double cx = scale * (sx + hx) - hx, cy = scale * (sy + hy) - hy,
+                     cz = scale * (sz + hz) - hz;
+        sx = rescale ? cx : sx;
+        sy = rescale ? cy : sy;
+        sz = rescale ? cz : sz;
+      } else {
+        const double cx = scale * sx, cy = scale * sy, cz = scale * sz;
+        sx = rescale ? cx : sx;
+        sy = rescale ? cy : sy;
+        sz = rescale ? cz : sz;
       }
-      const double cx = Damped ? scale * (sx + hx) - hx : scale * sx;
-      const double cy = Damped ? scale * (sy + hy) - hy : scale * sy;
-      const double cz = Damped ? scale * (sz + hz) - hz : scale * sz;
-      sx = rescale ? cx : sx;
-      sy = rescale ? cy : sy;
-      sz = rescale ? cz : sz;
+      out.storeSpring(m, sx, sy, sz);
     }
-    l.sx = sx;
-    l.sy = sy;
-    l.sz = sz;
     tx *= scale;
     ty *= scale;
     tz *= scale;
     const double capOrOne = cap > 0.0 ? cap : 1.0;
     const double cappedRatio = std::sqrt(tx * tx + ty * ty + tz * tz) / capOrOne;
-    l.tx = tx;
-    l.ty = ty;
-    l.tz = tz;
-    l.coulombRatio = (capped & (cap > 0.0)) ? cappedRatio : 0.0;
+    const double ratio = (capped & (cap > 0.0)) ? cappedRatio : 0.0;
+    out.storeForces(m, nx, ny, nz, fnx, fny, fnz, tx, ty, tz, ratio);
   }
 }
 
