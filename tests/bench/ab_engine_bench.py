@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Two builds of engine_bench side by side: A and B alternate in every round (so that a slow
 minute of a shared machine falls on both alike), one thread pinned to CPU 1 with taskset;
-prints each benchmark's median particle-steps per second of A and B over the rounds and the
-ratio B / A (> 1: B is faster). Usage:
+prints each benchmark's median particle-steps per second of A and B over the rounds, their
+ratio B / A (> 1: B is faster) and the median of the per-round ratios. Usage:
 
     tests/bench/ab_engine_bench.py A/engine_bench B/engine_bench [--rounds 5]
         [--filter 'forceKernel.*/13/|wholeStep/13/1'] [--min-time 0.5]
@@ -36,15 +36,17 @@ def main():
         for side in order:
             for name, rate in run(getattr(args, side), args.filter, args.min_time).items():
                 rates[side].setdefault(name, []).append(rate)
-    print("%-40s %14s %14s %8s %s" % ("benchmark", "A [p-steps/s]", "B [p-steps/s]", "B/A",
-                                       "B/A per round"))
+    print("%-40s %14s %14s %8s %8s %s" % ("benchmark", "A [p-steps/s]", "B [p-steps/s]", "B/A",
+                                            "median", "B/A per round"))
     for name in rates["a"]:
         a, b = rates["a"][name], rates["b"].get(name, [])
         if not b:
             continue
         ma, mb = statistics.median(a), statistics.median(b)
-        per = " ".join("%.3f" % (y / x) for x, y in zip(a, b))
-        print("%-40s %14.4g %14.4g %8.3f %s" % (name, ma, mb, mb / ma, per))
+        ratios = [y / x for x, y in zip(a, b)]
+        per = " ".join("%.3f" % r for r in ratios)
+        print("%-40s %14.4g %14.4g %8.3f %8.3f %s" % (name, ma, mb, mb / ma,
+                                                     statistics.median(ratios), per))
 
 
 if __name__ == "__main__":
