@@ -1,6 +1,8 @@
-// The pair loop and the contact kernel (DESIGN §1; paper Eqs. 1-2). One kernel, specialised at
-// compile time by the law (Hooke/Hertz), friction (mu > 0) and tangential damping (gamma_t > 0).
-// The order is fixed here: normal spring + damping -> tangential spring + damping -> Coulomb cap.
+// The pair loop, the wall contacts and the contact output; the contact law itself (paper
+// Eqs. 1-2, in the fixed order normal -> damping -> tangential spring -> Coulomb cap) is
+// ContactLaws.hpp's contactKernel, which every path here calls: in SIMD lanes for the pairs,
+// once per contact for the walls and the output. The kernels are specialised at compile time
+// by the law, friction (mu > 0) and tangential damping (gamma_t > 0) and chosen once per run.
 
 #include <omp.h>
 
@@ -9,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <variant>
 
 #include "State.hpp"
 #include "granular/engine/ContactLaws.hpp"
@@ -16,68 +19,49 @@
 namespace granular::engine {
 namespace {
 
-/// Coefficients the kernel reads, copied once per evaluation so the loop sees locals.
-struct Coefficients {
-  double kn, kt, gammaN, gammaT, mu, dt;
-};
+using Coefficients = ContactCoefficients;
 
 Coefficients coefficientsOf(const SceneSpec& s) {
   return {s.kn, s.kt, s.gammaN, s.gammaT, s.mu, s.dt};
 }
 
-/// Forces of one contact on i. n: unit normal from j (or the wall) to i; overlap delta > 0;
-/// contactDiameter: d of f(delta/d); effectiveMass m_eff; relativeVelocity v_i - v_j;
-/// rolledSpin r_i w_i + r_j w_j. With Advance the spring is integrated, projected into the
-/// tangent plane and truncated; without it (output) the spring is only read.
-/// Returns |F_t| / (mu |F_n|) after the cap for a contact at the Coulomb limit, 0 otherwise
-/// (an uncapped contact is below 1 by construction, and skipping its ratio saves a division).
+/// contactKernel's outputs for a single contact (the walls and the contact output).
+struct SingleContact {
+  V3 spring, normalForce, tangentialForce;
+  double ratio = 0.0;
+  void storeSpring(int, double x, double y, double z) { spring = {x, y, z}; }
+  void storeNormalForce(int, double fnx, double fny, double fnz) {
+    normalForce = {fnx, fny, fnz};
+    tangentialForce = {};
+    ratio = 0.0;
+  }
+  void storeForces(int, double, double, double, double fnx, double fny, double fnz, double tx,
+                   double ty, double tz, double coulombRatio) {
+    normalForce = {fnx, fny, fnz};
+    tangentialForce = {tx, ty, tz};
+    ratio = coulombRatio;
+  }
+};
+
+/// contactKernel for one contact given as vectors (the walls and the contact output). n: unit
+/// normal from j (or the wall) to i; overlap delta > 0; contactDiameter: d of f(delta/d);
+/// effectiveMass m_eff; relativeVelocity v_i - v_j; rolledSpin r_i w_i + r_j w_j. With Advance
+/// the spring is advanced in place; without it (output) it is only read. Returns the Coulomb
+/// ratio (|F_t| / (mu |F_n|) at the cap, 0 below it).
 template <class Law, bool Friction, bool Damped, bool Advance>
 inline double contactForce(const Coefficients& c, const V3& n, double overlap,
                            double contactDiameter, double effectiveMass,
                            const V3& relativeVelocity, const V3& rolledSpin, V3& spring,
                            V3& normalForce, V3& tangentialForce) {
-  const double f = Law::factor(overlap, contactDiameter);
-  // normal: f (k_n delta - m_eff gamma_n v_n) n
-  const double vn = dot(relativeVelocity, n);
-  const double normalMagnitude = f * (c.kn * overlap - effectiveMass * c.gammaN * vn);
-  normalForce = normalMagnitude * n;
-  if constexpr (!Friction) {
-    tangentialForce = {};
-    return 0.0;
-  } else {
-    // relative surface velocity, tangential part: v_t - (r_i w_i + r_j w_j) x n
-    const V3 vt = relativeVelocity - vn * n;
-    const V3 vSurface = vt - cross(rolledSpin, n);
-    if constexpr (Advance) {
-      // integrate the spring, then rotate it into the current tangent plane
-      spring += c.dt * vSurface;
-      spring -= dot(spring, n) * n;
-    }
-    V3 ft = -(f * c.kt) * spring;
-    if constexpr (Damped) ft -= (f * effectiveMass * c.gammaT) * vSurface;
-    const double cap = c.mu * std::fabs(normalMagnitude);
-    const double ft2 = dot(ft, ft);
-    double ratio = 0.0;  // only contacts at the cap report their ratio (the others are < 1)
-    if (ft2 > cap * cap) {
-      // Coulomb: rescale so that |F_t| = mu |F_n|, the damping part included
-      const double scale = cap / std::sqrt(ft2);
-      if constexpr (Advance) {
-        const double springNorm2 = dot(spring, spring);
-        if (springNorm2 != 0.0) {
-          if constexpr (Damped) {
-            const V3 dampingShift = (effectiveMass * c.gammaT / c.kt) * vSurface;
-            spring = scale * (spring + dampingShift) - dampingShift;
-          } else {
-            spring = scale * spring;
-          }
-        }
-      }
-      ft = scale * ft;
-      ratio = cap > 0.0 ? std::sqrt(dot(ft, ft)) / cap : 0.0;
-    }
-    tangentialForce = ft;
-    return ratio;
-  }
+  SingleContact out;
+  contactKernel<Law, Friction, Damped, Advance>(
+      c, out, 0, n.x, n.y, n.z, overlap, contactDiameter, effectiveMass, relativeVelocity.x,
+      relativeVelocity.y, relativeVelocity.z, rolledSpin.x, rolledSpin.y, rolledSpin.z, spring.x,
+      spring.y, spring.z);
+  if constexpr (Friction && Advance) spring = out.spring;
+  normalForce = out.normalForce;
+  tangentialForce = out.tangentialForce;
+  return out.ratio;
 }
 
 using Diagnostics = Simulation::State::ForceDiagnostics;
@@ -102,91 +86,46 @@ struct alignas(64) PairBatch {
   alignas(64) double lx[kBatch], ly[kBatch], lz[kBatch];
   alignas(64) double overlap[kBatch], ratio[kBatch];
   std::int32_t row[kBatch], j[kBatch], k[kBatch];
+
+  // contactKernel's outputs into lane m
+  void storeSpring(int m, double x, double y, double z) {
+    sx[m] = x;
+    sy[m] = y;
+    sz[m] = z;
+  }
+  void storeNormalForce(int m, double fnx, double fny, double fnz) {
+    fx[m] = fnx;
+    fy[m] = fny;
+    fz[m] = fnz;
+  }
+  void storeForces(int m, double nx, double ny, double nz, double fnx, double fny, double fnz,
+                   double tx, double ty, double tz, double coulombRatio) {
+    ratio[m] = coulombRatio;
+    lx[m] = ny * tz - nz * ty;
+    ly[m] = nz * tx - nx * tz;
+    lz[m] = nx * ty - ny * tx;
+    fx[m] = fnx + tx;
+    fy[m] = fny + ty;
+    fz[m] = fnz + tz;
+  }
 };
 
-/// Pass 2: the contact law (paper Eqs. 1-2, the order of contactForce) over lanes [0, count),
-/// count a multiple of 8 (padded), so no lane runs in a scalar remainder loop.
+/// Pass 2: the contact geometry and contactKernel over lanes [0, count), count a multiple of
+/// 8 (padded), so no lane runs in a scalar remainder loop.
 template <class Law, bool Friction, bool Damped, bool Advance>
 void batchForces(PairBatch& b, const Coefficients& c, int count) {
 #pragma omp simd
   for (int m = 0; m < count; ++m) {
+    // geometry: the overlap and the unit normal from j to i
     const double r = std::sqrt(b.dx[m] * b.dx[m] + b.dy[m] * b.dy[m] + b.dz[m] * b.dz[m]);
     const double overlap = b.radsum[m] - r;
     const double inv = 1.0 / r;
-    const double nx = inv * b.dx[m], ny = inv * b.dy[m], nz = inv * b.dz[m];
-    const double f = Law::factor(overlap, b.radsum[m]);
-    const double meff = 1.0 / b.meff[m];
-    const double vx = b.vx[m], vy = b.vy[m], vz = b.vz[m];
-    const double vn = vx * nx + vy * ny + vz * nz;
-    const double normalMagnitude = f * (c.kn * overlap - meff * c.gammaN * vn);
-    double fx = normalMagnitude * nx, fy = normalMagnitude * ny, fz = normalMagnitude * nz;
     b.overlap[m] = overlap;
-    if constexpr (Friction) {
-      const double wx = b.wx[m], wy = b.wy[m], wz = b.wz[m];
-      // v_surface = v_t - (r_i w_i + r_j w_j) x n
-      const double vsx = (vx - vn * nx) - (wy * nz - wz * ny);
-      const double vsy = (vy - vn * ny) - (wz * nx - wx * nz);
-      const double vsz = (vz - vn * nz) - (wx * ny - wy * nx);
-      double sx = b.sx[m], sy = b.sy[m], sz = b.sz[m];
-      if constexpr (Advance) {
-        sx += c.dt * vsx;
-        sy += c.dt * vsy;
-        sz += c.dt * vsz;
-        const double sn = sx * nx + sy * ny + sz * nz;
-        sx -= sn * nx;
-        sy -= sn * ny;
-        sz -= sn * nz;
-      }
-      const double fkt = f * c.kt;
-      double tx = -fkt * sx, ty = -fkt * sy, tz = -fkt * sz;
-      if constexpr (Damped) {
-        const double g = f * meff * c.gammaT;
-        tx -= g * vsx;
-        ty -= g * vsy;
-        tz -= g * vsz;
-      }
-      const double cap = c.mu * std::fabs(normalMagnitude);
-      const double ft2 = tx * tx + ty * ty + tz * tz;
-      const bool capped = ft2 > cap * cap;
-      // computed in every lane (0/0 in lanes that are not capped is selected away)
-      const double capScale = cap / std::sqrt(ft2);
-      const double scale = capped ? capScale : 1.0;
-      if constexpr (Advance) {
-        const bool rescale = capped & ((sx * sx + sy * sy + sz * sz) != 0.0);
-        if constexpr (Damped) {
-          const double h = meff * c.gammaT / c.kt;
-          const double hx = h * vsx, hy = h * vsy, hz = h * vsz;
-          const double cx = scale * (sx + hx) - hx, cy = scale * (sy + hy) - hy,
-                       cz = scale * (sz + hz) - hz;
-          sx = rescale ? cx : sx;
-          sy = rescale ? cy : sy;
-          sz = rescale ? cz : sz;
-        } else {
-          const double cx = scale * sx, cy = scale * sy, cz = scale * sz;
-          sx = rescale ? cx : sx;
-          sy = rescale ? cy : sy;
-          sz = rescale ? cz : sz;
-        }
-        b.sx[m] = sx;
-        b.sy[m] = sy;
-        b.sz[m] = sz;
-      }
-      tx *= scale;
-      ty *= scale;
-      tz *= scale;
-      const double capOrOne = cap > 0.0 ? cap : 1.0;
-      const double cappedRatio = std::sqrt(tx * tx + ty * ty + tz * tz) / capOrOne;
-      b.ratio[m] = (capped & (cap > 0.0)) ? cappedRatio : 0.0;
-      b.lx[m] = ny * tz - nz * ty;
-      b.ly[m] = nz * tx - nx * tz;
-      b.lz[m] = nx * ty - ny * tx;
-      fx += tx;
-      fy += ty;
-      fz += tz;
-    }
-    b.fx[m] = fx;
-    b.fy[m] = fy;
-    b.fz[m] = fz;
+    contactKernel<Law, Friction, Damped, Advance>(
+        c, b, m, inv * b.dx[m], inv * b.dy[m], inv * b.dz[m], overlap, b.radsum[m],
+        1.0 / b.meff[m], b.vx[m], b.vy[m], b.vz[m], Friction ? b.wx[m] : 0.0,
+        Friction ? b.wy[m] : 0.0, Friction ? b.wz[m] : 0.0, Friction ? b.sx[m] : 0.0,
+        Friction ? b.sy[m] : 0.0, Friction ? b.sz[m] : 0.0);
   }
 }
 
@@ -740,54 +679,50 @@ void selectFriction(Simulation::State& s) {
   }
 }
 
-}  // namespace
-
-void Simulation::State::selectKernels() {
-  if (spec.law == ContactLaw::Hooke) {
-    selectFriction<HookeLaw>(*this);
-  } else {
-    selectFriction<HertzLaw>(*this);
-  }
-}
-
-double Simulation::State::elasticEnergy() const {
+/// Elastic energy of every contact under Law: the normal springs and, with friction, the
+/// tangential ones (ContactLaws.hpp) [m g d].
+template <class Law>
+double elasticEnergyT(const Simulation::State& s) {
+  const SceneSpec& spec = s.spec;
+  const bool friction = spec.mu > 0.0;
   double e = 0.0;
-  const bool hooke = spec.law == ContactLaw::Hooke;
-  auto normal = [&](double overlap, double diameter) {
-    return hooke ? HookeLaw::normalEnergy(spec.kn, overlap, diameter)
-                 : HertzLaw::normalEnergy(spec.kn, overlap, diameter);
+  auto add = [&](const V3& spring, double overlap, double diameter) {
+    e += Law::normalEnergy(spec.kn, overlap, diameter);
+    if (friction) e += Law::tangentialEnergy(spec.kt, overlap, diameter, dot(spring, spring));
   };
-  auto tangential = [&](const V3& spring, double overlap, double diameter) {
-    const double f = hooke ? 1.0 : HertzLaw::factor(overlap, diameter);
-    return 0.5 * f * spec.kt * dot(spring, spring);
-  };
-  for (std::size_t i = 0; i < nTotal; ++i) {
-    for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
-      const auto j = static_cast<std::size_t>(list.j[static_cast<std::size_t>(k)]);
-      const V3 d = pos[i] - pos[j] + shiftTable[list.shift[static_cast<std::size_t>(k)]];
-      const double radsum = radius[i] + radius[j];
+  for (std::size_t i = 0; i < s.nTotal; ++i) {
+    for (std::int32_t k = s.list.start[i]; k < s.list.start[i + 1]; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      const auto j = static_cast<std::size_t>(s.list.j[kk]);
+      const V3 d = s.pos[i] - s.pos[j] + s.shiftTable[s.list.shift[kk]];
+      const double radsum = s.radius[i] + s.radius[j];
       const double r = std::sqrt(dot(d, d));
-      if (r >= radsum) continue;
-      e += normal(radsum - r, radsum);
-      if (spec.mu > 0.0) e += tangential(list.spring[static_cast<std::size_t>(k)], radsum - r, radsum);
+      if (r < radsum) add(s.list.spring[kk], radsum - r, radsum);
     }
   }
-  for (std::size_t i = 0; i < nMobile; ++i) {
-    if (baseWall && pos[i].z - baseZ < radius[i]) {
-      const double overlap = radius[i] - (pos[i].z - baseZ);
-      e += normal(overlap, 2.0 * radius[i]);
-      if (spec.mu > 0.0) e += tangential(baseSpring[i], overlap, 2.0 * radius[i]);
+  for (std::size_t i = 0; i < s.nMobile; ++i) {
+    const double diameter = 2.0 * s.radius[i];
+    if (s.baseWall && s.pos[i].z - s.baseZ < s.radius[i]) {
+      add(s.baseSpring[i], s.radius[i] - (s.pos[i].z - s.baseZ), diameter);
     }
-    if (cylinderWall) {
-      const double rho = std::sqrt(pos[i].x * pos[i].x + pos[i].y * pos[i].y);
-      const double overlap = rho + radius[i] - cylinderRadius;
-      if (overlap > 0.0) {
-        e += normal(overlap, 2.0 * radius[i]);
-        if (spec.mu > 0.0) e += tangential(cylinderSpring[i], overlap, 2.0 * radius[i]);
-      }
+    if (s.cylinderWall) {
+      const double rho = std::sqrt(s.pos[i].x * s.pos[i].x + s.pos[i].y * s.pos[i].y);
+      const double overlap = rho + s.radius[i] - s.cylinderRadius;
+      if (overlap > 0.0) add(s.cylinderSpring[i], overlap, diameter);
     }
   }
   return e;
+}
+
+}  // namespace
+
+void Simulation::State::selectKernels() {
+  std::visit([&]<class Law>(Law) { selectFriction<Law>(*this); }, contactLawModel(spec.law));
+}
+
+double Simulation::State::elasticEnergy() const {
+  return std::visit([&]<class Law>(Law) { return elasticEnergyT<Law>(*this); },
+                    contactLawModel(spec.law));
 }
 
 }  // namespace granular::engine

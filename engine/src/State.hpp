@@ -44,7 +44,8 @@ struct NeighbourList {
   std::vector<V3> spring;
 };
 
-/// Settle monitor (DESIGN §2); part of the checkpointed state.
+/// Settle monitor (the kinetic and structural criteria of Simulation::run); part of the
+/// checkpointed state.
 struct SettleMonitor {
   std::int64_t keBelowSince = -1;       ///< first step of the current run of low-KE checks
   std::int64_t snapshotStep = -1;       ///< step of the structural snapshot (-1: none)
@@ -216,6 +217,11 @@ struct Simulation::State {
   /// Runs up to `count` steps (fewer if the run ends); with `monitor` the settle criteria are
   /// checked after each step. Threads > 1: one parallel region for all the steps.
   void advanceSteps(std::int64_t count, bool monitor);
+  /// advanceSteps on one thread, and on a team of threads > 1: from the predicted drift of
+  /// the first step (`predicted`), returns that of the step after the last; `trigger`: the
+  /// squared drift that rebuilds the list.
+  double advanceOnOneThread(std::int64_t count, bool monitor, double trigger, double predicted);
+  double advanceOnTeam(std::int64_t count, bool monitor, double trigger, double predicted);
 
   // helpers
   void selectKernels();
