@@ -83,6 +83,34 @@ TEST(Sha256, KnownVectors) {
   EXPECT_EQ(sha256Hex(std::string(1000, 'a')).substr(0, 16), "41edece42d63e8d9");
 }
 
+TEST(Sha256, IdentityHashesOfExistingSpecsAreUnchanged) {
+  // the job and study identities of client/examples/quickstart-study.json and of
+  // tests/regression/specs/cylinder.json (as a study base, run on LAMMPS), as stored jobs have them
+  PlannerConfig config{"0.1.0", 1, {}};
+  const auto quickstart = planStudyText(
+      R"({"name":"quickstart-friction","base":{"scene":"periodic-rough","n":800,"box":[6,6],
+          "law":"hooke","mu":0.5,"seed":1,"settle":{"max_time":30}},
+          "sweep":{"mu":[0.0,0.5],"seed":[1,2]},"analysis":{"fcut":2.0}})",
+      config);
+  ASSERT_EQ(quickstart.jobs.size(), 4u);
+  EXPECT_EQ(quickstart.jobs[0].hash, "3d89c245a4d08ba780ed661d79149942e555494c001e3e513be2ff6a711d51b3");
+  EXPECT_EQ(quickstart.jobs[3].hash, "844a633a4e7a85540febe405ce3b261409060a9fc8ba640b0997d4413b604443");
+  EXPECT_EQ(quickstart.study.id, "dd51a515fe2a81ad");
+  const auto cylinder = planStudyText(
+      R"({"base":{"scene":"cylinder","n":600,"diameter":8,"mu":0.3,"seed":7,
+          "settle":{"max_time":12},"engine":"lammps","threads":2}})",
+      config);
+  ASSERT_EQ(cylinder.jobs.size(), 1u);
+  EXPECT_EQ(cylinder.jobs[0].hash, "cd0b08354eebaed0277ff031af5eb99ad7ff221dd8dc50465d7bf555486db64a");
+  EXPECT_EQ(cylinder.study.id, "281dc57e1b09475e");
+  EXPECT_EQ(cylinder.jobs[0].params,
+            R"({"diameter":8,"dt":1e-04,"engine":"lammps","fill":0.3,"gamma_n":50,"gamma_t":0,)"
+            R"("kn":2e+05,"kt":57142.85714285714,"law":"hooke","mu":0.3,"n":600,"scene":"cylinder",)"
+            R"("seed":7,"settle":{"hold_steps":1000,"ke_ratio":1e-08,"max_displacement":1e-04,)"
+            R"("max_time":12,"structural_ke_ratio":1e-05,"window_steps":20000},"threads":2})");
+  EXPECT_EQ(quickstart.jobs[0].analysis, R"({"fcut":2})");
+}
+
 TEST(StudyPlanner, ExpandsTheCartesianProduct) {
   PlannerConfig config{"test-engine", 2, {}};
   const auto plan = planStudyText(
