@@ -11,6 +11,7 @@ target_include_directories(granular_schema PUBLIC include)
 granular_warnings(granular_schema)
 
 add_library(granular_schema_json
+  src/CanonicalJson.cpp
   src/JobSpecJson.cpp)
 target_include_directories(granular_schema_json PUBLIC include)
 target_link_libraries(granular_schema_json PUBLIC granular_schema Boost::json)

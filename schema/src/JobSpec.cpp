@@ -1,11 +1,11 @@
 #include "granular/schema/JobSpec.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <sstream>
 
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/NumberText.hpp"
 
 namespace granular::schema {
 
@@ -47,9 +47,7 @@ JobSpec JobSpec::resolved() const {
 namespace {
 
 std::string describe(const char* name, double value, const char* rule) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, value);  // shortest round trip: 0.1
-  return std::string(name) + " = " + std::string(buf, res.ptr) + " " + rule;
+  return std::string(name) + " = " + formatNumber(value) + " " + rule;
 }
 
 void require(bool ok, const char* field, double value, const char* rule) {

@@ -1,11 +1,11 @@
 #include "granular/schema/JobSpecJson.hpp"
 
 #include <boost/json.hpp>
-#include <charconv>
 #include <cmath>
 #include <functional>
 #include <map>
 
+#include "granular/schema/CanonicalJson.hpp"
 #include "granular/schema/ConfigError.hpp"
 
 namespace granular::schema {
@@ -159,12 +159,6 @@ const std::map<std::string, FieldSetter>& setters() {
 
 }  // namespace
 
-std::string formatNumber(double value) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, value);
-  return std::string(buf, res.ptr);
-}
-
 JobSpec jobSpecFromJson(const json::value& value) {
   if (!value.is_object()) throw ConfigError("", "a job spec must be a JSON object");
   JobSpec spec;
@@ -190,57 +184,34 @@ JobSpec jobSpecFromJsonText(const std::string& text) {
 }
 
 std::string canonicalJson(const JobSpec& s) {
-  // keys in lexicographic order; numbers in shortest form
-  std::string out = "{";
-  auto num = [&](const char* key, double v) {
-    out += '"';
-    out += key;
-    out += "\":";
-    out += formatNumber(v);
-    out += ',';
-  };
-  auto integer = [&](const char* key, long long v) {
-    out += '"';
-    out += key;
-    out += "\":" + std::to_string(v) + ',';
-  };
-  auto str = [&](const char* key, const char* v) {
-    out += '"';
-    out += key;
-    out += "\":\"";
-    out += v;
-    out += "\",";
-  };
+  json::object o;
   if (s.scene != SceneKind::Cylinder) {
-    out += "\"box\":[" + formatNumber(s.box[0]) + "," + formatNumber(s.box[1]) + "],";
+    o["box"] = json::array{s.box[0], s.box[1]};
   } else {
-    num("diameter", s.diameter);
+    o["diameter"] = s.diameter;
   }
-  num("dt", s.dt);
+  o["dt"] = s.dt;
   // the default engine is left out, so that jobs stored before the field existed keep their
   // identity; any other engine is part of it
-  if (s.engine != EngineKind::Granular) str("engine", engineKindName(s.engine));
-  num("fill", s.fill);
-  num("gamma_n", s.gammaN);
-  num("gamma_t", s.gammaT);
-  num("kn", s.kn);
-  num("kt", s.kt);
-  str("law", contactLawName(s.law));
-  num("mu", s.mu);
-  integer("n", s.n);
-  str("scene", sceneKindName(s.scene));
-  out += "\"seed\":" + std::to_string(s.seed) + ',';
-  out += "\"settle\":{";
-  out += "\"hold_steps\":" + std::to_string(s.settle.holdSteps);
-  out += ",\"ke_ratio\":" + formatNumber(s.settle.keRatio);
-  out += ",\"max_displacement\":" + formatNumber(s.settle.maxDisplacement);
-  out += ",\"max_time\":" + formatNumber(s.settle.maxTime);
-  out += ",\"structural_ke_ratio\":" + formatNumber(s.settle.structuralKeRatio);
-  out += ",\"window_steps\":" + std::to_string(s.settle.windowSteps);
-  out += "},";
-  integer("threads", s.threads);
-  out.back() = '}';
-  return out;
+  if (s.engine != EngineKind::Granular) o["engine"] = engineKindName(s.engine);
+  o["fill"] = s.fill;
+  o["gamma_n"] = s.gammaN;
+  o["gamma_t"] = s.gammaT;
+  o["kn"] = s.kn;
+  o["kt"] = s.kt;
+  o["law"] = contactLawName(s.law);
+  o["mu"] = s.mu;
+  o["n"] = s.n;
+  o["scene"] = sceneKindName(s.scene);
+  o["seed"] = s.seed;
+  o["settle"] = json::object{{"hold_steps", s.settle.holdSteps},
+                             {"ke_ratio", s.settle.keRatio},
+                             {"max_displacement", s.settle.maxDisplacement},
+                             {"max_time", s.settle.maxTime},
+                             {"structural_ke_ratio", s.settle.structuralKeRatio},
+                             {"window_steps", s.settle.windowSteps}};
+  o["threads"] = static_cast<std::int64_t>(s.threads);
+  return canonicalText(o);
 }
 
 json::value toJson(const JobSpec& resolved) { return json::parse(canonicalJson(resolved)); }

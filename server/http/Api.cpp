@@ -514,7 +514,7 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
     json::object params = sweep.is_object() ? sweep.get_object() : json::object{};
     params.erase("seed");
     for (const auto& [k, v] : params) groupBy.insert(std::string(k));
-    const std::string key = canonicalValue(params);
+    const std::string key = schema::canonicalText(params);
     if (!groups.contains(key)) {
       order.push_back(key);
       groups[key].params = params;

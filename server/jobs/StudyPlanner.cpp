@@ -6,6 +6,7 @@
 
 #include "Sha256.hpp"
 #include "executors/SlurmExecutor.hpp"
+#include "granular/schema/CanonicalJson.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 
@@ -21,50 +22,6 @@ namespace json = boost::json;
 using schema::ConfigError;
 
 namespace {
-
-void appendJson(std::string& out, const json::value& v, bool sortKeys) {
-  switch (v.kind()) {
-    case json::kind::null: out += "null"; break;
-    case json::kind::bool_: out += v.get_bool() ? "true" : "false"; break;
-    case json::kind::int64: out += std::to_string(v.get_int64()); break;
-    case json::kind::uint64: out += std::to_string(v.get_uint64()); break;
-    case json::kind::double_:
-      // JSON has no NaN or infinity; the parser never produces them, computed values might
-      out += std::isfinite(v.get_double()) ? schema::formatNumber(v.get_double()) : "null";
-      break;
-    case json::kind::string: out += json::serialize(v); break;
-    case json::kind::array: {
-      out += '[';
-      bool first = true;
-      for (const auto& e : v.get_array()) {
-        if (!first) out += ',';
-        first = false;
-        appendJson(out, e, sortKeys);
-      }
-      out += ']';
-      break;
-    }
-    case json::kind::object: {
-      std::vector<std::pair<std::string_view, const json::value*>> items;
-      for (const auto& [k, e] : v.get_object()) items.emplace_back(k, &e);
-      if (sortKeys) {
-        std::sort(items.begin(), items.end(),
-                  [](const auto& a, const auto& b) { return a.first < b.first; });
-      }
-      out += '{';
-      bool first = true;
-      for (const auto& [k, e] : items) {
-        if (!first) out += ',';
-        first = false;
-        out += json::serialize(json::string_view(k.data(), k.size()));
-        out += ':';
-        appendJson(out, *e, sortKeys);
-      }
-      out += '}';
-      break;
-    }
-  }
-}
 
 const json::object& requireObject(const json::value& v, const std::string& field) {
   if (!v.is_object()) throw ConfigError(field, field + " must be an object");
@@ -100,18 +57,6 @@ std::vector<double> numberList(const json::object& block, const char* key, std::
 
 }  // namespace
 
-std::string canonicalValue(const json::value& value) {
-  std::string out;
-  appendJson(out, value, true);
-  return out;
-}
-
-std::string jsonText(const json::value& value) {
-  std::string out;
-  appendJson(out, value, false);
-  return out;
-}
-
 std::string jobHash(const std::string& canonicalParams, const std::string& engineVersion,
                     const std::string& canonicalAnalysis) {
   return sha256Hex("granular-job\n" + canonicalParams + "\n" + engineVersion + "\n" +
@@ -137,7 +82,7 @@ std::string executorRequestFromJson(const json::value& value,
     const std::string kind(value.get_string());
     checkKind(kind, "executor");
     request["kind"] = kind;
-    return canonicalValue(request);
+    return schema::canonicalText(request);
   }
   if (!value.is_object()) {
     throw ConfigError("executor", "executor must be \"local\", \"slurm\" or an object");
@@ -184,7 +129,7 @@ std::string executorRequestFromJson(const json::value& value,
       request[key] = v;
     }
   }
-  return canonicalValue(request);
+  return schema::canonicalText(request);
 }
 
 SpeedAccuracyOptions speedAccuracyOptionsFromJson(const json::value* value) {
@@ -309,7 +254,7 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
   }
 
   StudyPlan plan;
-  const std::string canonicalAnalysis = canonicalValue(analysis);
+  const std::string canonicalAnalysis = schema::canonicalText(analysis);
   std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\nspeed-accuracy\n";
   for (Setting& setting : settings) {
     schema::JobSpec job;
@@ -333,14 +278,14 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
     record.seed = static_cast<std::int64_t>(job.seed);
     record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
     record.id = record.hash.substr(0, kIdLength);
-    record.sweep = canonicalValue(setting.swept);
+    record.sweep = schema::canonicalText(setting.swept);
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
   }
   plan.sweptKeys = {"series", "steps_per_collision", "kn_factor"};
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);
   plan.study.name = name;
-  plan.study.spec = canonicalValue(spec);
+  plan.study.spec = schema::canonicalText(spec);
   return plan;
 #endif
 }
@@ -414,7 +359,7 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     axes.push_back(&values.get_array());
   }
 
-  const std::string canonicalAnalysis = canonicalValue(analysis);
+  const std::string canonicalAnalysis = schema::canonicalText(analysis);
   std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\n";
   std::vector<std::size_t> index(axes.size(), 0);
   for (std::size_t n = 0; n < combinations; ++n) {
@@ -451,7 +396,7 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     record.seed = static_cast<std::int64_t>(job.seed);
     record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
     record.id = record.hash.substr(0, kIdLength);
-    record.sweep = canonicalValue(swept);
+    record.sweep = schema::canonicalText(swept);
     record.executorRequest = executorRequest;
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
@@ -463,7 +408,7 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   }
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);
   plan.study.name = name;
-  plan.study.spec = canonicalValue(spec);
+  plan.study.spec = schema::canonicalText(spec);
   return plan;
 }
 

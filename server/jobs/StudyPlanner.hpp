@@ -1,5 +1,5 @@
 #pragma once
-/// Expands a study spec (DESIGN §5) into its jobs: the Cartesian product of the sweep applied
+/// Expands a study spec into its jobs: the Cartesian product of the sweep applied
 /// to the base block, each validated and given its identity hash.
 
 #include <boost/json/object.hpp>
@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "granular/schema/CanonicalJson.hpp"
 #include "granular/schema/Store.hpp"
 
 namespace granular::server {
@@ -56,7 +57,7 @@ struct StudyPlan {
 inline constexpr const char* kStudyKindSweep = "sweep";
 inline constexpr const char* kStudyKindSpeedAccuracy = "speed-accuracy";
 
-/// The "speed_accuracy" block of a speed-accuracy study (issue [6]). dt = t_col / s for each s of
+/// The "speed_accuracy" block of a speed-accuracy study. dt = t_col / s for each s of
 /// stepsPerCollision (t_col: the base scene's binary collision at 1 d/tau, measured by the
 /// engine); kn softened by each factor with gamma_n scaled by its square root (the same
 /// restitution) and dt keeping the base's steps per collision; one reference job at
@@ -93,12 +94,8 @@ StudyPlan planStudy(const boost::json::value& spec, const PlannerConfig& config)
 /// Parses the request body first; a syntax error throws JsonSyntaxError.
 StudyPlan planStudyText(const std::string& body, const PlannerConfig& config);
 
-/// Canonical JSON text of any value: object keys sorted, numbers in shortest round-trip form.
-std::string canonicalValue(const boost::json::value& value);
-
-/// JSON text of any value in its own key order, numbers in shortest round-trip form ("0.64",
-/// not Boost.JSON's "6.4E-1"); non-finite numbers as null.
-std::string jsonText(const boost::json::value& value);
+/// The HTTP layer writes its responses with schema's one JSON writer.
+using schema::jsonText;
 
 /// The identity hash of a job: SHA-256 of canonical params, engine version and analysis.
 std::string jobHash(const std::string& canonicalParams, const std::string& engineVersion,

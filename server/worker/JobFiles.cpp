@@ -52,16 +52,6 @@ analysis::AnalysisConfig analysisConfigFromJson(const json::value& value) {
   return config;
 }
 
-std::string canonicalAnalysisJson(const analysis::AnalysisConfig& c) {
-  using schema::formatNumber;
-  return "{\"bulk_margin_base\":" + formatNumber(c.bulkMarginBase) +
-         ",\"bulk_margin_top\":" + formatNumber(c.bulkMarginTop) +
-         ",\"bulk_margin_wall\":" + formatNumber(c.bulkMarginWall) +
-         ",\"fcut\":" + formatNumber(c.fcut) + ",\"force_bin_width\":" + formatNumber(c.forceBinWidth) +
-         ",\"r_max\":" + formatNumber(c.rMax) + ",\"slab_width\":" + formatNumber(c.slabWidth) +
-         ",\"slice_thickness\":" + formatNumber(c.sliceThickness) + "}";
-}
-
 namespace {
 
 class CsvWriter {
@@ -78,12 +68,8 @@ class CsvWriter {
     }
   }
   void text(const char* s) { m_buffer += s; }
-  void number(double v) {
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof buf, v);
-    m_buffer.append(buf, r.ptr);
-  }
-  void integer(long long v) { m_buffer += std::to_string(v); }
+  void number(double v) { schema::appendShortest(m_buffer, v); }
+  void integer(long long v) { schema::appendInteger(m_buffer, v); }
   void sep() { m_buffer += ','; }
   void endLine() {
     m_buffer += '\n';

@@ -15,9 +15,6 @@ namespace granular::server {
 /// bad values throw schema::ConfigError naming "analysis.<key>".
 analysis::AnalysisConfig analysisConfigFromJson(const boost::json::value& value);
 
-/// The canonical text of an analysis block (sorted keys, shortest numbers), for job identity.
-std::string canonicalAnalysisJson(const analysis::AnalysisConfig& config);
-
 /// Writes DESIGN §5's particles table: id,x,y,z,vx,vy,vz,wx,wy,wz,radius,frozen.
 void writeParticlesCsv(const schema::Packing& packing, const std::string& path);
 

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "granular/lammps/LammpsModel.hpp"
+#include "granular/schema/NumberText.hpp"
 
 namespace granular::lammps {
 
@@ -20,10 +21,10 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
   const std::int64_t progressEvery =
       (std::max<std::int64_t>(o.progressEvery, 1) + deck.checkEvery - 1) / deck.checkEvery * deck.checkEvery;
   const bool cylinder = s.scene == schema::SceneKind::Cylinder;
-  const std::string radius = lammpsNumber(kParticleRadius);
-  const std::string wallRadius = lammpsNumber(0.5 * s.cylinderDiameter);
+  const std::string radius = schema::formatNumber(kParticleRadius);
+  const std::string wallRadius = schema::formatNumber(0.5 * s.cylinderDiameter);
   const double weight = s.gravity > 0.0 ? s.gravity : 1.0;  // m g d with m = d = 1
-  const auto n = [](double v) { return lammpsNumber(v); };
+  const auto n = [](double v) { return schema::formatNumber(v); };
 
   std::ostringstream in;
   in << "# granular pour on LAMMPS (issue [7]): written by granular-worker, do not edit\n"
@@ -70,7 +71,7 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << deck.checkEvery << ")*" << deck.checkEvery << ")\n"
      << "run ${chunk} pre ${pre} post no\n"
      << "variable pre string no\n"
-     // guards (issue [1]): NaN or kinetic energy above the bound; overlap above the bound
+     // the run guards: NaN or kinetic energy above the bound; overlap above the bound
      << "if \"$(v_ketotal<=" << n(o.energyBound) << ") == 0\" then "
      << "\"print 'GRANULAR_FAIL code=energy step=$(step) ke=$(v_ketotal) bound=" << n(o.energyBound)
      << "'\" \"jump SELF granular_failed\"\n"

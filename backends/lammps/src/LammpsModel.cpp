@@ -1,18 +1,12 @@
 #include "granular/lammps/LammpsModel.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <sstream>
 
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/NumberText.hpp"
 
 namespace granular::lammps {
-
-std::string lammpsNumber(double value) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, value);
-  return std::string(buf, r.ptr);
-}
 
 void checkLammpsCanModel(const engine::SceneSpec& spec) {
   if (spec.scene == schema::SceneKind::Cylinder && spec.law == schema::ContactLaw::Hertz) {
@@ -34,25 +28,25 @@ std::string lammpsModelCommands(const engine::SceneSpec& s, bool hasFrozen, bool
   const double pair = hertz ? 2.0 : 1.0, wall = hertz ? std::sqrt(2.0) : 1.0;
   const char* style = hertz ? "hertz/history" : "hooke/history";
   auto coefficients = [&](double factor) {
-    return lammpsNumber(factor * s.kn) + ' ' + lammpsNumber(factor * s.kt) + ' ' +
-           lammpsNumber(factor * s.gammaN) + ' ' + lammpsNumber(factor * s.gammaT) + ' ' +
-           lammpsNumber(s.mu) + " 1";
+    return schema::formatNumber(factor * s.kn) + ' ' + schema::formatNumber(factor * s.kt) + ' ' +
+           schema::formatNumber(factor * s.gammaN) + ' ' + schema::formatNumber(factor * s.gammaT) + ' ' +
+           schema::formatNumber(s.mu) + " 1";
   };
   const char* contacts = wallContacts ? " contacts" : "";
   std::ostringstream in;
-  in << "neighbor " << lammpsNumber(s.skin) << " bin\n"
+  in << "neighbor " << schema::formatNumber(s.skin) << " bin\n"
      << "neigh_modify delay 0 every 1 check yes" << (hasFrozen ? " exclude type 2 2" : "") << '\n'
      << "pair_style gran/" << style << ' ' << coefficients(pair) << "\npair_coeff * *\n"
      << "fix integrate mobile nve/sphere\n"
-     << "fix weight mobile gravity " << lammpsNumber(s.gravity) << " vector 0 0 -1\n"
+     << "fix weight mobile gravity " << schema::formatNumber(s.gravity) << " vector 0 0 -1\n"
      << (hasFrozen ? "fix base frozen freeze\n" : "")
      << "fix floor all wall/gran " << style << ' ' << coefficients(wall) << " zplane 0.0 NULL"
      << contacts << '\n';
   if (s.scene == schema::SceneKind::Cylinder) {
     in << "fix side all wall/gran " << style << ' ' << coefficients(wall) << " zcylinder "
-       << lammpsNumber(0.5 * s.cylinderDiameter) << contacts << '\n';
+       << schema::formatNumber(0.5 * s.cylinderDiameter) << contacts << '\n';
   }
-  in << "timestep " << lammpsNumber(s.dt) << '\n';
+  in << "timestep " << schema::formatNumber(s.dt) << '\n';
   return in.str();
 }
 

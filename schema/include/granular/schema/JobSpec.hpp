@@ -1,6 +1,6 @@
 #pragma once
-/// JobSpec: the parameters of one packing job (the `base` block of a study, DESIGN §5),
-/// with the paper's defaults (DESIGN §1) and validation.
+/// JobSpec: the parameters of one packing job (the `base` block of a study), with the paper's
+/// defaults (Silbert, Grest & Landry 2002, units d = m = g = 1) and the one range check.
 
 #include <array>
 #include <cstdint>
@@ -17,7 +17,7 @@ enum class ContactLaw { Hooke, Hertz };
 const char* contactLawName(ContactLaw law);
 bool parseContactLaw(const std::string& name, ContactLaw& out);
 
-/// Which engine makes the packing: ours (threads), or LAMMPS run with MPI (issue [7]) for
+/// Which engine makes the packing: ours (threads), or LAMMPS run with MPI for
 /// packings too large for one node. Both start from the same poured column and give the same
 /// `Packing`, so every statistic works unchanged.
 enum class EngineKind { Granular, Lammps };
@@ -26,7 +26,7 @@ enum class EngineKind { Granular, Lammps };
 const char* engineKindName(EngineKind engine);
 bool parseEngineKind(const std::string& name, EngineKind& out);
 
-/// When a pour counts as settled (DESIGN §2). Whichever criterion holds first ends the run;
+/// When a pour counts as settled. Whichever criterion holds first ends the run;
 /// the result records which one it was.
 struct SettleSpec {
   /// Kinetic criterion: mean kinetic energy per mobile particle below ke_ratio m g d ...

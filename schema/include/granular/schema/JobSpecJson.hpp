@@ -1,10 +1,11 @@
 #pragma once
-/// JSON mapping of JobSpec (DESIGN §5 job fields): strict parsing and the canonical form.
+/// JSON mapping of JobSpec (the fields of one job): strict parsing and the canonical form.
 
 #include <boost/json/value.hpp>
 #include <string>
 
 #include "granular/schema/JobSpec.hpp"
+#include "granular/schema/NumberText.hpp"
 
 namespace granular::schema {
 
@@ -25,8 +26,5 @@ std::string canonicalJson(const JobSpec& resolved);
 
 /// The canonical parameters as a JSON value (for the `params` block of results).
 boost::json::value toJson(const JobSpec& resolved);
-
-/// Formats a double in its shortest round-trip decimal form ("0.64", "200000", "1e-08").
-std::string formatNumber(double value);
 
 }  // namespace granular::schema

@@ -1,5 +1,5 @@
 #pragma once
-/// The physics mapping between granular and LAMMPS (established by issue [5], checked by
+/// The physics mapping between granular and LAMMPS (checked by
 /// tests/lammps): the commands that give LAMMPS exactly our contact model, and the scenes
 /// it cannot model identically. Facts of the LAMMPS manual (pair gran/*, fix wall/gran,
 /// fix freeze); no LAMMPS code.
@@ -34,8 +34,5 @@ void checkLammpsCanModel(const engine::SceneSpec& spec);
 /// keyword, so that their per-atom array (flag, force by the wall) can be dumped. Groups
 /// `mobile` (type 1) and, with frozen particles, `frozen` (type 2) must exist.
 std::string lammpsModelCommands(const engine::SceneSpec& spec, bool hasFrozen, bool wallContacts);
-
-/// Formats a number for a LAMMPS input in its shortest round-trip form ("0.5", "1e-08").
-std::string lammpsNumber(double value);
 
 }  // namespace granular::lammps
