@@ -9,6 +9,7 @@ packages=(
   libboost1.81-dev libboost-json1.81-dev libboost-url1.81-dev   # Boost.JSON/URL/Asio/Beast
   libeigen3-dev                                                 # Levenberg-Marquardt, small linear algebra
   libsqlite3-dev sqlite3                                        # the store
+  libssl-dev                                                    # SHA-256 of job identities (libcrypto)
   libcli11-dev                                                  # command-line parsing
   libgtest-dev libgmock-dev googletest                          # unit and physics tests
   libbenchmark-dev                                              # micro-benchmarks

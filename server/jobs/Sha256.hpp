@@ -1,12 +1,14 @@
 #pragma once
-/// SHA-256 (FIPS 180-4) for job identities: hex digest of a byte string.
+/// SHA-256 for job and study identities: the hex digest of a byte string, by OpenSSL's
+/// libcrypto.
 
 #include <string>
 #include <string_view>
 
 namespace granular::server {
 
-/// Lower-case hex SHA-256 digest of `data` (64 characters).
+/// Lower-case hex SHA-256 digest of `data` (64 characters). Throws std::runtime_error if
+/// libcrypto fails (it does not for in-memory input).
 std::string sha256Hex(std::string_view data);
 
 }  // namespace granular::server
