@@ -1,7 +1,8 @@
 # schema/: the contract. Three targets so that each user links only what it needs:
-#   granular_schema       value types (Packing, JobSpec, Statistics), their validation and LAMMPS text
+#   granular_schema       value types (Packing, JobSpec, JobResult, Statistics), their validation and LAMMPS text
 #                         formats; no I/O
-#   granular_schema_json  their JSON mapping (Boost.JSON)
+#   granular_schema_json  their JSON mapping (Boost.JSON), the canonical JSON writer and the
+#                         particle and contact tables (CSV/JSON rows, CSV reader)
 #   granular_store        the SQLite store and migrations (see schema/sql/)
 add_library(granular_schema
   src/Packing.cpp
@@ -12,7 +13,9 @@ granular_warnings(granular_schema)
 
 add_library(granular_schema_json
   src/CanonicalJson.cpp
-  src/JobSpecJson.cpp)
+  src/JobSpecJson.cpp
+  src/JobResultJson.cpp
+  src/PackingTables.cpp)
 target_include_directories(granular_schema_json PUBLIC include)
 target_link_libraries(granular_schema_json PUBLIC granular_schema Boost::json)
 granular_warnings(granular_schema_json)

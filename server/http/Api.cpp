@@ -19,6 +19,7 @@
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/NumberText.hpp"
+#include "granular/schema/PackingTables.hpp"
 #include "jobs/Log.hpp"
 #include "jobs/SeedAggregate.hpp"
 #include "jobs/StudyPlanner.hpp"
@@ -97,105 +98,13 @@ std::string summaryState(const std::map<std::string, int>& counts) {
   return "succeeded";
 }
 
-void appendNumber(std::string& out, double v) {
-  if (!std::isfinite(v)) {
-    out += "null";
-    return;
-  }
-  schema::appendShortest(out, v);
-}
-
-using schema::appendInteger;
-
-/// CSV numbers: shortest round-trip form; non-finite values as "nan"/"inf".
-void appendCsvNumber(std::string& out, double v) {
-  if (std::isnan(v)) {
-    out += "nan";
-  } else if (std::isinf(v)) {
-    out += v > 0 ? "inf" : "-inf";
-  } else {
-    appendNumber(out, v);
-  }
-}
-
-const char* kContactColumns[] = {"i",   "j",   "kind", "fnx", "fny", "fnz", "ftx",
-                                 "fty", "ftz", "cx",   "cy",  "cz",  "overlap", "nx",
-                                 "ny",  "nz",  "wall"};
-const char* kParticleColumns[] = {"id", "x",  "y",  "z",  "vx",     "vy",
-                                  "vz", "wx", "wy", "wz", "radius", "frozen"};
-
+/// One table row in the requested format (schema's PackingTables spells the columns).
 void appendContact(std::string& out, const Contact& c, bool csv) {
-  const double values[] = {c.normalForce[0], c.normalForce[1],     c.normalForce[2],
-                           c.tangentialForce[0], c.tangentialForce[1], c.tangentialForce[2],
-                           c.point[0],       c.point[1],           c.point[2],
-                           c.overlap,        c.normal[0],          c.normal[1],
-                           c.normal[2]};
-  const char* wall = schema::wallKindName(c.wall);
-  if (csv) {
-    appendInteger(out, c.i);
-    out += ',';
-    if (c.j >= 0) appendInteger(out, c.j);
-    out += ',';
-    out += schema::contactKindName(c.kind);
-    for (double v : values) {
-      out += ',';
-      appendCsvNumber(out, v);
-    }
-    out += ',';
-    out += wall;
-    out += '\n';
-    return;
-  }
-  out += "{\"i\":";
-  appendInteger(out, c.i);
-  out += ",\"j\":";
-  if (c.j >= 0) {
-    appendInteger(out, c.j);
-  } else {
-    out += "null";
-  }
-  out += ",\"kind\":\"";
-  out += schema::contactKindName(c.kind);
-  out += '"';
-  for (int k = 0; k < 13; ++k) {
-    out += ",\"";
-    out += kContactColumns[3 + k];
-    out += "\":";
-    appendNumber(out, values[k]);
-  }
-  out += ",\"wall\":";
-  if (*wall != '\0') {
-    out += '"';
-    out += wall;
-    out += '"';
-  } else {
-    out += "null";
-  }
-  out += '}';
+  csv ? schema::appendContactCsv(out, c) : schema::appendContactJson(out, c);
 }
 
 void appendParticle(std::string& out, const Particle& p, bool csv) {
-  const double values[] = {p.position[0], p.position[1], p.position[2], p.velocity[0],
-                           p.velocity[1], p.velocity[2], p.spin[0],     p.spin[1],
-                           p.spin[2],     p.radius};
-  if (csv) {
-    appendInteger(out, p.id);
-    for (double v : values) {
-      out += ',';
-      appendCsvNumber(out, v);
-    }
-    out += p.frozen ? ",1\n" : ",0\n";
-    return;
-  }
-  out += "{\"id\":";
-  appendInteger(out, p.id);
-  for (int k = 0; k < 10; ++k) {
-    out += ",\"";
-    out += kParticleColumns[1 + k];
-    out += "\":";
-    appendNumber(out, values[k]);
-  }
-  out += p.frozen ? ",\"frozen\":true}" : ",\"frozen\":false}";
+  csv ? schema::appendParticleCsv(out, p) : schema::appendParticleJson(out, p);
 }
 
 /// A streamed table: CSV with a header line, or {"job": id, "<name>": [objects]}.
@@ -223,15 +132,6 @@ BodyProducer tableProducer(std::shared_ptr<Cursor> cursor, bool csv, std::string
     }
     return true;
   };
-}
-
-std::string header(const char* const* columns, std::size_t n) {
-  std::string h;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (k > 0) h += ',';
-    h += columns[k];
-  }
-  return h + '\n';
 }
 
 /// Checks that only `allowed` query parameters are present.
@@ -576,7 +476,7 @@ HttpResponse Api::studyResults(const std::string& id) const {
 
 namespace {
 
-/// The pictures a study has (DESIGN §5); drawn on request from the stored job statistics.
+/// The pictures a study has; drawn on request from the stored job statistics.
 const std::vector<std::string> kStudyPlots = {"pfn_small_force"};
 
 }  // namespace
@@ -811,7 +711,7 @@ HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id)
   std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
   response.contentType = csv ? "text/csv" : "application/json";
   response.stream = tableProducer<schema::ContactCursor, Contact>(
-      cursor, csv, header(kContactColumns, std::size(kContactColumns)),
+      cursor, csv, schema::contactCsvHeader(),
       "{\"job\":\"" + id + "\",\"contacts\":[", appendContact);
   return response;
 }
@@ -849,7 +749,7 @@ HttpResponse Api::jobParticles(const HttpRequest& request, const std::string& id
   std::shared_ptr<schema::ParticleCursor> cursor = m_store.particles(id);
   response.contentType = csv ? "text/csv" : "application/json";
   response.stream = tableProducer<schema::ParticleCursor, Particle>(
-      cursor, csv, header(kParticleColumns, std::size(kParticleColumns)),
+      cursor, csv, schema::particleCsvHeader(),
       "{\"job\":\"" + id + "\",\"particles\":[", appendParticle);
   return response;
 }

@@ -4,13 +4,12 @@
 #include <unistd.h>
 
 #include <boost/json.hpp>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
 #include "granular/schema/ConfigError.hpp"
-#include "granular/schema/JobSpecJson.hpp"
+#include "granular/schema/PackingTables.hpp"
 
 namespace granular::server {
 namespace json = boost::json;
@@ -67,12 +66,10 @@ class CsvWriter {
       std::remove(m_tmp.c_str());
     }
   }
-  void text(const char* s) { m_buffer += s; }
-  void number(double v) { schema::appendShortest(m_buffer, v); }
-  void integer(long long v) { schema::appendInteger(m_buffer, v); }
-  void sep() { m_buffer += ','; }
+  void text(const std::string& s) { m_buffer += s; }
+  /// The buffer to append one whole line to (newline included); then endLine().
+  std::string& line() { return m_buffer; }
   void endLine() {
-    m_buffer += '\n';
     if (m_buffer.size() > (1 << 20)) flush();
   }
   void commit() {
@@ -103,19 +100,9 @@ class CsvWriter {
 
 void writeParticlesCsv(const schema::Packing& packing, const std::string& path) {
   CsvWriter w(path);
-  w.text("id,x,y,z,vx,vy,vz,wx,wy,wz,radius,frozen\n");
+  w.text(schema::particleCsvHeader());
   for (const schema::Particle& p : packing.particles) {
-    w.integer(p.id);
-    for (const auto* v : {&p.position, &p.velocity, &p.spin}) {
-      for (double c : *v) {
-        w.sep();
-        w.number(c);
-      }
-    }
-    w.sep();
-    w.number(p.radius);
-    w.sep();
-    w.integer(p.frozen ? 1 : 0);
+    schema::appendParticleCsv(w.line(), p);
     w.endLine();
   }
   w.commit();
@@ -123,27 +110,9 @@ void writeParticlesCsv(const schema::Packing& packing, const std::string& path) 
 
 void writeContactsCsv(const schema::Packing& packing, const std::string& path) {
   CsvWriter w(path);
-  w.text("i,j,kind,fnx,fny,fnz,ftx,fty,ftz,cx,cy,cz,overlap,nx,ny,nz,wall\n");
+  w.text(schema::contactCsvHeader());
   for (const schema::Contact& c : packing.contacts) {
-    w.integer(c.i);
-    w.sep();
-    if (c.kind != schema::ContactKind::ParticleWall) w.integer(c.j);
-    w.sep();
-    w.text(schema::contactKindName(c.kind));
-    for (const auto* v : {&c.normalForce, &c.tangentialForce, &c.point}) {
-      for (double x : *v) {
-        w.sep();
-        w.number(x);
-      }
-    }
-    w.sep();
-    w.number(c.overlap);
-    for (double x : c.normal) {
-      w.sep();
-      w.number(x);
-    }
-    w.sep();
-    w.text(schema::wallKindName(c.wall));
+    schema::appendContactCsv(w.line(), c);
     w.endLine();
   }
   w.commit();

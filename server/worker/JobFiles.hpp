@@ -1,6 +1,6 @@
 #pragma once
-/// What a job reads and writes in its directory (DESIGN §5 "Worker"): the analysis options,
-/// the particle and contact tables as CSV, and atomic file replacement.
+/// What a job reads and writes in its directory: the analysis options, the particle and
+/// contact tables as CSV (their columns: schema/PackingTables.hpp), and atomic file replacement.
 
 #include <boost/json/value.hpp>
 #include <string>
@@ -15,11 +15,11 @@ namespace granular::server {
 /// bad values throw schema::ConfigError naming "analysis.<key>".
 analysis::AnalysisConfig analysisConfigFromJson(const boost::json::value& value);
 
-/// Writes DESIGN §5's particles table: id,x,y,z,vx,vy,vz,wx,wy,wz,radius,frozen.
+/// Writes the particle table (schema::kParticleColumns) to PATH atomically.
 void writeParticlesCsv(const schema::Packing& packing, const std::string& path);
 
-/// Writes DESIGN §5's contacts table: i,j,kind,fnx,fny,fnz,ftx,fty,ftz,cx,cy,cz,overlap
-/// followed by nx,ny,nz,wall (j empty for wall contacts). Numbers round-trip exactly.
+/// Writes the contact table (schema::kContactColumns) to PATH atomically. Numbers round-trip
+/// exactly.
 void writeContactsCsv(const schema::Packing& packing, const std::string& path);
 
 /// Writes `text` to PATH.tmp, flushes it to disk and renames it over PATH.

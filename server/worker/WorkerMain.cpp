@@ -1,4 +1,4 @@
-// granular-worker: runs one job (DESIGN §5 "Worker").
+// granular-worker: runs one job.
 //   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS] [--lammps]
 // writes DIR/result.json, DIR/particles.csv, DIR/contacts.csv, DIR/plots/ (with --lammps also
 // DIR/packing.data, DIR/particles.dump, DIR/contacts.dump).
@@ -32,6 +32,7 @@
 #include "granular/lammps/LammpsBackend.hpp"
 #include "granular/lammps/LammpsModel.hpp"
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/JobResultJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/StatisticsJson.hpp"
@@ -104,41 +105,90 @@ int badSpec(const schema::ConfigError& e) {
 
 /// run.model: the model the engine integrated (asked of the simulation, not of the spec) and
 /// the statistics that were computed (the blocks present in the result).
-json::object modelBlock(const engine::ModelDescription& m, const json::object& statistics) {
-  json::array boundaries;
-  if (m.periodicX) boundaries.emplace_back("periodic_x");
-  if (m.periodicY) boundaries.emplace_back("periodic_y");
-  if (m.periodicZ) boundaries.emplace_back("periodic_z");
-  if (m.baseWall) boundaries.emplace_back(m.frozen > 0 ? "flat_base_backstop" : "flat_base");
-  if (m.frozen > 0) boundaries.emplace_back("rough_base");
-  if (m.cylinderWall) boundaries.emplace_back("cylinder_wall");
-  json::array computed;
-  for (const auto& [name, value] : statistics) computed.emplace_back(name);
-  return {{"law", schema::contactLawName(m.law)},
-          {"friction", m.friction},
-          {"tangential_damping", m.tangentialDamping},
-          {"rotation", m.rotation},
-          {"kernel", std::string(schema::contactLawName(m.law)) +
-                         (m.friction ? (m.tangentialDamping ? "/friction/tangential-damping"
-                                                            : "/friction")
-                                     : "/frictionless")},
-          {"boundaries", boundaries},
-          {"mobile", m.mobile},
-          {"frozen", m.frozen},
-          {"dt", m.dt},
-          {"critical_dt", m.criticalTimeStep},
-          {"statistics", computed}};
+schema::RunModel runModel(const engine::ModelDescription& m, const schema::Statistics& stats) {
+  schema::RunModel model;
+  model.law = m.law;
+  model.friction = m.friction;
+  model.tangentialDamping = m.tangentialDamping;
+  model.rotation = m.rotation;
+  if (m.periodicX) model.boundaries.emplace_back("periodic_x");
+  if (m.periodicY) model.boundaries.emplace_back("periodic_y");
+  if (m.periodicZ) model.boundaries.emplace_back("periodic_z");
+  if (m.baseWall) model.boundaries.emplace_back(m.frozen > 0 ? "flat_base_backstop" : "flat_base");
+  if (m.frozen > 0) model.boundaries.emplace_back("rough_base");
+  if (m.cylinderWall) model.boundaries.emplace_back("cylinder_wall");
+  model.mobile = static_cast<std::int64_t>(m.mobile);
+  model.frozen = static_cast<std::int64_t>(m.frozen);
+  model.dt = m.dt;
+  model.criticalTimeStep = m.criticalTimeStep;
+  for (const auto& [name, value] : schema::statisticsBlockToJson(stats)) {
+    model.statistics.emplace_back(name);
+  }
+  return model;
 }
 
-json::object runBlock(const engine::RunMetrics& m) {
-  return {{"steps", m.steps},
-          {"wall_s", m.wallSeconds},
-          {"particle_steps_per_s", m.particleStepsPerSecond},
-          {"threads", m.threads},
-          {"engine_version", GRANULAR_ENGINE_VERSION},
-          {"engine", "granular"},
-          {"neighbour_builds", m.neighbourBuilds},
-          {"fused_steps", m.fusedSteps}};
+/// The run block of our engine's run (its model is added with the statistics).
+schema::RunRecord granularRunRecord(const engine::RunMetrics& m) {
+  schema::RunRecord r;
+  r.steps = m.steps;
+  r.wallSeconds = m.wallSeconds;
+  r.particleStepsPerSecond = m.particleStepsPerSecond;
+  r.threads = m.threads;
+  r.engineVersion = GRANULAR_ENGINE_VERSION;
+  r.engine = schema::EngineKind::Granular;
+  r.neighbourBuilds = m.neighbourBuilds;
+  r.fusedSteps = m.fusedSteps;
+  return r;
+}
+
+/// The run block of a LAMMPS run of `n` mobile particles.
+schema::RunRecord lammpsRunRecord(const lammps::LammpsRun& run, std::int64_t n) {
+  schema::RunRecord r;
+  r.steps = run.steps;
+  r.wallSeconds = run.wallSeconds;
+  r.particleStepsPerSecond =
+      run.wallSeconds > 0.0
+          ? static_cast<double>(n) * static_cast<double>(run.steps) / run.wallSeconds
+          : 0.0;
+  r.threads = run.ranks;
+  r.engineVersion = GRANULAR_ENGINE_VERSION;
+  r.engine = schema::EngineKind::Lammps;
+  r.lammps.mpiRanks = run.ranks;
+  r.lammps.lammpsVersion = run.lammpsVersion;
+  r.lammps.command = run.command;
+  return r;
+}
+
+/// What LAMMPS ran: gran/{hooke,hertz}/history always keeps tangential histories and
+/// nve/sphere always integrates spins; the boundaries are the scene's.
+engine::ModelDescription lammpsModel(const engine::SceneSpec& scene, std::size_t frozen) {
+  engine::ModelDescription model;
+  model.law = scene.law;
+  model.friction = scene.mu != 0.0;
+  model.tangentialDamping = model.friction && scene.gammaT != 0.0;
+  model.rotation = true;
+  model.periodicX = model.periodicY = scene.scene != schema::SceneKind::Cylinder;
+  model.baseWall = scene.baseWall && !scene.periodicZ;
+  model.cylinderWall = scene.scene == schema::SceneKind::Cylinder;
+  model.mobile = static_cast<std::size_t>(scene.n);
+  model.frozen = frozen;
+  model.dt = scene.dt;
+  model.criticalTimeStep = engine::criticalTimeStep(scene);
+  return model;
+}
+
+/// Mean and largest overlap of the contacts between particles (mobile or frozen) [d].
+void contactOverlaps(const schema::Packing& packing, double& mean, double& largest) {
+  double overlapSum = 0.0, overlapMax = 0.0;
+  std::size_t overlapCount = 0;
+  for (const schema::Contact& c : packing.contacts) {
+    if (c.kind == schema::ContactKind::ParticleWall) continue;
+    overlapSum += c.overlap;
+    overlapMax = std::max(overlapMax, c.overlap);
+    ++overlapCount;
+  }
+  mean = overlapCount > 0 ? overlapSum / static_cast<double>(overlapCount) : 0.0;
+  largest = overlapMax;
 }
 
 /// The result tables (with --lammps, its LAMMPS files too); none is left by a failed run.
@@ -158,196 +208,150 @@ void writeLammpsFiles(const schema::Packing& packing, std::int64_t step, const s
   server::writeFileAtomically((fs::path(outDir) / "contacts.dump").string(), contacts.str());
 }
 
-int runJob(const std::string& specPath, const std::string& outDir, const std::string& analysisPath,
-           double checkpointSeconds, bool lammpsFiles) {
+/// A job's inputs, read and checked once: the spec, the analysis options and the scene.
+struct JobInputs {
   schema::JobSpec job;
   analysis::AnalysisConfig config;
   engine::SceneSpec scene;
-  try {
-    job = schema::jobSpecFromJsonText(readFile(specPath));
-    if (!analysisPath.empty()) {
-      boost::system::error_code ec;
-      const json::value a = json::parse(readFile(analysisPath), ec);
-      if (ec) throw schema::ConfigError("analysis", "the analysis file is not valid JSON");
-      config = server::analysisConfigFromJson(a);
-    }
-    scene = engine::sceneSpecFromJob(job);
-    engine::validateScene(scene);
-    if (job.engine == schema::EngineKind::Lammps) lammps::checkLammpsCanModel(scene);
-  } catch (const schema::ConfigError& e) {
-    return badSpec(e);
+};
+
+/// Reads the spec (and the analysis options) and checks that the engine can run it; throws
+/// schema::ConfigError naming the field.
+JobInputs readJobInputs(const std::string& specPath, const std::string& analysisPath) {
+  JobInputs in;
+  in.job = schema::jobSpecFromJsonText(readFile(specPath));
+  if (!analysisPath.empty()) {
+    boost::system::error_code ec;
+    const json::value a = json::parse(readFile(analysisPath), ec);
+    if (ec) throw schema::ConfigError("analysis", "the analysis file is not valid JSON");
+    in.config = server::analysisConfigFromJson(a);
   }
+  in.scene = engine::sceneSpecFromJob(in.job);
+  engine::validateScene(in.scene);
+  if (in.job.engine == schema::EngineKind::Lammps) lammps::checkLammpsCanModel(in.scene);
   // F(r) and g(r) need r_max <= half the smallest periodic length
-  if (job.scene != schema::SceneKind::Cylinder) {
-    config.rMax = std::min(config.rMax, 0.5 * std::min(job.box[0], job.box[1]) - 1e-9);
+  if (in.job.scene != schema::SceneKind::Cylinder) {
+    in.config.rMax = std::min(in.config.rMax, 0.5 * std::min(in.job.box[0], in.job.box[1]) - 1e-9);
+  }
+  return in;
+}
+
+void emitProgress(const engine::Progress& p) {
+  emit({{"event", "progress"},
+        {"step", p.step},
+        {"steps_max", p.stepsMax},
+        {"time", p.time},
+        {"ke", p.kineticPerParticle},
+        {"particle_steps_per_s", p.particleStepsPerSecond},
+        {"fraction", std::min(1.0, static_cast<double>(p.step) /
+                                       static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
+}
+
+/// One job run in its directory: pour and settle on either engine, then the results.
+class JobRunner {
+ public:
+  JobRunner(JobInputs inputs, const std::string& outDir, double checkpointSeconds, bool lammpsFiles)
+      : m_in(std::move(inputs)),
+        m_outDir(outDir),
+        m_checkpointPath((fs::path(outDir) / "checkpoint.bin").string()),
+        m_fingerprint(schema::canonicalJson(m_in.job) + "|" + GRANULAR_ENGINE_VERSION),
+        m_checkpointSeconds(checkpointSeconds),
+        m_lammpsFiles(lammpsFiles),
+        m_progressEvery(std::max<std::int64_t>(
+            100, std::min<std::int64_t>(10000, 2'000'000 / std::max<std::int64_t>(m_in.job.n, 1)))) {}
+
+  /// Runs the job; returns the worker's exit code.
+  int run() {
+    try {
+      return m_in.job.engine == schema::EngineKind::Lammps ? runLammps() : runGranular();
+    } catch (const engine::SimulationError& e) {
+      return fail("simulation_error", e.what(), e.step(), e.particle());
+    } catch (const lammps::LammpsError& e) {
+      return fail(e.code(), e.what(), std::nullopt, std::nullopt);
+    } catch (const schema::ConfigError& e) {
+      return badSpec(e);
+    } catch (const std::exception& e) {
+      return fail("internal_error", e.what(), std::nullopt, std::nullopt);
+    }
   }
 
-  fs::create_directories(outDir);
-  const std::string checkpointPath = (fs::path(outDir) / "checkpoint.bin").string();
-  const std::string fingerprint = schema::canonicalJson(job) + "|" + GRANULAR_ENGINE_VERSION;
-  const json::value params = schema::toJson(job);
+ private:
+  std::int64_t stepsMax() const {
+    return static_cast<std::int64_t>(std::ceil(m_in.job.settle.maxTime / m_in.job.dt));
+  }
 
-  std::signal(SIGTERM, onSignal);
-  std::signal(SIGINT, onSignal);
-
-  auto fail = [&](const std::string& code, const std::string& message, std::int64_t step,
-                  std::int64_t particle) {
-    std::cerr << "granular-worker: run failed: " << message << '\n';
-    json::object error{{"code", code}, {"message", message}};
-    if (step >= 0) error["step"] = step;
-    if (particle >= 0) error["particle"] = particle;
-    json::object result{{"state", "failed"}, {"params", params}, {"error", error}};
-    for (const char* name : kTableFiles) fs::remove(fs::path(outDir) / name);
-    server::writeFileAtomically((fs::path(outDir) / "result.json").string(), json::serialize(result));
-    emit({{"event", "done"}, {"state", "failed"}});
-    return kExitFailed;
-  };
-
-  // results: tables, statistics, pictures; result.json last
-  auto writeResults = [&](const schema::Packing& packing, engine::RunEnd end, double time,
-                          std::size_t frozen, json::object run, std::int64_t steps,
-                          const engine::ModelDescription& model) {
-    emit({{"event", "analysing"}, {"contacts", packing.contacts.size()}});
-    const schema::Statistics stats = analysis::analyse(packing, config);
-    server::writeParticlesCsv(packing, (fs::path(outDir) / "particles.csv").string());
-    server::writeContactsCsv(packing, (fs::path(outDir) / "contacts.csv").string());
-    if (lammpsFiles) writeLammpsFiles(packing, steps, outDir);
-    analysis::renderPlots(packing, stats, (fs::path(outDir) / "plots").string(), config);
-
-    json::object packingBlock = schema::toJson(stats.packing);
-    packingBlock["settled"] = end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural;
-    packingBlock["settle_criterion"] = engine::runEndName(end);
-    packingBlock["time"] = time;
-    packingBlock["frozen"] = frozen;
-    // mean and largest overlap of the contacts between particles (mobile or frozen) [d]
-    double overlapSum = 0.0, overlapMax = 0.0;
-    std::size_t overlapCount = 0;
-    for (const schema::Contact& c : packing.contacts) {
-      if (c.kind == schema::ContactKind::ParticleWall) continue;
-      overlapSum += c.overlap;
-      overlapMax = std::max(overlapMax, c.overlap);
-      ++overlapCount;
+  /// status.json follows a run at most every kStatusEverySeconds (the Slurm executor and a
+  /// restarted daemon read it), for either engine.
+  void followStatus(const engine::Progress& p, std::chrono::steady_clock::time_point now) {
+    if (std::chrono::duration<double>(now - m_lastStatus).count() >= kStatusEverySeconds) {
+      writeStatus(m_outDir, "running", p.step, p.stepsMax, std::nullopt);
+      m_lastStatus = now;
     }
-    packingBlock["mean_overlap"] = overlapCount > 0 ? overlapSum / static_cast<double>(overlapCount) : 0.0;
-    packingBlock["max_overlap"] = overlapMax;
-    json::object statistics = schema::statisticsBlockToJson(stats);
-    run["model"] = modelBlock(model, statistics);
-    json::object result{{"state", "succeeded"},
-                        {"params", params},
-                        {"packing", packingBlock},
-                        {"run", std::move(run)},
-                        {"statistics", std::move(statistics)}};
-    server::writeFileAtomically((fs::path(outDir) / "result.json").string(), json::serialize(result));
-    fs::remove(checkpointPath);
-    emit({{"event", "done"}, {"state", "succeeded"}, {"step", steps}});
-    return 0;
-  };
-  const std::int64_t progressEvery = std::max<std::int64_t>(
-      100, std::min<std::int64_t>(10000, 2'000'000 / std::max<std::int64_t>(job.n, 1)));
-  auto emitProgress = [](const engine::Progress& p) {
-    emit({{"event", "progress"},
-          {"step", p.step},
-          {"steps_max", p.stepsMax},
-          {"time", p.time},
-          {"ke", p.kineticPerParticle},
-          {"particle_steps_per_s", p.particleStepsPerSecond},
-          {"fraction", std::min(1.0, static_cast<double>(p.step) / static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
-  };
+  }
 
-  // status.json follows a run at most every kStatusEverySeconds (the Slurm executor and a
-  // restarted daemon read it), for either engine
-  auto lastStatus = std::chrono::steady_clock::now();
-  auto followStatus = [&](const engine::Progress& p, std::chrono::steady_clock::time_point now) {
-    if (std::chrono::duration<double>(now - lastStatus).count() >= kStatusEverySeconds) {
-      writeStatus(outDir, "running", p.step, p.stepsMax, std::nullopt);
-      lastStatus = now;
+  /// The same pour on LAMMPS (MPI ranks = threads) in DIR/lammps; no checkpoint.
+  int runLammps() {
+    const std::int64_t steps = stepsMax();
+    emit({{"event", "started"}, {"step", 0}, {"steps_max", steps}, {"particles", m_in.job.n},
+          {"engine", "lammps"}});
+    lammps::LammpsCallbacks callbacks;
+    callbacks.progressEvery = m_progressEvery;
+    callbacks.cancelled = [] { return g_signal.load() != 0; };
+    g_stepsMax = steps;
+    m_lastStatus = std::chrono::steady_clock::now();
+    writeStatus(m_outDir, "running", 0, steps, std::nullopt);
+    callbacks.progress = [&](const engine::Progress& p) {
+      emitProgress(p);
+      g_lastStep = p.step;
+      followStatus(p, std::chrono::steady_clock::now());
+    };
+    const lammps::LammpsRun run =
+        lammps::runLammpsPour(m_in.scene, (fs::path(m_outDir) / "lammps").string(), callbacks);
+    if (run.end == engine::RunEnd::Cancelled) {
+      emit({{"event", "interrupted"}, {"step", 0}});
+      std::cerr << "granular-worker: interrupted by signal " << g_signal.load()
+                << "; LAMMPS stopped (a LAMMPS job restarts from the beginning)\n";
+      return kExitInterrupted;
     }
-  };
+    return writeResults(run.packing, settleOutcome(run.end, run.time, run.frozen),
+                        lammpsRunRecord(run, m_in.job.n), lammpsModel(m_in.scene, run.frozen));
+  }
 
-  try {
-    if (job.engine == schema::EngineKind::Lammps) {
-      // issue [7]: the same pour on LAMMPS (MPI ranks = threads) in DIR/lammps; no checkpoint
-      const std::int64_t stepsMax = static_cast<std::int64_t>(std::ceil(job.settle.maxTime / job.dt));
-      emit({{"event", "started"}, {"step", 0}, {"steps_max", stepsMax}, {"particles", job.n},
-            {"engine", "lammps"}});
-      lammps::LammpsCallbacks callbacks;
-      callbacks.progressEvery = progressEvery;
-      callbacks.cancelled = [] { return g_signal.load() != 0; };
-      g_stepsMax = stepsMax;
-      writeStatus(outDir, "running", 0, stepsMax, std::nullopt);
-      callbacks.progress = [&](const engine::Progress& p) {
-        emitProgress(p);
-        g_lastStep = p.step;
-        followStatus(p, std::chrono::steady_clock::now());
-      };
-      const lammps::LammpsRun run =
-          lammps::runLammpsPour(scene, (fs::path(outDir) / "lammps").string(), callbacks);
-      if (run.end == engine::RunEnd::Cancelled) {
-        emit({{"event", "interrupted"}, {"step", 0}});
-        std::cerr << "granular-worker: interrupted by signal " << g_signal.load()
-                  << "; LAMMPS stopped (a LAMMPS job restarts from the beginning)\n";
-        return kExitInterrupted;
-      }
-      json::object runBlockJson{
-          {"steps", run.steps},
-          {"wall_s", run.wallSeconds},
-          {"particle_steps_per_s", run.wallSeconds > 0.0 ? static_cast<double>(job.n) *
-                                                               static_cast<double>(run.steps) / run.wallSeconds
-                                                         : 0.0},
-          {"threads", run.ranks},
-          {"engine_version", GRANULAR_ENGINE_VERSION},
-          {"engine", "lammps"},
-          {"mpi_ranks", run.ranks},
-          {"lammps_version", run.lammpsVersion},
-          {"command", run.command}};
-      // what LAMMPS ran: gran/{hooke,hertz}/history always keeps tangential histories and
-      // nve/sphere always integrates spins; the boundaries are the scene's
-      engine::ModelDescription model;
-      model.law = scene.law;
-      model.friction = scene.mu != 0.0;
-      model.tangentialDamping = model.friction && scene.gammaT != 0.0;
-      model.rotation = true;
-      model.periodicX = model.periodicY = scene.scene != schema::SceneKind::Cylinder;
-      model.baseWall = scene.baseWall && !scene.periodicZ;
-      model.cylinderWall = scene.scene == schema::SceneKind::Cylinder;
-      model.mobile = static_cast<std::size_t>(job.n);
-      model.frozen = run.frozen;
-      model.dt = scene.dt;
-      model.criticalTimeStep = engine::criticalTimeStep(scene);
-      return writeResults(run.packing, run.end, run.time, run.frozen, std::move(runBlockJson),
-                          run.steps, model);
-    }
-
-    std::optional<engine::Simulation> sim;
-    if (fs::exists(checkpointPath)) {
+  /// Our engine: resumed from the checkpoint when there is a valid one, else poured afresh.
+  engine::Simulation startSimulation() {
+    if (fs::exists(m_checkpointPath)) {
       try {
-        sim.emplace(engine::Simulation::restore(checkpointPath, fingerprint));
-        emit({{"event", "resumed"}, {"step", sim->stepCount()}});
+        engine::Simulation sim = engine::Simulation::restore(m_checkpointPath, m_fingerprint);
+        emit({{"event", "resumed"}, {"step", sim.stepCount()}});
+        return sim;
       } catch (const std::exception& e) {
         std::cerr << "granular-worker: ignoring checkpoint (" << e.what() << "); starting afresh\n";
       }
     }
-    if (!sim) sim.emplace(engine::Simulation::pour(scene));
+    return engine::Simulation::pour(m_in.scene);
+  }
 
-    const std::int64_t stepsMax = static_cast<std::int64_t>(std::ceil(job.settle.maxTime / job.dt));
-    emit({{"event", "started"}, {"step", sim->stepCount()}, {"steps_max", stepsMax},
-          {"particles", job.n}});
+  int runGranular() {
+    std::optional<engine::Simulation> sim;
+    sim.emplace(startSimulation());
+    emit({{"event", "started"}, {"step", sim->stepCount()}, {"steps_max", stepsMax()},
+          {"particles", m_in.job.n}});
     g_lastStep = sim->stepCount();
-    g_stepsMax = stepsMax;
-    writeStatus(outDir, "running", g_lastStep, stepsMax, std::nullopt);
+    g_stepsMax = stepsMax();
+    writeStatus(m_outDir, "running", g_lastStep, g_stepsMax, std::nullopt);
     auto lastCheckpoint = std::chrono::steady_clock::now();
-    lastStatus = lastCheckpoint;
+    m_lastStatus = lastCheckpoint;
     engine::RunCallbacks callbacks;
-    callbacks.progressEvery = progressEvery;
+    callbacks.progressEvery = m_progressEvery;
     callbacks.cancelled = [] { return g_signal.load() != 0; };
     callbacks.progress = [&](const engine::Progress& p) {
       emitProgress(p);
       const auto now = std::chrono::steady_clock::now();
       g_lastStep = p.step;
       followStatus(p, now);
-      if (checkpointSeconds > 0 &&
-          std::chrono::duration<double>(now - lastCheckpoint).count() >= checkpointSeconds) {
-        sim->checkpoint(checkpointPath, fingerprint);
+      if (m_checkpointSeconds > 0 &&
+          std::chrono::duration<double>(now - lastCheckpoint).count() >= m_checkpointSeconds) {
+        sim->checkpoint(m_checkpointPath, m_fingerprint);
         emit({{"event", "checkpoint"}, {"step", p.step}});
         lastCheckpoint = now;
       }
@@ -355,7 +359,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
     const engine::RunEnd end = sim->run(callbacks);
     g_lastStep = sim->stepCount();
     if (end == engine::RunEnd::Cancelled) {
-      sim->checkpoint(checkpointPath, fingerprint);
+      sim->checkpoint(m_checkpointPath, m_fingerprint);
       emit({{"event", "checkpoint"}, {"step", sim->stepCount()}});
       emit({{"event", "interrupted"}, {"step", sim->stepCount()}});
       std::cerr << "granular-worker: interrupted by signal " << g_signal.load() << " at step "
@@ -363,17 +367,81 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
       return kExitInterrupted;
     }
     const engine::RunMetrics metrics = sim->metrics();
-    return writeResults(sim->packing(), end, metrics.time, sim->frozenCount(), runBlock(metrics),
-                        metrics.steps, sim->model());
-  } catch (const engine::SimulationError& e) {
-    return fail("simulation_error", e.what(), e.step(), e.particle());
-  } catch (const lammps::LammpsError& e) {
-    return fail(e.code(), e.what(), -1, -1);
+    return writeResults(sim->packing(), settleOutcome(end, metrics.time, sim->frozenCount()),
+                        granularRunRecord(metrics), sim->model());
+  }
+
+  static schema::SettleOutcome settleOutcome(engine::RunEnd end, double time, std::size_t frozen) {
+    schema::SettleOutcome s;
+    s.settled = end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural;
+    s.criterion = engine::runEndName(end);
+    s.time = time;
+    s.frozen = static_cast<std::int64_t>(frozen);
+    return s;
+  }
+
+  /// The results: tables, statistics, pictures; result.json last.
+  int writeResults(const schema::Packing& packing, const schema::SettleOutcome& settle,
+                   schema::RunRecord run, const engine::ModelDescription& model) {
+    emit({{"event", "analysing"}, {"contacts", packing.contacts.size()}});
+    schema::JobResult result;
+    result.succeeded = true;
+    result.params = m_in.job;
+    result.statistics = analysis::analyse(packing, m_in.config);
+    server::writeParticlesCsv(packing, (fs::path(m_outDir) / "particles.csv").string());
+    server::writeContactsCsv(packing, (fs::path(m_outDir) / "contacts.csv").string());
+    if (m_lammpsFiles) writeLammpsFiles(packing, run.steps, m_outDir);
+    analysis::renderPlots(packing, result.statistics, (fs::path(m_outDir) / "plots").string(),
+                          m_in.config);
+    result.packing.scalars = result.statistics.packing;
+    result.packing.settle = settle;
+    contactOverlaps(packing, result.packing.meanOverlap, result.packing.maxOverlap);
+    run.model = runModel(model, result.statistics);
+    result.run = std::move(run);
+    server::writeFileAtomically((fs::path(m_outDir) / "result.json").string(),
+                                schema::jobResultText(result));
+    fs::remove(m_checkpointPath);
+    emit({{"event", "done"}, {"state", "succeeded"}, {"step", result.run.steps}});
+    return 0;
+  }
+
+  /// A failed run: no tables, result.json with the error.
+  int fail(const std::string& code, const std::string& message, std::optional<std::int64_t> step,
+           std::optional<std::int64_t> particle) {
+    std::cerr << "granular-worker: run failed: " << message << '\n';
+    schema::JobResult result;
+    result.params = m_in.job;
+    result.error = {code, message, step, particle};
+    for (const char* name : kTableFiles) fs::remove(fs::path(m_outDir) / name);
+    server::writeFileAtomically((fs::path(m_outDir) / "result.json").string(),
+                                schema::jobResultText(result));
+    emit({{"event", "done"}, {"state", "failed"}});
+    return kExitFailed;
+  }
+
+  JobInputs m_in;
+  std::string m_outDir;
+  std::string m_checkpointPath;
+  std::string m_fingerprint;
+  double m_checkpointSeconds;
+  bool m_lammpsFiles;
+  std::int64_t m_progressEvery;
+  std::chrono::steady_clock::time_point m_lastStatus = std::chrono::steady_clock::now();
+};
+
+int runJob(const std::string& specPath, const std::string& outDir, const std::string& analysisPath,
+           double checkpointSeconds, bool lammpsFiles) {
+  JobInputs inputs;
+  try {
+    inputs = readJobInputs(specPath, analysisPath);
   } catch (const schema::ConfigError& e) {
     return badSpec(e);
-  } catch (const std::exception& e) {
-    return fail("internal_error", e.what(), -1, -1);
   }
+  fs::create_directories(outDir);
+  std::signal(SIGTERM, onSignal);
+  std::signal(SIGINT, onSignal);
+  JobRunner runner(std::move(inputs), outDir, checkpointSeconds, lammpsFiles);
+  return runner.run();
 }
 
 }  // namespace

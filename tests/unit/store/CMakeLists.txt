@@ -7,6 +7,9 @@ gtest_discover_tests(granular_store_tests PROPERTIES LABELS unit)
 # Router, planner, aggregation and handlers of granulard, without sockets.
 add_executable(granular_server_unit_tests ServerUnitTest.cpp)
 target_link_libraries(granular_server_unit_tests PRIVATE granular_server GTest::gtest_main)
+# the golden packings of tests/regression are read back by the result and table tests
+target_compile_definitions(granular_server_unit_tests PRIVATE
+                           GRANULAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 granular_warnings(granular_server_unit_tests)
 gtest_discover_tests(granular_server_unit_tests PROPERTIES LABELS unit)
 

@@ -5,10 +5,15 @@
 
 #include <boost/json.hpp>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "executors/Executor.hpp"
 #include "executors/SlurmExecutor.hpp"
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/JobResultJson.hpp"
+#include "granular/schema/JobSpecJson.hpp"
+#include "granular/schema/PackingTables.hpp"
 #include "http/Api.hpp"
 #include "http/Router.hpp"
 #include "jobs/JobManager.hpp"
@@ -452,4 +457,79 @@ TEST(StudyPlanner, ExecutorBlockIsValidatedAndKeptOutOfTheJobIdentity) {
   PlannerConfig localOnly;
   EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm"}})", localOnly), "executor.kind");
   EXPECT_EQ(fieldOf(R"({"executor":"local"})", localOnly), "(accepted)");
+}
+
+namespace {
+
+std::string goldenFile(const std::string& job, const std::string& name) {
+  std::ifstream in(fs::path(GRANULAR_SOURCE_DIR) / "tests/regression/golden" / job / name,
+                   std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+TEST(JobResult, ResultJsonOfTheGoldenPackingsRoundTripsByteForByte) {
+  for (const char* job : {"cylinder", "flat-hertz-frictionless", "rough-hooke"}) {
+    // the golden copies mask the wall-clock numbers; any number stands in for them
+    std::string text = goldenFile(job, "result.json");
+    ASSERT_FALSE(text.empty()) << job;
+    for (const std::string key : {"\"wall_s\":", "\"particle_steps_per_s\":"}) {
+      const auto at = text.find(key + "null");
+      ASSERT_NE(at, std::string::npos) << job << " " << key;
+      text.replace(at + key.size(), 4, "1.25E3");
+    }
+    const json::value parsed = json::parse(text);
+    const schema::JobResult result = schema::jobResultFromJson(parsed);
+    EXPECT_TRUE(result.succeeded);
+    // what the store received before the typed result: the parsed blocks serialized again
+    // (Boost.JSON's default parser may move a double by one ulp, the typed read does the same)
+    const std::string stored = json::serialize(parsed);
+    const std::string typed = schema::jobResultText(result);
+    EXPECT_TRUE(typed == stored) << job << ": differs from byte "
+                                 << std::mismatch(typed.begin(), typed.end(), stored.begin(),
+                                                  stored.end()).first - typed.begin();
+  }
+}
+
+TEST(JobResult, FailedResultKeepsItsErrorAndReadsAnUnknownStateAsFailed) {
+  schema::JobResult failed;
+  failed.params = schema::jobSpecFromJson(json::parse(R"({"n":100,"box":[6,6]})"));
+  failed.error = {"simulation_error", "overlap 0.06 > 0.05", 1200, 17};
+  const std::string text = schema::jobResultText(failed);
+  EXPECT_NE(text.find(R"("error":{"code":"simulation_error","message":"overlap 0.06 > 0.05","step":1200,"particle":17})"),
+            std::string::npos) << text;
+  const schema::JobResult back = schema::jobResultFromJson(json::parse(text));
+  EXPECT_FALSE(back.succeeded);
+  EXPECT_EQ(back.error.step, 1200);
+  EXPECT_EQ(schema::jobResultText(back), text);
+  const schema::JobResult odd = schema::jobResultFromJson(json::parse(R"({"state":"weird"})"));
+  EXPECT_FALSE(odd.succeeded);
+  EXPECT_EQ(odd.error.code, "run_failed");
+}
+
+TEST(PackingTables, GoldenTablesReadBackAndWriteTheSameBytes) {
+  const std::string particles = goldenFile("cylinder", "particles.csv");
+  const std::string contacts = goldenFile("cylinder", "contacts.csv");
+  ASSERT_FALSE(particles.empty());
+  ASSERT_FALSE(contacts.empty());
+  std::string out = schema::particleCsvHeader();
+  std::istringstream pin(particles);
+  schema::readParticlesCsv(pin, "particles.csv",
+                           [&](const schema::Particle& p) { schema::appendParticleCsv(out, p); });
+  EXPECT_EQ(out, particles);
+  out = schema::contactCsvHeader();
+  std::size_t walls = 0;
+  std::istringstream cin(contacts);
+  schema::readContactsCsv(cin, "contacts.csv", [&](const schema::Contact& c) {
+    walls += c.kind == schema::ContactKind::ParticleWall;
+    schema::appendContactCsv(out, c);
+  });
+  EXPECT_EQ(out, contacts);
+  EXPECT_GT(walls, 0u);
+  std::istringstream bad("id,x\n1,2\n");
+  EXPECT_THROW(schema::readParticlesCsv(bad, "particles.csv", [](const schema::Particle&) {}),
+               std::runtime_error);
 }
