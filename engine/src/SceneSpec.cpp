@@ -43,7 +43,7 @@ double verletLimit(double omega2, double gamma) {
 }  // namespace
 
 double criticalTimeStep(const SceneSpec& s) {
-  // equal spheres of mass m = 1 and diameter d = 1 (DESIGN §1); I = m d^2 / 10
+  // equal spheres of mass m = 1 and diameter d = 1 (the units d = m = g = 1); I = m d^2 / 10
   const double m = 1.0, radius = 0.5, inertia = 0.1;
   // Hertz: the stiffness d|F|/d delta = 1.5 k_n sqrt(delta/d) at the largest overlap allowed
   const double f = s.law == ContactLaw::Hooke ? 1.0 : std::sqrt(s.overlapBound);
@@ -78,14 +78,8 @@ std::string str(double v) {
 }  // namespace
 
 void validateScene(const SceneSpec& s) {
-  need(s.n >= 0, "n", "n = " + std::to_string(s.n) + " must be >= 0");
-  need(s.kn > 0.0, "kn", "kn = " + str(s.kn) + " must be > 0");
-  need(s.kt >= 0.0, "kt", "kt = " + str(s.kt) + " must be >= 0");
-  need(s.mu >= 0.0, "mu", "mu = " + str(s.mu) + " must be >= 0");
-  need(s.gammaN >= 0.0, "gamma_n", "gamma_n = " + str(s.gammaN) + " must be >= 0");
-  need(s.gammaT >= 0.0, "gamma_t", "gamma_t = " + str(s.gammaT) + " must be >= 0");
-  need(s.mu == 0.0 || s.kt > 0.0, "kt", "kt must be > 0 when mu > 0");
-  need(s.threads >= 1, "threads", "threads = " + std::to_string(s.threads) + " must be >= 1");
+  // the ranges of the physical parameters are JobSpec::validate's; these are the engine's own
+  // invariants: the neighbour skin, a box that fits the cell grid, and a stable time step
   need(s.skin > 0.0 && s.skin <= 0.3, "skin", "skin = " + str(s.skin) + " must be in (0, 0.3]");
   const double cutoff = 1.0 + s.skin;
   if (s.scene == SceneKind::Cylinder) {
@@ -96,6 +90,8 @@ void validateScene(const SceneSpec& s) {
     need(s.ly >= 3.0 * cutoff, "box", "box Ly = " + str(s.ly) + " must be >= " + str(3 * cutoff));
   }
   if (s.periodicZ) need(s.lz >= 3.0 * cutoff, "lz", "lz = " + str(s.lz) + " is too small");
+  // the critical time step needs a stiffness and a positive step
+  need(s.kn > 0.0, "kn", "kn = " + str(s.kn) + " must be > 0");
   need(std::isfinite(s.dt) && s.dt > 0.0, "dt", "dt = " + str(s.dt) + " must be > 0");
   const double dtc = criticalTimeStep(s);
   if (s.dt >= dtc && !s.allowUnstableTimeStep) {

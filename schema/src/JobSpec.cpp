@@ -73,6 +73,7 @@ void JobSpec::validate() const {
   require(kt >= 0.0 && kt <= 1e12, "kt", kt, "must be in [0, 1e12]");
   require(gammaN >= 0.0 && gammaN <= 1e6, "gamma_n", gammaN, "must be in [0, 1e6]");
   require(gammaT >= 0.0 && gammaT <= 1e6, "gamma_t", gammaT, "must be in [0, 1e6]");
+  if (mu > 0.0 && !(kt > 0.0)) throw ConfigError("kt", "kt must be > 0 when mu > 0");
   require(dt > 0.0 && dt <= 1.0, "dt", dt, "must be in (0, 1]");
   require(threads >= 1 && threads <= JobLimits::kMaxThreads, "threads", threads,
           "must be in [1, 256]");

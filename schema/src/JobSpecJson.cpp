@@ -1,6 +1,8 @@
 #include "granular/schema/JobSpecJson.hpp"
 
 #include <boost/json.hpp>
+#include <algorithm>
+#include <climits>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -137,11 +139,9 @@ const std::map<std::string, FieldSetter>& setters() {
        }},
       {"threads",
        [](JobSpec& s, const std::string& f, const json::value& v) {
+         // the range is JobSpec::validate's; a count beyond int saturates into its message
          const std::int64_t t = toInteger(f, v);
-         if (t < 1 || t > JobLimits::kMaxThreads) {
-           throw ConfigError(f, "threads = " + std::to_string(t) + " must be in [1, 256]");
-         }
-         s.threads = static_cast<int>(t);
+         s.threads = static_cast<int>(std::clamp<std::int64_t>(t, INT_MIN, INT_MAX));
        }},
       {"fill",
        [](JobSpec& s, const std::string& f, const json::value& v) { s.fill = toDouble(f, v); }},

@@ -533,3 +533,21 @@ TEST(PackingTables, GoldenTablesReadBackAndWriteTheSameBytes) {
   EXPECT_THROW(schema::readParticlesCsv(bad, "particles.csv", [](const schema::Particle&) {}),
                std::runtime_error);
 }
+
+TEST(JobSpec, ValidateIsTheOneRangeCheck) {
+  auto fieldOf = [](const std::string& text) {
+    try {
+      schema::jobSpecFromJson(json::parse(text));
+    } catch (const schema::ConfigError& e) {
+      return e.field() + ": " + e.what();
+    }
+    return std::string("accepted");
+  };
+  // once the engine's check, now the spec's own
+  EXPECT_EQ(fieldOf(R"({"mu":0.5,"kt":0,"n":100,"box":[6,6]})"), "kt: kt must be > 0 when mu > 0");
+  EXPECT_EQ(fieldOf(R"({"mu":0,"kt":0,"n":100,"box":[6,6]})"), "accepted");
+  EXPECT_EQ(fieldOf(R"({"mu":10.5,"n":100,"box":[6,6]})"), "mu: mu = 10.5 must be in [0, 10]");
+  EXPECT_EQ(fieldOf(R"({"threads":0,"n":100,"box":[6,6]})"), "threads: threads = 0 must be in [1, 256]");
+  EXPECT_EQ(fieldOf(R"({"threads":300,"n":100,"box":[6,6]})"),
+            "threads: threads = 300 must be in [1, 256]");
+}

@@ -12,7 +12,7 @@ using schema::ContactLaw;
 using schema::SceneKind;
 using schema::SettleSpec;
 
-/// Everything the engine needs to build and run a scene. Units d = m = g = 1 (DESIGN §1).
+/// Everything the engine needs to build and run a scene. Units d = m = g = 1.
 /// Defaults are the paper's (Silbert, Grest & Landry 2002, Sec. II).
 struct SceneSpec {
   SceneKind scene = SceneKind::PeriodicRough;
@@ -63,8 +63,10 @@ SceneSpec sceneSpecFromJob(const schema::JobSpec& job);
 /// exact; Hertz uses the stiffness at the largest overlap a run may reach (overlapBound).
 double criticalTimeStep(const SceneSpec& spec);
 
-/// Throws schema::ConfigError naming the field if the spec is out of range or dt is above
-/// criticalTimeStep (the message gives the limit).
+/// Checks the engine's own invariants: the skin in (0, 0.3], periodic lengths of at least three
+/// neighbour cells, kn > 0 and 0 < dt < criticalTimeStep (the message gives the limit). The
+/// ranges of the physical parameters are JobSpec::validate's, checked when a job is parsed.
+/// Throws schema::ConfigError naming the field.
 void validateScene(const SceneSpec& spec);
 
 }  // namespace granular::engine

@@ -68,7 +68,9 @@ struct JobSpec {
 
   /// A copy with every derived default filled in (kt, gamma_t): the canonical parameters.
   JobSpec resolved() const;
-  /// Throws ConfigError naming the first field out of range. Call on a resolved spec.
+  /// The one range check of a job's parameters (the engine checks only its own invariants:
+  /// skin, cell grid, critical time step). Throws ConfigError naming the first field out of
+  /// range. Call on a resolved spec.
   void validate() const;
 };
 
