@@ -317,103 +317,117 @@ bool JobManager::waitForLock(const fs::path& lockFile) {
   return acquired;
 }
 
+void JobManager::adoptJob(Active& active, const JobRecord& job, const LaunchSpec& launch,
+                          const fs::path& dir) {
+  Executor& executor = *active.slot->executor;
+  AdoptHint hint;
+  hint.slurmJobId = job.slurmJobId;
+  std::unique_ptr<Execution> adopted = executor.adopt(launch, hint);
+  Execution* execution = nullptr;
+  {
+    std::lock_guard lock(m_mutex);
+    active.execution = std::move(adopted);
+    execution = active.execution.get();
+    if (m_stopping && execution != nullptr) execution->release();
+  }
+  if (execution == nullptr) {
+    logLine("job " + job.id + " was running on " + executor.name() +
+            " when the daemon stopped and is not there any more; it starts again");
+    m_store.requeue(job.id, false);
+    return;
+  }
+  m_store.markRunning(job.id, executor.name(),
+                      execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
+                      execution->slurmJobId());
+  follow(active, job, dir, *execution);
+}
+
+void JobManager::prepareAndStartJob(Active& active, const JobRecord& job, const LaunchSpec& launch,
+                                    const fs::path& dir) {
+  Executor& executor = *active.slot->executor;
+  fs::create_directories(dir);
+  // a local worker of a previous daemon may still hold the lock; a Slurm job's worker is
+  // not ours to kill (the batch script's flock refuses a second worker instead)
+  if (!executor.survivesDaemon() && !waitForLock(dir / "lock")) {
+    m_store.markFailed(job.id,
+                       errorJson("worker_stuck", "a previous worker of this job does not exit"),
+                       false);
+  } else if (fs::exists(dir / "result.json")) {
+    ingest(job, dir);  // the worker finished while no daemon was watching
+  } else {
+    writeAtomically(dir / "spec.json", job.params + "\n");
+    writeAtomically(dir / "analysis.json", job.analysis + "\n");
+    startWorker(active, job, launch, dir);
+  }
+}
+
+void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchSpec& launch,
+                             const fs::path& dir) {
+  Executor& executor = *active.slot->executor;
+  std::error_code ec;
+  std::string message;
+  Execution* execution = nullptr;
+  {
+    std::lock_guard lock(m_mutex);
+    if (m_stopping || active.cancelled) ec = std::make_error_code(std::errc::operation_canceled);
+  }
+  if (!ec) {
+    // outside the lock: sbatch may take a while
+    std::unique_ptr<Execution> started = executor.start(launch, ec, message);
+    std::lock_guard lock(m_mutex);
+    active.execution = std::move(started);
+    execution = active.execution.get();
+    // shutdown() released the executions it saw; this one started just after
+    if (m_stopping && execution != nullptr) execution->release();
+  }
+  if (execution == nullptr) {
+    bool stopping = false;
+    {
+      std::lock_guard lock(m_mutex);
+      stopping = m_stopping;
+    }
+    if (stopping) {
+      m_store.requeue(job.id, false);
+    } else if (!active.cancelled) {
+      const std::string what = message.empty() ? ec.message() : message;
+      logLine("job " + job.id + ": could not start on " + executor.name() + ": " + what);
+      m_store.markFailed(job.id,
+                         errorJson("worker_start_failed",
+                                   "could not start " + m_config.worker.string() + " on " +
+                                       executor.name() + ": " + what),
+                         false);
+    }
+    return;
+  }
+  m_metrics.workerStarted();
+  bool cancelledMeanwhile = false;
+  {
+    std::lock_guard lock(m_mutex);
+    cancelledMeanwhile = active.cancelled;
+  }
+  if (!m_store.markRunning(job.id, executor.name(),
+                           execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
+                           execution->slurmJobId()) ||
+      cancelledMeanwhile) {
+    execution->cancel();  // cancelled between scheduling and start
+  }
+  const auto slurmJobId = execution->slurmJobId();
+  logLine("job " + job.id + " started on " + executor.name() +
+          (execution->pid() > 0 ? ", worker pid " + std::to_string(execution->pid())
+                                : std::string()) +
+          (slurmJobId ? ", Slurm job " + std::to_string(*slurmJobId) : std::string()));
+  follow(active, job, dir, *execution);
+}
+
 void JobManager::runJob(std::shared_ptr<Active> active, JobRecord job) {
   const ExecutorSlot& slot = *active->slot;
-  Executor& executor = *slot.executor;
   const fs::path dir = slot.jobRoot / job.id;
   try {
     const LaunchSpec launch = launchSpec(job, slot);
     if (active->adopt) {
-      AdoptHint hint;
-      hint.slurmJobId = job.slurmJobId;
-      std::unique_ptr<Execution> adopted = executor.adopt(launch, hint);
-      Execution* execution = nullptr;
-      {
-        std::lock_guard lock(m_mutex);
-        active->execution = std::move(adopted);
-        execution = active->execution.get();
-        if (m_stopping && execution != nullptr) execution->release();
-      }
-      if (execution == nullptr) {
-        logLine("job " + job.id + " was running on " + executor.name() +
-                " when the daemon stopped and is not there any more; it starts again");
-        m_store.requeue(job.id, false);
-      } else {
-        m_store.markRunning(job.id, executor.name(),
-                            execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
-                            execution->slurmJobId());
-        follow(*active, job, dir, *execution);
-      }
+      adoptJob(*active, job, launch, dir);
     } else {
-      fs::create_directories(dir);
-      // a local worker of a previous daemon may still hold the lock; a Slurm job's worker is
-      // not ours to kill (the batch script's flock refuses a second worker instead)
-      if (!executor.survivesDaemon() && !waitForLock(dir / "lock")) {
-        m_store.markFailed(job.id,
-                           errorJson("worker_stuck", "a previous worker of this job does not exit"),
-                           false);
-      } else if (fs::exists(dir / "result.json")) {
-        ingest(job, dir);  // the worker finished while no daemon was watching
-      } else {
-        writeAtomically(dir / "spec.json", job.params + "\n");
-        writeAtomically(dir / "analysis.json", job.analysis + "\n");
-        std::error_code ec;
-        std::string message;
-        Execution* execution = nullptr;
-        {
-          std::lock_guard lock(m_mutex);
-          if (m_stopping || active->cancelled) {
-            ec = std::make_error_code(std::errc::operation_canceled);
-          }
-        }
-        if (!ec) {
-          // outside the lock: sbatch may take a while
-          std::unique_ptr<Execution> started = executor.start(launch, ec, message);
-          std::lock_guard lock(m_mutex);
-          active->execution = std::move(started);
-          execution = active->execution.get();
-          // shutdown() released the executions it saw; this one started just after
-          if (m_stopping && execution != nullptr) execution->release();
-        }
-        if (execution == nullptr) {
-          bool stopping = false;
-          {
-            std::lock_guard lock(m_mutex);
-            stopping = m_stopping;
-          }
-          if (stopping) {
-            m_store.requeue(job.id, false);
-          } else if (!active->cancelled) {
-            const std::string what = message.empty() ? ec.message() : message;
-            logLine("job " + job.id + ": could not start on " + executor.name() + ": " + what);
-            m_store.markFailed(job.id,
-                               errorJson("worker_start_failed",
-                                         "could not start " + m_config.worker.string() + " on " +
-                                             executor.name() + ": " + what),
-                               false);
-          }
-        } else {
-          m_metrics.workerStarted();
-          bool cancelledMeanwhile = false;
-          {
-            std::lock_guard lock(m_mutex);
-            cancelledMeanwhile = active->cancelled;
-          }
-          if (!m_store.markRunning(job.id, executor.name(),
-                                   execution->pid() > 0 ? std::optional(execution->pid())
-                                                        : std::nullopt,
-                                   execution->slurmJobId()) ||
-              cancelledMeanwhile) {
-            execution->cancel();  // cancelled between scheduling and start
-          }
-          const auto slurmJobId = execution->slurmJobId();
-          logLine("job " + job.id + " started on " + executor.name() +
-                  (execution->pid() > 0 ? ", worker pid " + std::to_string(execution->pid())
-                                        : std::string()) +
-                  (slurmJobId ? ", Slurm job " + std::to_string(*slurmJobId) : std::string()));
-          follow(*active, job, dir, *execution);
-        }
-      }
+      prepareAndStartJob(*active, job, launch, dir);
     }
   } catch (const std::exception& e) {
     logLine("job " + job.id + ": " + e.what());

@@ -87,7 +87,19 @@ class JobManager {
   void pollLoop();
   const ExecutorSlot* slotFor(const schema::JobRecord& job) const;
   LaunchSpec launchSpec(const schema::JobRecord& job, const ExecutorSlot& slot) const;
+  /// The job's thread: adopts a worker that outlived the previous daemon, or prepares the job
+  /// directory and starts one; then follows it to its end.
   void runJob(std::shared_ptr<Active> active, schema::JobRecord job);
+  /// Takes over a worker the previous daemon left running (Slurm), or requeues the job.
+  void adoptJob(Active& active, const schema::JobRecord& job, const LaunchSpec& launch,
+                const std::filesystem::path& dir);
+  /// Waits for a previous worker's lock, ingests a result finished meanwhile, or writes
+  /// spec.json and analysis.json and starts the worker.
+  void prepareAndStartJob(Active& active, const schema::JobRecord& job, const LaunchSpec& launch,
+                          const std::filesystem::path& dir);
+  /// Starts the worker on the job's executor (unless stopping or cancelled) and follows it.
+  void startWorker(Active& active, const schema::JobRecord& job, const LaunchSpec& launch,
+                   const std::filesystem::path& dir);
   void follow(Active& active, const schema::JobRecord& job, const std::filesystem::path& dir,
               Execution& execution);
   void finishRun(Active& active, const schema::JobRecord& job, const std::filesystem::path& dir,

@@ -197,34 +197,24 @@ json::object settingFields(const json::object& base, const schema::JobSpec& reso
 
 }  // namespace
 
-StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
-                            const json::object& analysis, const json::value* options,
-                            const json::value& spec, const PlannerConfig& config) {
-#if !GRANULAR_HAVE_ENGINE
-  (void)name, (void)base, (void)analysis, (void)options, (void)spec, (void)config;
-  throw ConfigError("kind", "this daemon was built without the engine: no speed-accuracy studies");
-#else
-  const SpeedAccuracyOptions o = speedAccuracyOptionsFromJson(options);
-  schema::JobSpec baseJob;
-  try {
-    baseJob = schema::jobSpecFromJson(base).resolved();
-    engine::validateScene(engine::sceneSpecFromJob(baseJob));
-  } catch (const ConfigError& e) {
-    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), e.what());
-  }
-  if (o.stepsPerCollision.size() + o.knFactors.size() + 1 > StudyLimits::kMaxJobs) {
-    throw ConfigError("speed_accuracy", "the study expands to more than " +
-                                            std::to_string(StudyLimits::kMaxJobs) + " jobs");
-  }
+#if GRANULAR_HAVE_ENGINE
+namespace {
+
+/// One job of a speed-accuracy study: its fields and what its sweep entry records.
+struct SpeedAccuracySetting {
+  json::object fields;
+  json::object swept;
+};
+
+/// The reference, the dt series (finest first), the seed run and the k_n-softened series.
+std::vector<SpeedAccuracySetting> speedAccuracySettings(const json::object& base,
+                                                        const schema::JobSpec& baseJob,
+                                                        const SpeedAccuracyOptions& o) {
   const engine::SceneSpec baseScene = engine::sceneSpecFromJob(baseJob);
   const double tCol = engine::collisionTime(baseScene);
   const double baseStepsPerCollision = tCol / baseJob.dt;
 
-  struct Setting {
-    json::object fields;
-    json::object swept;
-  };
-  std::vector<Setting> settings;
+  std::vector<SpeedAccuracySetting> settings;
   settings.push_back({settingFields(base, baseJob, tCol / o.referenceStepsPerCollision, 1.0),
                       {{"series", "reference"},
                        {"steps_per_collision", o.referenceStepsPerCollision}}});
@@ -253,10 +243,37 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
                          {"steps_per_collision", baseStepsPerCollision}}});
   }
 
+  return settings;
+}
+
+}  // namespace
+#endif
+
+StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
+                            const json::object& analysis, const json::value* options,
+                            const json::value& spec, const PlannerConfig& config) {
+#if !GRANULAR_HAVE_ENGINE
+  (void)name, (void)base, (void)analysis, (void)options, (void)spec, (void)config;
+  throw ConfigError("kind", "this daemon was built without the engine: no speed-accuracy studies");
+#else
+  const SpeedAccuracyOptions o = speedAccuracyOptionsFromJson(options);
+  schema::JobSpec baseJob;
+  try {
+    baseJob = schema::jobSpecFromJson(base).resolved();
+    engine::validateScene(engine::sceneSpecFromJob(baseJob));
+  } catch (const ConfigError& e) {
+    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), e.what());
+  }
+  if (o.stepsPerCollision.size() + o.knFactors.size() + 1 > StudyLimits::kMaxJobs) {
+    throw ConfigError("speed_accuracy", "the study expands to more than " +
+                                            std::to_string(StudyLimits::kMaxJobs) + " jobs");
+  }
+  std::vector<SpeedAccuracySetting> settings = speedAccuracySettings(base, baseJob, o);
+
   StudyPlan plan;
   const std::string canonicalAnalysis = schema::canonicalText(analysis);
   std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\nspeed-accuracy\n";
-  for (Setting& setting : settings) {
+  for (SpeedAccuracySetting& setting : settings) {
     schema::JobSpec job;
     try {
       job = schema::jobSpecFromJson(setting.fields);
@@ -290,9 +307,10 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
 #endif
 }
 
-StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
-  if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
-  const json::object& root = spec.get_object();
+namespace {
+
+/// The top-level fields of a study spec, each checked for its type.
+struct StudyFields {
   std::string name;
   json::object base;
   json::object sweep;
@@ -300,49 +318,48 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   std::string executorRequest;
   std::string kind = kStudyKindSweep;
   const json::value* speedAccuracy = nullptr;
+};
+
+StudyFields studyFields(const json::object& root, const PlannerConfig& config) {
+  StudyFields f;
   for (const auto& [key, value] : root) {
     if (key == "name") {
       if (!value.is_string()) throw ConfigError("name", "name must be a string");
-      name = std::string(value.get_string());
-      if (name.size() > StudyLimits::kMaxNameLength) {
+      f.name = std::string(value.get_string());
+      if (f.name.size() > StudyLimits::kMaxNameLength) {
         throw ConfigError("name", "name is longer than " +
                                       std::to_string(StudyLimits::kMaxNameLength) + " characters");
       }
     } else if (key == "base") {
-      base = requireObject(value, "base");
+      f.base = requireObject(value, "base");
     } else if (key == "sweep") {
-      sweep = requireObject(value, "sweep");
+      f.sweep = requireObject(value, "sweep");
     } else if (key == "analysis") {
-      analysis = requireObject(value, "analysis");
+      f.analysis = requireObject(value, "analysis");
     } else if (key == "executor") {
-      executorRequest = executorRequestFromJson(value, config.executors);
+      f.executorRequest = executorRequestFromJson(value, config.executors);
     } else if (key == "kind") {
       if (!value.is_string() || (value.get_string() != kStudyKindSweep &&
                                  value.get_string() != kStudyKindSpeedAccuracy)) {
         throw ConfigError("kind", "kind must be \"sweep\" or \"speed-accuracy\"");
       }
-      kind = std::string(value.get_string());
+      f.kind = std::string(value.get_string());
     } else if (key == "speed_accuracy") {
       requireObject(value, "speed_accuracy");
-      speedAccuracy = &value;
+      f.speedAccuracy = &value;
     } else {
       throw ConfigError(std::string(key), "unknown field " + std::string(key));
     }
   }
-  if (!base.contains("threads") && !sweep.contains("threads")) {
-    base["threads"] = config.defaultThreads;
+  if (!f.base.contains("threads") && !f.sweep.contains("threads")) {
+    f.base["threads"] = config.defaultThreads;
   }
-  if (kind == kStudyKindSpeedAccuracy) {
-    if (!sweep.empty()) throw ConfigError("sweep", "a speed-accuracy study takes no sweep");
-    StudyPlan plan = planSpeedAccuracy(name, base, analysis, speedAccuracy, spec, config);
-    for (schema::NewJob& job : plan.jobs) job.executorRequest = executorRequest;
-    return plan;
-  }
-  if (speedAccuracy != nullptr) {
-    throw ConfigError("speed_accuracy", "speed_accuracy needs \"kind\": \"speed-accuracy\"");
-  }
+  return f;
+}
 
-  StudyPlan plan;
+/// The sweep's axes in key order (plan.sweptKeys gets their names); throws when the product
+/// exceeds StudyLimits::kMaxJobs.
+std::vector<const json::array*> sweepAxes(const json::object& sweep, StudyPlan& plan) {
   std::size_t combinations = 1;
   std::vector<const json::array*> axes;
   for (const auto& [key, values] : sweep) {
@@ -358,35 +375,58 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     plan.sweptKeys.emplace_back(key);
     axes.push_back(&values.get_array());
   }
+  return axes;
+}
 
-  const std::string canonicalAnalysis = schema::canonicalText(analysis);
-  std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\n";
-  std::vector<std::size_t> index(axes.size(), 0);
-  for (std::size_t n = 0; n < combinations; ++n) {
-    json::object fields = base;
-    json::object swept;
-    for (std::size_t a = 0; a < axes.size(); ++a) {
-      fields[plan.sweptKeys[a]] = (*axes[a])[index[a]];
-    }
-    schema::JobSpec job;
-    try {
-      job = schema::jobSpecFromJson(fields);
+/// One job of a sweep: its fields parsed and checked as the engine will run them, an error
+/// named from the study's root ("sweep.mu" for a swept key, "base.mu" otherwise).
+schema::JobSpec sweepJob(const json::object& fields, const std::vector<std::string>& sweptKeys) {
+  try {
+    schema::JobSpec job = schema::jobSpecFromJson(fields);
 #if GRANULAR_HAVE_ENGINE
-      const engine::SceneSpec scene = engine::sceneSpecFromJob(job);
-      engine::validateScene(scene);
-      // a scene LAMMPS cannot model identically is a 400 now, not a failed job later
-      if (job.engine == schema::EngineKind::Lammps) lammps::checkLammpsCanModel(scene);
+    const engine::SceneSpec scene = engine::sceneSpecFromJob(job);
+    engine::validateScene(scene);
+    // a scene LAMMPS cannot model identically is a 400 now, not a failed job later
+    if (job.engine == schema::EngineKind::Lammps) lammps::checkLammpsCanModel(scene);
 #endif
-    } catch (const ConfigError& e) {
-      const std::string key = topKey(e.field());
-      const bool isSwept = std::find(plan.sweptKeys.begin(), plan.sweptKeys.end(), key) !=
-                           plan.sweptKeys.end();
-      const std::string prefix = isSwept ? "sweep." : "base.";
-      throw ConfigError(e.field().empty() ? "base" : prefix + e.field(), e.what());
-    }
+    return job;
+  } catch (const ConfigError& e) {
+    const std::string key = topKey(e.field());
+    const bool isSwept = std::find(sweptKeys.begin(), sweptKeys.end(), key) != sweptKeys.end();
+    const std::string prefix = isSwept ? "sweep." : "base.";
+    throw ConfigError(e.field().empty() ? "base" : prefix + e.field(), e.what());
+  }
+}
+
+}  // namespace
+
+StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
+  if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
+  const StudyFields f = studyFields(spec.get_object(), config);
+  if (f.kind == kStudyKindSpeedAccuracy) {
+    if (!f.sweep.empty()) throw ConfigError("sweep", "a speed-accuracy study takes no sweep");
+    StudyPlan plan = planSpeedAccuracy(f.name, f.base, f.analysis, f.speedAccuracy, spec, config);
+    for (schema::NewJob& job : plan.jobs) job.executorRequest = f.executorRequest;
+    return plan;
+  }
+  if (f.speedAccuracy != nullptr) {
+    throw ConfigError("speed_accuracy", "speed_accuracy needs \"kind\": \"speed-accuracy\"");
+  }
+
+  StudyPlan plan;
+  const std::vector<const json::array*> axes = sweepAxes(f.sweep, plan);
+  const std::string canonicalAnalysis = schema::canonicalText(f.analysis);
+  std::string identity = "granular-study\n" + f.name + "\n" + canonicalAnalysis + "\n";
+  std::vector<std::size_t> index(axes.size(), 0);
+  bool more = true;
+  while (more) {
+    json::object fields = f.base;
+    for (std::size_t a = 0; a < axes.size(); ++a) fields[plan.sweptKeys[a]] = (*axes[a])[index[a]];
+    const schema::JobSpec job = sweepJob(fields, plan.sweptKeys);
     schema::NewJob record;
     record.params = schema::canonicalJson(job);
     const json::value params = schema::toJson(job);
+    json::object swept;
     for (const auto& key : plan.sweptKeys) {
       const json::value* v = params.get_object().if_contains(key);
       swept[key] = v != nullptr ? *v : fields[key];
@@ -397,17 +437,21 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
     record.id = record.hash.substr(0, kIdLength);
     record.sweep = schema::canonicalText(swept);
-    record.executorRequest = executorRequest;
+    record.executorRequest = f.executorRequest;
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
     // next combination: the last sweep key varies fastest
+    more = false;
     for (std::size_t a = axes.size(); a-- > 0;) {
-      if (++index[a] < axes[a]->size()) break;
+      if (++index[a] < axes[a]->size()) {
+        more = true;
+        break;
+      }
       index[a] = 0;
     }
   }
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);
-  plan.study.name = name;
+  plan.study.name = f.name;
   plan.study.spec = schema::canonicalText(spec);
   return plan;
 }
