@@ -192,7 +192,7 @@ TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
                             "reference_steps_per_collision":100}})",
       config);
   ASSERT_EQ(plan.jobs.size(), 7u);
-  // t_col of the defaults (Hooke, k_n = 2e5, gamma_n = 50) is 4.97e-3 tau (DESIGN §1)
+  // t_col of the defaults (Hooke, k_n = 2e5, gamma_n = 50) is 4.97e-3 tau (the paper's defaults)
   const auto sweepOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].sweep).as_object(); };
   const auto paramsOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].params).as_object(); };
   EXPECT_EQ(sweepOf(0).at("series"), "reference");
