@@ -11,6 +11,7 @@
 #include <fstream>
 #include <random>
 
+#include "granular/schema/JobResultJson.hpp"
 #include "granular/schema/Store.hpp"
 #include "jobs/ResultIngestor.hpp"
 
@@ -53,8 +54,13 @@ void writeTables(const fs::path& dir, bool withContacts) {
       out << (wall ? ",base\n" : ",\n");
     }
   }
-  std::ofstream(dir / "result.json")
-      << R"({"state":"succeeded","params":{},"packing":{"n":128000},"run":{},"statistics":{}})";
+  // a result as the worker writes it, with no statistics
+  schema::JobResult result;
+  result.succeeded = true;
+  result.params = schema::JobSpec{}.resolved();
+  result.packing.scalars.n = kParticles;
+  result.run.engineVersion = "bench";
+  std::ofstream(dir / "result.json") << schema::jobResultText(result);
 }
 
 std::uintmax_t ingestInto(const fs::path& root, const char* name, bool withContacts,
