@@ -27,6 +27,9 @@ target_link_libraries(granular_server PUBLIC Threads::Threads)
 # granulard does not link the engine: the engine's checks at submission run as
 # `granular-worker check` and a speed-accuracy study's probes as a probe job (`granular-worker
 # probe`), both child processes.
+# job and study identities: SHA-256 of libcrypto (jobs/Sha256.cpp)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+target_link_libraries(granular_server PRIVATE OpenSSL::Crypto)
 granular_warnings(granular_server)
 
 add_executable(granulard granulard/main.cpp granulard/DaemonConfig.cpp)

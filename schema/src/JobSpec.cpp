@@ -1,11 +1,11 @@
 #include "granular/schema/JobSpec.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <sstream>
 
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/NumberText.hpp"
 
 namespace granular::schema {
 
@@ -47,9 +47,7 @@ JobSpec JobSpec::resolved() const {
 namespace {
 
 std::string describe(const char* name, double value, const char* rule) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, value);  // shortest round trip: 0.1
-  return std::string(name) + " = " + std::string(buf, res.ptr) + " " + rule;
+  return std::string(name) + " = " + formatNumber(value) + " " + rule;
 }
 
 void require(bool ok, const char* field, double value, const char* rule) {
@@ -75,6 +73,7 @@ void JobSpec::validate() const {
   require(kt >= 0.0 && kt <= 1e12, "kt", kt, "must be in [0, 1e12]");
   require(gammaN >= 0.0 && gammaN <= 1e6, "gamma_n", gammaN, "must be in [0, 1e6]");
   require(gammaT >= 0.0 && gammaT <= 1e6, "gamma_t", gammaT, "must be in [0, 1e6]");
+  if (mu > 0.0 && !(kt > 0.0)) throw ConfigError("kt", "kt must be > 0 when mu > 0");
   require(dt > 0.0 && dt <= 1.0, "dt", dt, "must be in (0, 1]");
   require(threads >= 1 && threads <= JobLimits::kMaxThreads, "threads", threads,
           "must be in [1, 256]");

@@ -6,6 +6,7 @@
 
 #include "Sha256.hpp"
 #include "executors/SlurmExecutor.hpp"
+#include "granular/schema/CanonicalJson.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 
@@ -19,50 +20,6 @@ namespace json = boost::json;
 using schema::ConfigError;
 
 namespace {
-
-void appendJson(std::string& out, const json::value& v, bool sortKeys) {
-  switch (v.kind()) {
-    case json::kind::null: out += "null"; break;
-    case json::kind::bool_: out += v.get_bool() ? "true" : "false"; break;
-    case json::kind::int64: out += std::to_string(v.get_int64()); break;
-    case json::kind::uint64: out += std::to_string(v.get_uint64()); break;
-    case json::kind::double_:
-      // JSON has no NaN or infinity; the parser never produces them, computed values might
-      out += std::isfinite(v.get_double()) ? schema::formatNumber(v.get_double()) : "null";
-      break;
-    case json::kind::string: out += json::serialize(v); break;
-    case json::kind::array: {
-      out += '[';
-      bool first = true;
-      for (const auto& e : v.get_array()) {
-        if (!first) out += ',';
-        first = false;
-        appendJson(out, e, sortKeys);
-      }
-      out += ']';
-      break;
-    }
-    case json::kind::object: {
-      std::vector<std::pair<std::string_view, const json::value*>> items;
-      for (const auto& [k, e] : v.get_object()) items.emplace_back(k, &e);
-      if (sortKeys) {
-        std::sort(items.begin(), items.end(),
-                  [](const auto& a, const auto& b) { return a.first < b.first; });
-      }
-      out += '{';
-      bool first = true;
-      for (const auto& [k, e] : items) {
-        if (!first) out += ',';
-        first = false;
-        out += json::serialize(json::string_view(k.data(), k.size()));
-        out += ':';
-        appendJson(out, *e, sortKeys);
-      }
-      out += '}';
-      break;
-    }
-  }
-}
 
 const json::object& requireObject(const json::value& v, const std::string& field) {
   if (!v.is_object()) throw ConfigError(field, field + " must be an object");
@@ -98,18 +55,6 @@ std::vector<double> numberList(const json::object& block, const char* key, std::
 
 }  // namespace
 
-std::string canonicalValue(const json::value& value) {
-  std::string out;
-  appendJson(out, value, true);
-  return out;
-}
-
-std::string jsonText(const json::value& value) {
-  std::string out;
-  appendJson(out, value, false);
-  return out;
-}
-
 std::string jobHash(const std::string& canonicalParams, const std::string& engineVersion,
                     const std::string& canonicalAnalysis) {
   return sha256Hex("granular-job\n" + canonicalParams + "\n" + engineVersion + "\n" +
@@ -135,7 +80,7 @@ std::string executorRequestFromJson(const json::value& value,
     const std::string kind(value.get_string());
     checkKind(kind, "executor");
     request["kind"] = kind;
-    return canonicalValue(request);
+    return schema::canonicalText(request);
   }
   if (!value.is_object()) {
     throw ConfigError("executor", "executor must be \"local\", \"slurm\" or an object");
@@ -182,7 +127,7 @@ std::string executorRequestFromJson(const json::value& value,
       request[key] = v;
     }
   }
-  return canonicalValue(request);
+  return schema::canonicalText(request);
 }
 
 SpeedAccuracyOptions speedAccuracyOptionsFromJson(const json::value* value) {
@@ -248,6 +193,56 @@ json::object settingFields(const json::object& base, const schema::JobSpec& reso
   return fields;
 }
 
+}  // namespace
+
+namespace {
+
+/// One job of a speed-accuracy study: its fields and what its sweep entry records.
+struct SpeedAccuracySetting {
+  json::object fields;
+  json::object swept;
+};
+
+/// The reference, the dt series (finest first), the seed run and the k_n-softened series, from
+/// the engine's collision times of the base model (`engine`: the base and each softened k_n).
+std::vector<SpeedAccuracySetting> speedAccuracySettings(const json::object& base,
+                                                        const schema::JobSpec& baseJob,
+                                                        const SpeedAccuracyOptions& o,
+                                                        const EngineCheckAnswer& engine) {
+  if (!engine.collisionTime) throw std::runtime_error("the engine gave no collision time");
+  const double tCol = *engine.collisionTime;
+  const double baseStepsPerCollision = tCol / baseJob.dt;
+
+  std::vector<SpeedAccuracySetting> settings;
+  settings.push_back({settingFields(base, baseJob, tCol / o.referenceStepsPerCollision, 1.0),
+                      {{"series", "reference"},
+                       {"steps_per_collision", o.referenceStepsPerCollision}}});
+  for (auto it = o.stepsPerCollision.rbegin(); it != o.stepsPerCollision.rend(); ++it) {
+    settings.push_back({settingFields(base, baseJob, tCol / *it, 1.0),
+                        {{"series", "dt"}, {"steps_per_collision", *it}}});
+  }
+  if (o.seedRun) {
+    // the chaos of the pour: the dt-series setting nearest the base's, with the next seed
+    const double near = *std::min_element(o.stepsPerCollision.begin(), o.stepsPerCollision.end(),
+                                          [&](double a, double b) {
+                                            return std::abs(std::log(a / baseStepsPerCollision)) <
+                                                   std::abs(std::log(b / baseStepsPerCollision));
+                                          });
+    json::object fields = settingFields(base, baseJob, tCol / near, 1.0);
+    fields["seed"] = baseJob.seed + 1;
+    settings.push_back({fields, {{"series", "seed"}, {"steps_per_collision", near}}});
+  }
+  for (auto it = o.knFactors.rbegin(); it != o.knFactors.rend(); ++it) {
+    const std::size_t k = static_cast<std::size_t>(it - o.knFactors.rbegin());
+    const double dt = engine.softenedCollisionTimes.at(k) / baseStepsPerCollision;
+    settings.push_back({settingFields(base, baseJob, dt, *it),
+                        {{"series", "kn"}, {"kn_factor", *it},
+                         {"steps_per_collision", baseStepsPerCollision}}});
+  }
+
+  return settings;
+}
+
 /// The probe job of a speed-accuracy study's settings: what `granular-worker probe` reads. The
 /// settings' params go as their stored text, so that the probe reads the numbers each job reads.
 schema::NewJob probeJob(const std::vector<schema::NewJob>& settings, const json::object& base,
@@ -263,13 +258,13 @@ schema::NewJob probeJob(const std::vector<schema::NewJob>& settings, const json:
   // the map is drawn for the k_n the study's spec gives (the default when it gives none)
   if (const json::value* kn = base.if_contains("kn")) probe["stability_kn"] = *kn;
   schema::NewJob record;
-  record.params = canonicalValue(probe);
+  record.params = schema::canonicalText(probe);
   record.analysis = "{}";
   record.engineVersion = config.engineVersion;
   record.seed = 0;
   record.hash = jobHash(record.params, config.engineVersion, record.analysis);
   record.id = record.hash.substr(0, kIdLength);
-  record.sweep = canonicalValue(json::object{{"series", kProbeSeries}});
+  record.sweep = schema::canonicalText(json::object{{"series", kProbeSeries}});
   return record;
 }
 
@@ -295,53 +290,20 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
   model.kt = baseJob.kt;
   model.gammaN = baseJob.gammaN;
   model.knFactors.assign(o.knFactors.rbegin(), o.knFactors.rend());
-  const EngineCheckAnswer baseAnswer =
-      askEngine(config.worker, {EngineJobCheck{schema::canonicalJson(baseJob), false, false}}, model);
+  const EngineCheckAnswer baseAnswer = askEngine(
+      config.worker, {EngineJobCheck{schema::canonicalJson(baseJob), false, false}}, model);
   if (baseAnswer.refusals.at(0)) rethrowUnderBase(*baseAnswer.refusals[0]);
   if (o.stepsPerCollision.size() + o.knFactors.size() + 1 > StudyLimits::kMaxJobs) {
     throw ConfigError("speed_accuracy", "the study expands to more than " +
                                             std::to_string(StudyLimits::kMaxJobs) + " jobs");
   }
-  if (!baseAnswer.collisionTime) throw std::runtime_error("the engine gave no collision time");
-  const double tCol = *baseAnswer.collisionTime;
-  const double baseStepsPerCollision = tCol / baseJob.dt;
-
-  struct Setting {
-    json::object fields;
-    json::object swept;
-  };
-  std::vector<Setting> settings;
-  settings.push_back({settingFields(base, baseJob, tCol / o.referenceStepsPerCollision, 1.0),
-                      {{"series", "reference"},
-                       {"steps_per_collision", o.referenceStepsPerCollision}}});
-  for (auto it = o.stepsPerCollision.rbegin(); it != o.stepsPerCollision.rend(); ++it) {
-    settings.push_back({settingFields(base, baseJob, tCol / *it, 1.0),
-                        {{"series", "dt"}, {"steps_per_collision", *it}}});
-  }
-  if (o.seedRun) {
-    // the chaos of the pour: the dt-series setting nearest the base's, with the next seed
-    const double near = *std::min_element(o.stepsPerCollision.begin(), o.stepsPerCollision.end(),
-                                          [&](double a, double b) {
-                                            return std::abs(std::log(a / baseStepsPerCollision)) <
-                                                   std::abs(std::log(b / baseStepsPerCollision));
-                                          });
-    json::object fields = settingFields(base, baseJob, tCol / near, 1.0);
-    fields["seed"] = baseJob.seed + 1;
-    settings.push_back({fields, {{"series", "seed"}, {"steps_per_collision", near}}});
-  }
-  for (auto it = o.knFactors.rbegin(); it != o.knFactors.rend(); ++it) {
-    const std::size_t k = static_cast<std::size_t>(it - o.knFactors.rbegin());
-    const double dt = baseAnswer.softenedCollisionTimes.at(k) / baseStepsPerCollision;
-    settings.push_back({settingFields(base, baseJob, dt, *it),
-                        {{"series", "kn"}, {"kn_factor", *it},
-                         {"steps_per_collision", baseStepsPerCollision}}});
-  }
+  std::vector<SpeedAccuracySetting> settings = speedAccuracySettings(base, baseJob, o, baseAnswer);
 
   StudyPlan plan;
-  const std::string canonicalAnalysis = canonicalValue(analysis);
+  const std::string canonicalAnalysis = schema::canonicalText(analysis);
   std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\nspeed-accuracy\n";
   std::vector<EngineJobCheck> checks;
-  for (Setting& setting : settings) {
+  for (SpeedAccuracySetting& setting : settings) {
     schema::JobSpec job;
     try {
       job = schema::jobSpecFromJson(setting.fields);
@@ -361,7 +323,7 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
     record.seed = static_cast<std::int64_t>(job.seed);
     record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
     record.id = record.hash.substr(0, kIdLength);
-    record.sweep = canonicalValue(setting.swept);
+    record.sweep = schema::canonicalText(setting.swept);
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
   }
@@ -372,13 +334,14 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
   plan.sweptKeys = {"series", "steps_per_collision", "kn_factor"};
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);
   plan.study.name = name;
-  plan.study.spec = canonicalValue(spec);
+  plan.study.spec = schema::canonicalText(spec);
   return plan;
 }
 
-StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
-  if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
-  const json::object& root = spec.get_object();
+namespace {
+
+/// The top-level fields of a study spec, each checked for its type.
+struct StudyFields {
   std::string name;
   json::object base;
   json::object sweep;
@@ -386,49 +349,48 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   std::string executorRequest;
   std::string kind = kStudyKindSweep;
   const json::value* speedAccuracy = nullptr;
+};
+
+StudyFields studyFields(const json::object& root, const PlannerConfig& config) {
+  StudyFields f;
   for (const auto& [key, value] : root) {
     if (key == "name") {
       if (!value.is_string()) throw ConfigError("name", "name must be a string");
-      name = std::string(value.get_string());
-      if (name.size() > StudyLimits::kMaxNameLength) {
+      f.name = std::string(value.get_string());
+      if (f.name.size() > StudyLimits::kMaxNameLength) {
         throw ConfigError("name", "name is longer than " +
                                       std::to_string(StudyLimits::kMaxNameLength) + " characters");
       }
     } else if (key == "base") {
-      base = requireObject(value, "base");
+      f.base = requireObject(value, "base");
     } else if (key == "sweep") {
-      sweep = requireObject(value, "sweep");
+      f.sweep = requireObject(value, "sweep");
     } else if (key == "analysis") {
-      analysis = requireObject(value, "analysis");
+      f.analysis = requireObject(value, "analysis");
     } else if (key == "executor") {
-      executorRequest = executorRequestFromJson(value, config.executors);
+      f.executorRequest = executorRequestFromJson(value, config.executors);
     } else if (key == "kind") {
       if (!value.is_string() || (value.get_string() != kStudyKindSweep &&
                                  value.get_string() != kStudyKindSpeedAccuracy)) {
         throw ConfigError("kind", "kind must be \"sweep\" or \"speed-accuracy\"");
       }
-      kind = std::string(value.get_string());
+      f.kind = std::string(value.get_string());
     } else if (key == "speed_accuracy") {
       requireObject(value, "speed_accuracy");
-      speedAccuracy = &value;
+      f.speedAccuracy = &value;
     } else {
       throw ConfigError(std::string(key), "unknown field " + std::string(key));
     }
   }
-  if (!base.contains("threads") && !sweep.contains("threads")) {
-    base["threads"] = config.defaultThreads;
+  if (!f.base.contains("threads") && !f.sweep.contains("threads")) {
+    f.base["threads"] = config.defaultThreads;
   }
-  if (kind == kStudyKindSpeedAccuracy) {
-    if (!sweep.empty()) throw ConfigError("sweep", "a speed-accuracy study takes no sweep");
-    StudyPlan plan = planSpeedAccuracy(name, base, analysis, speedAccuracy, spec, config);
-    for (schema::NewJob& job : plan.jobs) job.executorRequest = executorRequest;
-    return plan;
-  }
-  if (speedAccuracy != nullptr) {
-    throw ConfigError("speed_accuracy", "speed_accuracy needs \"kind\": \"speed-accuracy\"");
-  }
+  return f;
+}
 
-  StudyPlan plan;
+/// The sweep's axes in key order (plan.sweptKeys gets their names); throws when the product
+/// exceeds StudyLimits::kMaxJobs.
+std::vector<const json::array*> sweepAxes(const json::object& sweep, StudyPlan& plan) {
   std::size_t combinations = 1;
   std::vector<const json::array*> axes;
   for (const auto& [key, values] : sweep) {
@@ -444,36 +406,61 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     plan.sweptKeys.emplace_back(key);
     axes.push_back(&values.get_array());
   }
+  return axes;
+}
 
-  const auto rethrowWithPrefix = [&](const ConfigError& e) {
-    const std::string key = topKey(e.field());
-    const bool isSwept = std::find(plan.sweptKeys.begin(), plan.sweptKeys.end(), key) !=
-                         plan.sweptKeys.end();
-    const std::string prefix = isSwept ? "sweep." : "base.";
-    throw ConfigError(e.field().empty() ? "base" : prefix + e.field(), e.what());
-  };
+/// A job's configuration error named from the study's root ("sweep.mu" for a swept key,
+/// "base.mu" otherwise).
+[[noreturn]] void rethrowFromStudyRoot(const ConfigError& e,
+                                       const std::vector<std::string>& sweptKeys) {
+  const std::string key = topKey(e.field());
+  const bool isSwept = std::find(sweptKeys.begin(), sweptKeys.end(), key) != sweptKeys.end();
+  const std::string prefix = isSwept ? "sweep." : "base.";
+  throw ConfigError(e.field().empty() ? "base" : prefix + e.field(), e.what());
+}
+
+/// One job of a sweep: its fields parsed and checked by schema (the engine's checks follow for
+/// all jobs at once).
+schema::JobSpec sweepJob(const json::object& fields, const std::vector<std::string>& sweptKeys) {
+  try {
+    return schema::jobSpecFromJson(fields);
+  } catch (const ConfigError& e) {
+    rethrowFromStudyRoot(e, sweptKeys);
+  }
+}
+
+}  // namespace
+
+StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
+  if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
+  const StudyFields f = studyFields(spec.get_object(), config);
+  if (f.kind == kStudyKindSpeedAccuracy) {
+    if (!f.sweep.empty()) throw ConfigError("sweep", "a speed-accuracy study takes no sweep");
+    StudyPlan plan = planSpeedAccuracy(f.name, f.base, f.analysis, f.speedAccuracy, spec, config);
+    for (schema::NewJob& job : plan.jobs) job.executorRequest = f.executorRequest;
+    return plan;
+  }
+  if (f.speedAccuracy != nullptr) {
+    throw ConfigError("speed_accuracy", "speed_accuracy needs \"kind\": \"speed-accuracy\"");
+  }
+
+  StudyPlan plan;
+  const std::vector<const json::array*> axes = sweepAxes(f.sweep, plan);
+  const std::string canonicalAnalysis = schema::canonicalText(f.analysis);
+  std::string identity = "granular-study\n" + f.name + "\n" + canonicalAnalysis + "\n";
   std::vector<EngineJobCheck> checks;
-  const std::string canonicalAnalysis = canonicalValue(analysis);
-  std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\n";
   std::vector<std::size_t> index(axes.size(), 0);
-  for (std::size_t n = 0; n < combinations; ++n) {
-    json::object fields = base;
-    json::object swept;
-    for (std::size_t a = 0; a < axes.size(); ++a) {
-      fields[plan.sweptKeys[a]] = (*axes[a])[index[a]];
-    }
-    schema::JobSpec job;
-    try {
-      job = schema::jobSpecFromJson(fields);
-    } catch (const ConfigError& e) {
-      rethrowWithPrefix(e);
-    }
-    // the engine's checks follow for all jobs at once; a scene LAMMPS cannot model
-    // identically is a 400 now, not a failed job later
+  bool more = true;
+  while (more) {
+    json::object fields = f.base;
+    for (std::size_t a = 0; a < axes.size(); ++a) fields[plan.sweptKeys[a]] = (*axes[a])[index[a]];
+    const schema::JobSpec job = sweepJob(fields, plan.sweptKeys);
+    // a scene LAMMPS cannot model identically is a 400 now, not a failed job later
     checks.push_back({schema::canonicalJson(job), false, true});
     schema::NewJob record;
     record.params = schema::canonicalJson(job);
     const json::value params = schema::toJson(job);
+    json::object swept;
     for (const auto& key : plan.sweptKeys) {
       const json::value* v = params.get_object().if_contains(key);
       swept[key] = v != nullptr ? *v : fields[key];
@@ -483,22 +470,26 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     record.seed = static_cast<std::int64_t>(job.seed);
     record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
     record.id = record.hash.substr(0, kIdLength);
-    record.sweep = canonicalValue(swept);
-    record.executorRequest = executorRequest;
+    record.sweep = schema::canonicalText(swept);
+    record.executorRequest = f.executorRequest;
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
     // next combination: the last sweep key varies fastest
+    more = false;
     for (std::size_t a = axes.size(); a-- > 0;) {
-      if (++index[a] < axes[a]->size()) break;
+      if (++index[a] < axes[a]->size()) {
+        more = true;
+        break;
+      }
       index[a] = 0;
     }
   }
   for (const auto& refusal : askEngine(config.worker, checks, std::nullopt).refusals) {
-    if (refusal) rethrowWithPrefix(*refusal);
+    if (refusal) rethrowFromStudyRoot(*refusal, plan.sweptKeys);
   }
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);
-  plan.study.name = name;
-  plan.study.spec = canonicalValue(spec);
+  plan.study.name = f.name;
+  plan.study.spec = schema::canonicalText(spec);
   return plan;
 }
 

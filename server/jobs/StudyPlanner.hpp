@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "granular/schema/CanonicalJson.hpp"
 #include "granular/schema/Store.hpp"
 
 namespace granular::server {
@@ -104,12 +105,8 @@ StudyPlan planStudy(const boost::json::value& spec, const PlannerConfig& config)
 /// Parses the request body first; a syntax error throws JsonSyntaxError.
 StudyPlan planStudyText(const std::string& body, const PlannerConfig& config);
 
-/// Canonical JSON text of any value: object keys sorted, numbers in shortest round-trip form.
-std::string canonicalValue(const boost::json::value& value);
-
-/// JSON text of any value in its own key order, numbers in shortest round-trip form ("0.64",
-/// not Boost.JSON's "6.4E-1"); non-finite numbers as null.
-std::string jsonText(const boost::json::value& value);
+/// The HTTP layer writes its responses with schema's one JSON writer.
+using schema::jsonText;
 
 /// The identity hash of a job: SHA-256 of canonical params, engine version and analysis.
 std::string jobHash(const std::string& canonicalParams, const std::string& engineVersion,

@@ -11,6 +11,9 @@ target_link_libraries(granular_server_unit_tests PRIVATE granular_server GTest::
 target_compile_definitions(granular_server_unit_tests PRIVATE
   GRANULAR_TEST_WORKER="$<TARGET_FILE:granular-worker>")
 add_dependencies(granular_server_unit_tests granular-worker)
+# the golden packings of tests/regression are read back by the result and table tests
+target_compile_definitions(granular_server_unit_tests PRIVATE
+                           GRANULAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 granular_warnings(granular_server_unit_tests)
 gtest_discover_tests(granular_server_unit_tests PROPERTIES LABELS unit)
 

@@ -7,11 +7,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "executors/Executor.hpp"
 #include "executors/SlurmExecutor.hpp"
 #include "granular/schema/ConfigError.hpp"
+#include "granular/schema/JobResultJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
+#include "granular/schema/PackingTables.hpp"
 #include "granular/schema/SpeedAccuracyJson.hpp"
 #include "http/Api.hpp"
 #include "http/Router.hpp"
@@ -86,6 +89,34 @@ TEST(Sha256, KnownVectors) {
   EXPECT_EQ(sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   EXPECT_EQ(sha256Hex(std::string(1000, 'a')).substr(0, 16), "41edece42d63e8d9");
+}
+
+TEST(Sha256, IdentityHashesOfExistingSpecsAreUnchanged) {
+  // the job and study identities of client/examples/quickstart-study.json and of
+  // tests/regression/specs/cylinder.json (as a study base, run on LAMMPS), as stored jobs have them
+  PlannerConfig config{"0.1.0", 1, {}};
+  const auto quickstart = planStudyText(
+      R"({"name":"quickstart-friction","base":{"scene":"periodic-rough","n":800,"box":[6,6],
+          "law":"hooke","mu":0.5,"seed":1,"settle":{"max_time":30}},
+          "sweep":{"mu":[0.0,0.5],"seed":[1,2]},"analysis":{"fcut":2.0}})",
+      config);
+  ASSERT_EQ(quickstart.jobs.size(), 4u);
+  EXPECT_EQ(quickstart.jobs[0].hash, "3d89c245a4d08ba780ed661d79149942e555494c001e3e513be2ff6a711d51b3");
+  EXPECT_EQ(quickstart.jobs[3].hash, "844a633a4e7a85540febe405ce3b261409060a9fc8ba640b0997d4413b604443");
+  EXPECT_EQ(quickstart.study.id, "dd51a515fe2a81ad");
+  const auto cylinder = planStudyText(
+      R"({"base":{"scene":"cylinder","n":600,"diameter":8,"mu":0.3,"seed":7,
+          "settle":{"max_time":12},"engine":"lammps","threads":2}})",
+      config);
+  ASSERT_EQ(cylinder.jobs.size(), 1u);
+  EXPECT_EQ(cylinder.jobs[0].hash, "cd0b08354eebaed0277ff031af5eb99ad7ff221dd8dc50465d7bf555486db64a");
+  EXPECT_EQ(cylinder.study.id, "281dc57e1b09475e");
+  EXPECT_EQ(cylinder.jobs[0].params,
+            R"({"diameter":8,"dt":1e-04,"engine":"lammps","fill":0.3,"gamma_n":50,"gamma_t":0,)"
+            R"("kn":2e+05,"kt":57142.85714285714,"law":"hooke","mu":0.3,"n":600,"scene":"cylinder",)"
+            R"("seed":7,"settle":{"hold_steps":1000,"ke_ratio":1e-08,"max_displacement":1e-04,)"
+            R"("max_time":12,"structural_ke_ratio":1e-05,"window_steps":20000},"threads":2})");
+  EXPECT_EQ(quickstart.jobs[0].analysis, R"({"fcut":2})");
 }
 
 TEST(StudyPlanner, ExpandsTheCartesianProduct) {
@@ -560,4 +591,97 @@ TEST(StudyPlanner, ExecutorBlockIsValidatedAndKeptOutOfTheJobIdentity) {
   localOnly.worker = GRANULAR_TEST_WORKER;
   EXPECT_EQ(fieldOf(R"({"executor":{"kind":"slurm"}})", localOnly), "executor.kind");
   EXPECT_EQ(fieldOf(R"({"executor":"local"})", localOnly), "(accepted)");
+}
+
+namespace {
+
+std::string goldenFile(const std::string& job, const std::string& name) {
+  std::ifstream in(fs::path(GRANULAR_SOURCE_DIR) / "tests/regression/golden" / job / name,
+                   std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+TEST(JobResult, ResultJsonOfTheGoldenPackingsRoundTripsByteForByte) {
+  for (const char* job : {"cylinder", "flat-hertz-frictionless", "rough-hooke"}) {
+    // the golden copies mask the wall-clock numbers; any number stands in for them
+    std::string text = goldenFile(job, "result.json");
+    ASSERT_FALSE(text.empty()) << job;
+    for (const std::string key : {"\"wall_s\":", "\"particle_steps_per_s\":"}) {
+      const auto at = text.find(key + "null");
+      ASSERT_NE(at, std::string::npos) << job << " " << key;
+      text.replace(at + key.size(), 4, "1.25E3");
+    }
+    const json::value parsed = json::parse(text);
+    const schema::JobResult result = schema::jobResultFromJson(parsed);
+    EXPECT_TRUE(result.succeeded);
+    // what the store received before the typed result: the parsed blocks serialized again
+    // (Boost.JSON's default parser may move a double by one ulp, the typed read does the same)
+    const std::string stored = json::serialize(parsed);
+    const std::string typed = schema::jobResultText(result);
+    EXPECT_TRUE(typed == stored) << job << ": differs from byte "
+                                 << std::mismatch(typed.begin(), typed.end(), stored.begin(),
+                                                  stored.end()).first - typed.begin();
+  }
+}
+
+TEST(JobResult, FailedResultKeepsItsErrorAndReadsAnUnknownStateAsFailed) {
+  schema::JobResult failed;
+  failed.params = schema::jobSpecFromJson(json::parse(R"({"n":100,"box":[6,6]})"));
+  failed.error = {"simulation_error", "overlap 0.06 > 0.05", 1200, 17};
+  const std::string text = schema::jobResultText(failed);
+  EXPECT_NE(text.find(R"("error":{"code":"simulation_error","message":"overlap 0.06 > 0.05","step":1200,"particle":17})"),
+            std::string::npos) << text;
+  const schema::JobResult back = schema::jobResultFromJson(json::parse(text));
+  EXPECT_FALSE(back.succeeded);
+  EXPECT_EQ(back.error.step, 1200);
+  EXPECT_EQ(schema::jobResultText(back), text);
+  const schema::JobResult odd = schema::jobResultFromJson(json::parse(R"({"state":"weird"})"));
+  EXPECT_FALSE(odd.succeeded);
+  EXPECT_EQ(odd.error.code, "run_failed");
+}
+
+TEST(PackingTables, GoldenTablesReadBackAndWriteTheSameBytes) {
+  const std::string particles = goldenFile("cylinder", "particles.csv");
+  const std::string contacts = goldenFile("cylinder", "contacts.csv");
+  ASSERT_FALSE(particles.empty());
+  ASSERT_FALSE(contacts.empty());
+  std::string out = schema::particleCsvHeader();
+  std::istringstream pin(particles);
+  schema::readParticlesCsv(pin, "particles.csv",
+                           [&](const schema::Particle& p) { schema::appendParticleCsv(out, p); });
+  EXPECT_EQ(out, particles);
+  out = schema::contactCsvHeader();
+  std::size_t walls = 0;
+  std::istringstream cin(contacts);
+  schema::readContactsCsv(cin, "contacts.csv", [&](const schema::Contact& c) {
+    walls += c.kind == schema::ContactKind::ParticleWall;
+    schema::appendContactCsv(out, c);
+  });
+  EXPECT_EQ(out, contacts);
+  EXPECT_GT(walls, 0u);
+  std::istringstream bad("id,x\n1,2\n");
+  EXPECT_THROW(schema::readParticlesCsv(bad, "particles.csv", [](const schema::Particle&) {}),
+               std::runtime_error);
+}
+
+TEST(JobSpec, ValidateIsTheOneRangeCheck) {
+  auto fieldOf = [](const std::string& text) {
+    try {
+      schema::jobSpecFromJson(json::parse(text));
+    } catch (const schema::ConfigError& e) {
+      return e.field() + ": " + e.what();
+    }
+    return std::string("accepted");
+  };
+  // once the engine's check, now the spec's own
+  EXPECT_EQ(fieldOf(R"({"mu":0.5,"kt":0,"n":100,"box":[6,6]})"), "kt: kt must be > 0 when mu > 0");
+  EXPECT_EQ(fieldOf(R"({"mu":0,"kt":0,"n":100,"box":[6,6]})"), "accepted");
+  EXPECT_EQ(fieldOf(R"({"mu":10.5,"n":100,"box":[6,6]})"), "mu: mu = 10.5 must be in [0, 10]");
+  EXPECT_EQ(fieldOf(R"({"threads":0,"n":100,"box":[6,6]})"), "threads: threads = 0 must be in [1, 256]");
+  EXPECT_EQ(fieldOf(R"({"threads":300,"n":100,"box":[6,6]})"),
+            "threads: threads = 300 must be in [1, 256]");
 }
