@@ -39,7 +39,7 @@ find_package(CLI11 CONFIG QUIET)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
 
-# The engine version is part of every job's identity (DESIGN §5): bump it when results change.
+# The engine version is part of every job's identity (its hash includes it): bump it when results change.
 set(GRANULAR_ENGINE_VERSION "${PROJECT_VERSION}")
 
 enable_testing()

@@ -1,5 +1,5 @@
 #pragma once
-/// The Slurm executor (issue [7]): one `sbatch` per job running the same worker command line in
+/// The Slurm executor: one `sbatch` per job running the same worker command line in
 /// the job's directory on shared storage; one `squeue --json` call per poll interval for all
 /// jobs; `scancel` to cancel; jobs tagged (name and comment) so that a restarted daemon adopts
 /// them. When Slurm no longer lists a job, the job directory says how it ended: the worker's

@@ -1,5 +1,5 @@
 #pragma once
-/// granulard's settings: the flags of DESIGN §5 and their config-file equivalents.
+/// granulard's settings: its command-line flags and their config-file equivalents.
 
 #include <cstdint>
 #include <filesystem>

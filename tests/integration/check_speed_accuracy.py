@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Checks and tabulates the aggregate of a speed-accuracy study (issue [6], acceptance 1).
+"""Checks and tabulates the aggregate of a speed-accuracy study.
 
     granctl -o json fetch results STUDY_ID --study > results.json
     tests/integration/check_speed_accuracy.py results.json [--markdown]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Integration test of the Slurm executor (issue [7]) on a real single-node Slurm cluster.
+"""Integration test of the Slurm executor on a real single-node Slurm cluster.
 
 Brings up munged, slurmctld and slurmd (Debian's munge and slurm-wlm) under a temporary
 directory with a private munge key and socket, free ports, their own state directories and pid

@@ -4,7 +4,7 @@ target_link_libraries(lammps_equivalence PRIVATE granular_engine granular_lammps
 granular_warnings(lammps_equivalence)
 gtest_discover_tests(lammps_equivalence PROPERTIES LABELS physics TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 
-# The LAMMPS backend through the worker (issue [7]); exit 77 = skipped when lmp is missing.
+# The LAMMPS backend through the worker; exit 77 = skipped when lmp is missing.
 add_test(NAME lammps_backend_worker
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/lammps_backend_test.py $<TARGET_FILE:granular-worker>)
 set_tests_properties(lammps_backend_worker PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -1,4 +1,4 @@
-// Physics equivalence with LAMMPS (issue [5]): from the identical state (a LAMMPS data file
+// Physics equivalence with LAMMPS: from the identical state (a LAMMPS data file
 // written by us), 1000 steps in LAMMPS (pair gran/{hooke,hertz}/history, fix nve/sphere,
 // fix wall/gran, fix freeze) and in granular give the same contacts and forces.
 // Skipped when no `lmp` is on PATH (CI installs LAMMPS: deploy/install-deps.sh).

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The same scene on both engines (issue [7]): granular and LAMMPS pour the identical column
+"""The same scene on both engines: granular and LAMMPS pour the identical column
 for each seed (through granular-worker, "engine": "granular" | "lammps"); packing fraction
 and coordination must agree within their seed-to-seed spread:
 

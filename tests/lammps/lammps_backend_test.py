@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""granular-worker with "engine": "lammps" end to end (issue [7]).
+"""granular-worker with "engine": "lammps" end to end.
 
 A tiny pour runs on LAMMPS through the worker and comes back as the same result files: every
 stored contact overlaps, the Coulomb cap holds, the run block names LAMMPS and its version.

@@ -1,4 +1,4 @@
-// The JSON mapping of the statistics: DESIGN §5 names, null for NaN, round trip.
+// The JSON mapping of the statistics: the API's names, null for NaN, round trip.
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-/// Ingest benchmark (issue [3]): a 128 000-particle packing with 400 000 contacts, written as
+/// Ingest benchmark: a 128 000-particle packing with 400 000 contacts, written as
 /// the worker writes it (result.json, particles.csv, contacts.csv) and ingested the way the
 /// daemon does (CSV parse + one transaction). Prints the time and the bytes on disk per contact;
 /// no timed assertion (CONVENTIONS "Tests").

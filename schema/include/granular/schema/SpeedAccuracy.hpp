@@ -1,5 +1,5 @@
 #pragma once
-/// Value types of the speed-accuracy study and of the stability map (issue [6]): computed by
+/// Value types of the speed-accuracy study and of the stability map: computed by
 /// the engine (the map) and by the daemon (the study), drawn by analysis/, served as JSON.
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-/// The SQLite store (DESIGN §4): studies, jobs, results, statistics, particles, contacts and
+/// The SQLite store: studies, jobs, results, statistics, particles, contacts and
 /// plots in one database. WAL, foreign keys, a busy timeout, prepared statements with bound
 /// parameters only, RAII transactions; one writer connection and a pool of readers.
 /// Migrations (schema/sql/NNNN_*.sql) are applied on open, forward only.
@@ -32,7 +32,7 @@ class StoreError : public std::runtime_error {
   int m_code;
 };
 
-/// Job lifecycle (DESIGN §5): queued → running → succeeded | failed | cancelled.
+/// Job lifecycle: queued → running → succeeded | failed | cancelled.
 enum class JobState { Queued, Running, Succeeded, Failed, Cancelled };
 
 /// "queued", "running", ...
@@ -129,7 +129,7 @@ struct JobProgress {
   std::optional<double> particleStepsPerSecond;
 };
 
-/// The stored non-bulk parts of a job's result (DESIGN §5 job results), each a JSON text.
+/// The stored non-bulk parts of a job's result (served with GET /v1/jobs/{id}/results), each a JSON text.
 struct StoredResult {
   std::string state;
   std::string params;
