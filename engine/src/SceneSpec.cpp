@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
+#include <variant>
 
+#include "granular/engine/ContactLaws.hpp"
 #include "granular/schema/ConfigError.hpp"
 
 namespace granular::engine {
@@ -45,9 +48,11 @@ double verletLimit(double omega2, double gamma) {
 double criticalTimeStep(const SceneSpec& s) {
   // equal spheres of mass m = 1 and diameter d = 1 (the units d = m = g = 1); I = m d^2 / 10
   const double m = 1.0, radius = 0.5, inertia = 0.1;
-  // Hertz: the stiffness d|F|/d delta = 1.5 k_n sqrt(delta/d) at the largest overlap allowed
-  const double f = s.law == ContactLaw::Hooke ? 1.0 : std::sqrt(s.overlapBound);
-  const double stiffness = s.law == ContactLaw::Hooke ? 1.0 : 1.5;
+  // the law's scale f and its stiffness d|F_n|/d delta = p k_n f at the largest overlap allowed
+  // (Hooke: f = 1, p = 1; Hertz: f = sqrt(delta/d), p = 3/2)
+  const auto [f, stiffness] = std::visit(
+      [&]<class Law>(Law) { return std::pair{Law::scale(s.overlapBound, 1.0), Law::kForceExponent}; },
+      contactLawModel(s.law));
   double dtc = INFINITY;
   // normal modes: particle-particle (m_eff = m/2) and particle-wall (m_eff = m)
   for (double invMeff : {2.0 / m, 1.0 / m}) {
@@ -66,6 +71,19 @@ double criticalTimeStep(const SceneSpec& s) {
 }
 
 namespace {
+/// How the critical time step's stiffness is taken, for its error message: "hooke", or a law
+/// with an overlap-dependent stiffness "at the largest overlap allowed" (e.g. "hertz at 5% overlap").
+template <class Law>
+std::string stiffestContact(double overlapBound) {
+  if constexpr (Law::kForceExponent == 1.0) {
+    return Law::kName;
+  } else {
+    std::ostringstream text;
+    text << Law::kName << " at " << overlapBound * 100.0 << "% overlap";
+    return text.str();
+  }
+}
+
 void need(bool ok, const char* field, const std::string& message) {
   if (!ok) throw schema::ConfigError(field, message);
 }
@@ -98,7 +116,8 @@ void validateScene(const SceneSpec& s) {
     throw schema::ConfigError(
         "dt", "dt = " + str(s.dt) + " is unstable: the critical time step of this job is " +
                   str(dtc) + " tau (velocity Verlet, 2/omega with damping, " +
-                  std::string(s.law == ContactLaw::Hooke ? "Hooke" : "Hertz at 5% overlap") +
+                  std::visit([&]<class Law>(Law) { return stiffestContact<Law>(s.overlapBound); },
+                             contactLawModel(s.law)) +
                   ", kn = " + str(s.kn) + "); choose dt < " + str(dtc));
   }
 }

@@ -9,7 +9,18 @@
 
 namespace granular::schema {
 
-const char* contactLawName(ContactLaw law) { return law == ContactLaw::Hooke ? "hooke" : "hertz"; }
+#pragma GCC diagnostic push
+#pragma GCC diagnostic error "-Wswitch"  // a law without its name does not compile
+const char* contactLawName(ContactLaw law) {
+  switch (law) {
+    case ContactLaw::Hooke:
+      return "hooke";
+    case ContactLaw::Hertz:
+      return "hertz";
+  }
+  return "unknown";
+}
+#pragma GCC diagnostic pop
 
 bool parseContactLaw(const std::string& name, ContactLaw& out) {
   if (name == "hooke") {
