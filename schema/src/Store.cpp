@@ -127,7 +127,8 @@ struct Store::Impl {
   std::vector<std::unique_ptr<Database>> idleReaders;
 
   std::mutex queryMutex;
-  std::unique_ptr<Database> queryDb;
+  QueryPoolConfig queryConfig;
+  std::unique_ptr<detail::QueryPool> queryPool;  ///< started by the first query
 
   /// A reader borrowed from the pool, returned on destruction.
   class Lease {
@@ -173,8 +174,6 @@ Store::Store(const std::string& path, std::size_t readers) : m_impl(std::make_un
   for (std::size_t k = 0; k < std::max<std::size_t>(readers, 1); ++k) {
     m_impl->idleReaders.push_back(std::make_unique<Database>(path, kReadFlags, kBusyTimeoutMs));
   }
-  m_impl->queryDb = std::make_unique<Database>(path, kReadFlags, kBusyTimeoutMs);
-  m_impl->queryDb->exec("PRAGMA query_only = 1");
 }
 
 Store::~Store() = default;
@@ -707,8 +706,26 @@ std::unique_ptr<ParticleCursor> Store::particles(const std::string& jobId) {
 }
 
 QueryOutcome Store::readOnlyQuery(const std::string& sql, const QueryLimits& limits) {
+  detail::QueryPool* pool = nullptr;
+  {
+    std::lock_guard lock(m_impl->queryMutex);
+    if (!m_impl->queryPool) {
+      m_impl->queryPool = std::make_unique<detail::QueryPool>(m_impl->path, m_impl->queryConfig);
+    }
+    pool = m_impl->queryPool.get();
+  }
+  return pool->run(sql, limits);
+}
+
+void Store::configureQueries(const QueryPoolConfig& config) {
+  if (config.workers < 1 || config.maxQueued < 0) {
+    throw std::invalid_argument("query pool: workers = " + std::to_string(config.workers) +
+                                " must be >= 1 and queued = " + std::to_string(config.maxQueued) +
+                                " >= 0");
+  }
   std::lock_guard lock(m_impl->queryMutex);
-  return detail::runReadOnlyQuery(*m_impl->queryDb, sql, limits);
+  if (m_impl->queryPool) throw std::logic_error("the query pool has started already");
+  m_impl->queryConfig = config;
 }
 
 }  // namespace granular::schema

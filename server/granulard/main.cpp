@@ -1,9 +1,10 @@
-/// granulard: the daemon of DESIGN §4-5. Prints exactly one line on stdout,
+/// granulard: the daemon (queue, workers, store, HTTP API). Prints exactly one line on stdout,
 /// `listening on HOST:PORT`, once it serves; diagnostics go to stderr.
 
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -148,6 +149,11 @@ int main(int argc, char** argv) {
     apiConfig.planner.executors = executors;
     apiConfig.query.maxSeconds = config->queryTimeoutSeconds;
     apiConfig.query.maxRows = config->queryMaxRows;
+    // a query holds its HTTP thread while it waits: keep at least one thread for the rest
+    granular::schema::QueryPoolConfig queryPool;
+    queryPool.workers = std::max(1, config->httpThreads / 2);
+    queryPool.maxQueued = std::max(0, config->httpThreads - 1 - queryPool.workers);
+    store.configureQueries(queryPool);
     apiConfig.version = GRANULAR_VERSION;
     Api api(store, jobs, metrics, apiConfig);
 

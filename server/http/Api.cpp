@@ -884,6 +884,11 @@ HttpResponse Api::query(const HttpRequest& request) const {
     return errorResponse(400, "missing_parameter", "the sql parameter is required", "sql");
   }
   const auto outcome = m_store.readOnlyQuery(it->second, m_config.query);
+  if (outcome.errorCode == "query_busy") {
+    auto busy = errorResponse(503, outcome.errorCode, outcome.errorMessage);
+    busy.headers.emplace_back("Retry-After", "1");
+    return busy;
+  }
   if (!outcome.ok()) {
     const int status = outcome.errorCode == "forbidden_sql" ? 403 : 400;
     return errorResponse(status, outcome.errorCode, outcome.errorMessage, "sql");

@@ -24,3 +24,12 @@ add_test(NAME integration.speed_accuracy
           --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>
           --granctl $<TARGET_FILE:granctl>)
 set_tests_properties(integration.speed_accuracy PROPERTIES LABELS integration TIMEOUT 600)
+
+# Defences against untrusted clients: the query pool, its guards and watchdog (trust_it.py).
+foreach(test IN ITEMS query_guards)
+  add_test(NAME integration.trust_${test}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/trust_it.py ${test}
+            --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
+  set_tests_properties(integration.trust_${test} PROPERTIES LABELS integration TIMEOUT 300)
+endforeach()
+

@@ -1,5 +1,5 @@
 # Store unit tests: migrations from every earlier version, queue fairness, ingest, read-only SQL.
-add_executable(granular_store_tests StoreTest.cpp)
+add_executable(granular_store_tests StoreTest.cpp QueryPoolTest.cpp)
 target_link_libraries(granular_store_tests PRIVATE granular_store GTest::gtest_main)
 granular_warnings(granular_store_tests)
 gtest_discover_tests(granular_store_tests PROPERTIES LABELS unit)

@@ -135,12 +135,22 @@ struct StoredResult {
 /// Limits of the read-only SQL endpoint.
 struct QueryLimits {
   int maxRows = 10000;
-  double maxSeconds = 2.0;
+  double maxSeconds = 2.0;  ///< wall clock from submission (time in the queue included)
   std::size_t maxSqlBytes = 8192;
+  std::size_t maxResultBytes = std::size_t{32} << 20;  ///< JSON text of the rows
+};
+
+/// The pool that runs read-only queries (Store::configureQueries): `workers` threads, each with
+/// its own connection, and at most `maxQueued` queries waiting for one. A caller waits on its
+/// own thread, so workers + maxQueued is the most threads that queries can hold at once.
+struct QueryPoolConfig {
+  int workers = 2;
+  int maxQueued = 2;
 };
 
 /// The outcome of a read-only query: either columns and rows (as JSON text of an array of
-/// arrays) or an error (code: "invalid_sql", "forbidden_sql", "query_timeout").
+/// arrays) or an error (code: "invalid_sql", "forbidden_sql", "query_timeout",
+/// "result_too_large", "query_busy").
 struct QueryOutcome {
   std::vector<std::string> columns;
   std::string rowsJson;  ///< "[[...],[...]]"
@@ -273,9 +283,16 @@ class Store {
   std::unique_ptr<ParticleCursor> particles(const std::string& jobId);
   std::int64_t contactCount(const std::string& jobId);
 
-  /// Runs one SELECT on a read-only connection with an authorizer that allows reads only,
-  /// a progress handler that stops it after `limits.maxSeconds` and a row limit.
+  /// Runs one SELECT on a query worker's read-only connection with an authorizer that allows
+  /// reads and a list of functions only, a watchdog that interrupts it after
+  /// `limits.maxSeconds`, and the row and result-size limits. Blocks the calling thread until
+  /// the outcome (at most about `limits.maxSeconds`); "query_busy" when the pool is full.
   QueryOutcome readOnlyQuery(const std::string& sql, const QueryLimits& limits);
+
+  /// Sets the size of the query pool, started by the first readOnlyQuery (defaults otherwise).
+  /// Throws std::invalid_argument for workers < 1 or maxQueued < 0, std::logic_error once the
+  /// pool has started.
+  void configureQueries(const QueryPoolConfig& config);
 
   /// Current Unix time in seconds.
   static double now();

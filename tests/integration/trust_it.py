@@ -1,0 +1,195 @@
+#!/usr/bin/env python3
+"""Integration tests of granulard's defences against untrusted clients.
+
+    trust_it.py TEST --granulard PATH --worker PATH
+
+TEST is one of:
+  query_guards  /v1/query: a query is answered within its time limit (+/- 0.5 s) whatever it
+                calls; printf, fts3_tokenizer and load_extension are refused by name; /healthz
+                answers within 50 ms (the slowest of 20 probes; best of up to three series)
+                while 8 clients keep sending runaway queries; a full query pool answers 503
+                query_busy.
+
+Each test starts the real daemon on 127.0.0.1:0 with a temporary data directory (the Daemon of
+granular_it.py) and stops it by pid. Standard library only.
+"""
+
+import argparse
+import http.client
+import json
+import multiprocessing
+import os
+import shutil
+import sys
+import tempfile
+import threading
+import time
+from urllib.parse import quote
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import granular_it  # noqa: E402
+from granular_it import Daemon, Failure, check  # noqa: E402
+
+LIMIT = 2.0  # --query-timeout of the query tests [s]
+RUNAWAY = ("WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) "
+           "SELECT COUNT(*) FROM c")
+
+
+def query(d, sql, timeout=60):
+    t0 = time.perf_counter()
+    status, headers, data = d.request("GET", "/v1/query?sql=" + quote(sql), timeout=timeout)
+    return status, json.loads(data), headers, time.perf_counter() - t0
+
+
+def flood(host, port, stop, results, clients=8):
+    """Keeps `clients` connections sending RUNAWAY until `stop`; puts the list of (status,
+    error code, Retry-After) on `results`. Runs in a child process."""
+    outcomes = []
+    lock = threading.Lock()
+
+    def client():
+        while not stop.is_set():
+            conn = http.client.HTTPConnection(host, port, timeout=LIMIT + 10)
+            try:
+                conn.request("GET", "/v1/query?sql=" + quote(RUNAWAY))
+                resp = conn.getresponse()
+                code = json.loads(resp.read()).get("error", {}).get("code")
+                with lock:
+                    outcomes.append((resp.status, code, resp.getheader("Retry-After")))
+                if resp.status == 503:  # Retry-After says 1 s; a quarter keeps the pool full
+                    time.sleep(0.25)
+            except OSError as e:
+                with lock:
+                    outcomes.append((0, str(e), None))
+            finally:
+                conn.close()
+    threads = [threading.Thread(target=client) for _ in range(clients)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    results.put(outcomes)
+
+
+def test_query_guards(tmp):
+    d = Daemon(os.path.join(tmp, "data"), "--query-timeout", str(LIMIT))
+    try:
+        status, ok, _, _ = query(d, "SELECT abs(-2), json_extract('{\"a\":3}', '$.a'), "
+                                    "'{\"b\":4}' ->> 'b', 'xa' LIKE 'x%', "
+                                    "(SELECT COUNT(*) FROM jobs)")
+        check(status == 200 and ok["rows"] == [[2, 3, 4, 1, 0]], "allowed functions: %s" % ok)
+
+        # Queries that once ran past the limit (printf looped in C for 17 s) or leaked a pointer.
+        refused = {
+            "SELECT length(printf('%.*c', 2000000000, 'a'))": "printf",
+            "SELECT length(format('%.*c', 2000000000, 'a'))": "format",
+            "SELECT hex(fts3_tokenizer('simple'))": "fts3_tokenizer",
+            "SELECT load_extension('/lib/x86_64-linux-gnu/libc.so.6')": "load_extension",
+            "SELECT instr(hex(zeroblob(500000)), hex(zeroblob(250000)) || '1')": "instr",
+        }
+        for sql, name in refused.items():
+            status, body, _, elapsed = query(d, sql)
+            print("%-72s %d %.3f s %s" % (sql[:72], status, elapsed, body.get("error", {})
+                                           .get("message", "")[:60]))
+            check(status == 403 and body["error"]["code"] == "forbidden_sql"
+                  and ("function %s()" % name) in body["error"]["message"],
+                  "%s: %d %s" % (sql, status, body))
+            check(elapsed < LIMIT + 0.5, "%s took %.2f s" % (sql, elapsed))
+
+        # Runaways that the allow-list lets through are stopped at the limit, +/- 0.5 s.
+        runaways = [
+            RUNAWAY,
+            "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c LIMIT 100000000) "
+            "SELECT x FROM c ORDER BY random() LIMIT 1",
+            "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c LIMIT 100000000) "
+            "SELECT group_concat(hex(x)) FROM c",
+        ]
+        for sql in runaways:
+            status, body, _, elapsed = query(d, sql)
+            print("runaway %-64s %d %.3f s %s" % (sql[-64:], status, elapsed,
+                                                  body.get("error", {}).get("code")))
+            check(status == 400 and body["error"]["code"] in ("query_timeout", "invalid_sql"),
+                  "runaway: %d %s" % (status, body))
+            if body["error"]["code"] == "query_timeout":
+                check(abs(elapsed - LIMIT) <= 0.5, "runaway answered after %.2f s" % elapsed)
+
+        # /healthz while 8 clients keep the query pool full of runaways.
+        # the flood runs in a child process, so that its threads never hold up the probes
+        context = multiprocessing.get_context("fork")
+        stop = context.Event()
+        results = context.Queue()
+        flooder = context.Process(target=flood, args=(d.host, d.port, stop, results))
+        flooder.start()
+        time.sleep(0.5)
+        # up to three series of 20 probes, so that one scheduling hiccup of a loaded machine
+        # does not fail the test; the slowest probe of the best series must be under 50 ms
+        series = []
+        try:
+            for _ in range(3):
+                latencies = []
+                for _ in range(20):
+                    t0 = time.perf_counter()
+                    conn = http.client.HTTPConnection(d.host, d.port, timeout=10)
+                    conn.request("GET", "/healthz")
+                    resp = conn.getresponse()
+                    resp.read()
+                    conn.close()
+                    latencies.append(time.perf_counter() - t0)
+                    check(resp.status == 200, "/healthz: %d" % resp.status)
+                    time.sleep(0.1)
+                latencies.sort()
+                series.append(latencies)
+                print("/healthz under 8 runaway clients: median %.1f ms, max %.1f ms over %d "
+                      "probes" % (1e3 * latencies[len(latencies) // 2], 1e3 * latencies[-1],
+                                  len(latencies)))
+                if latencies[-1] < 0.050:
+                    break
+        finally:
+            stop.set()
+            outcomes = results.get(timeout=LIMIT + 30)
+            flooder.join(timeout=30)
+        timeouts = sum(1 for s, c, _ in outcomes if s == 400 and c == "query_timeout")
+        busy = sum(1 for s, c, r in outcomes if s == 503 and c == "query_busy" and r == "1")
+        print("flood outcomes: %d query_timeout, %d query_busy, %d total"
+              % (timeouts, busy, len(outcomes)))
+        check(timeouts + busy == len(outcomes), "unexpected outcomes: %s" % outcomes[:10])
+        check(timeouts >= 2 and busy >= 1, "the pool did not fill: %s" % outcomes[:10])
+        best = min(l[-1] for l in series)
+        check(best < 0.050, "/healthz took up to %.1f ms in every series" % (1e3 * best))
+        status, ok, _, _ = query(d, "SELECT 1")
+        check(status == 200 and ok["rows"] == [[1]], "query after the flood: %s" % ok)
+    finally:
+        d.stop()
+
+
+TESTS = {"query_guards": test_query_guards}
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("test", choices=sorted(TESTS))
+    parser.add_argument("--granulard", required=True)
+    parser.add_argument("--worker", required=True)
+    parser.add_argument("--keep", action="store_true", help="keep the temporary directory")
+    args = parser.parse_args()
+    args.granctl = None
+    granular_it.ARGS = args
+    tmp = tempfile.mkdtemp(prefix="granular-trust-%s-" % args.test)
+    t0 = time.time()
+    try:
+        TESTS[args.test](tmp)
+    except Failure as e:
+        print("FAILED: %s" % e)
+        for name in sorted(os.listdir(tmp)):
+            if name.endswith(".log"):
+                print("---- %s (tail)\n%s" % (name, open(os.path.join(tmp, name)).read()[-3000:]))
+        print("(data kept in %s)" % tmp)
+        return 1
+    print("PASSED %s in %.1f s" % (args.test, time.time() - t0))
+    if not args.keep:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
