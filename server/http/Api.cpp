@@ -3,6 +3,7 @@
 #include <boost/json.hpp>
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -415,10 +416,15 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
 
 bool Api::authorised(const HttpRequest& request) const {
   if (m_config.token.empty()) return true;
-  static const std::string kScheme = "Bearer ";
+  // the scheme name is case-insensitive (RFC 7235 section 2.1)
+  static const std::string kScheme = "bearer ";
   const std::string& header = request.authorization;
-  const std::string presented =
-      header.compare(0, kScheme.size(), kScheme) == 0 ? header.substr(kScheme.size()) : "";
+  const bool bearer =
+      header.size() >= kScheme.size() &&
+      std::equal(kScheme.begin(), kScheme.end(), header.begin(), [](char a, char b) {
+        return a == std::tolower(static_cast<unsigned char>(b));
+      });
+  const std::string presented = bearer ? header.substr(kScheme.size()) : "";
   return constantTimeEquals(presented, m_config.token);
 }
 

@@ -25,8 +25,9 @@ add_test(NAME integration.speed_accuracy
           --granctl $<TARGET_FILE:granctl>)
 set_tests_properties(integration.speed_accuracy PROPERTIES LABELS integration TIMEOUT 600)
 
-# Defences against untrusted clients: the query pool, its guards and watchdog (trust_it.py).
-foreach(test IN ITEMS query_guards)
+# Defences against untrusted clients: the query pool, its guards and watchdog, and the
+# case-insensitive Bearer scheme (trust_it.py).
+foreach(test IN ITEMS query_guards bearer_case)
   add_test(NAME integration.trust_${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/trust_it.py ${test}
             --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)

@@ -9,6 +9,8 @@ TEST is one of:
                 answers within 50 ms (the slowest of 20 probes; best of up to three series)
                 while 8 clients keep sending runaway queries; a full query pool answers 503
                 query_busy.
+  bearer_case   the Authorization scheme is case-insensitive (RFC 7235): "bearer TOKEN" and
+                "BEARER TOKEN" pass, a wrong token or another scheme does not.
 
 Each test starts the real daemon on 127.0.0.1:0 with a temporary data directory (the Daemon of
 granular_it.py) and stops it by pid. Standard library only.
@@ -162,7 +164,24 @@ def test_query_guards(tmp):
         d.stop()
 
 
-TESTS = {"query_guards": test_query_guards}
+def test_bearer_case(tmp):
+    token_file = os.path.join(tmp, "token")
+    with open(token_file, "w") as f:
+        f.write("s3cret-token\n")
+    d = Daemon(os.path.join(tmp, "data"), "--token-file", token_file)
+    try:
+        for header, want in [("bearer s3cret-token", 200), ("BEARER s3cret-token", 200),
+                             ("Bearer s3cret-token", 200), ("bEaReR s3cret-token", 200),
+                             ("bearer wrong", 401), ("bearers3cret-token", 401),
+                             ("basic s3cret-token", 401), ("bearer", 401)]:
+            status, _, _ = d.request("GET", "/healthz", headers={"authorization": header})
+            print("authorization: %-24s -> %d" % (header, status))
+            check(status == want, "authorization %r: %d, expected %d" % (header, status, want))
+    finally:
+        d.stop()
+
+
+TESTS = {"query_guards": test_query_guards, "bearer_case": test_bearer_case}
 
 
 def main():
