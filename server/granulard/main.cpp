@@ -57,6 +57,11 @@ int main(int argc, char** argv) {
   int exitCode = 0;
   const auto config = parseDaemonConfig(argc, argv, exitCode);
   if (!config) return exitCode;
+  if (::geteuid() == 0) {
+    std::cerr << "granulard: WARNING: running as root. A bug in the daemon, the worker or the "
+                 "SQLite query endpoint would then own the machine; run it as an unprivileged "
+                 "user (deploy/granulard.service: User=granular)\n";
+  }
   if (!isLoopbackHost(config->host) && config->token.empty()) {
     std::cerr << "granulard: refusing to listen on " << config->host
               << " (not loopback) without --token-file\n";

@@ -26,11 +26,19 @@ add_test(NAME integration.speed_accuracy
 set_tests_properties(integration.speed_accuracy PROPERTIES LABELS integration TIMEOUT 600)
 
 # Defences against untrusted clients: the query pool, its guards and watchdog, and the
-# case-insensitive Bearer scheme (trust_it.py).
-foreach(test IN ITEMS query_guards bearer_case)
+# case-insensitive Bearer scheme, the example config and the root warning (trust_it.py).
+foreach(test IN ITEMS query_guards bearer_case daemon_setup)
   add_test(NAME integration.trust_${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/trust_it.py ${test}
             --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
   set_tests_properties(integration.trust_${test} PROPERTIES LABELS integration TIMEOUT 300)
 endforeach()
 
+# deploy/granulard.service passes systemd-analyze verify and keeps its hardening; skipped
+# (exit 77) where systemd-analyze is not installed.
+add_test(NAME integration.systemd_unit
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_unit_it.sh
+          ${PROJECT_SOURCE_DIR}/deploy/granulard.service
+          $<TARGET_FILE:granulard> $<TARGET_FILE:granular-worker>)
+set_tests_properties(integration.systemd_unit PROPERTIES LABELS integration TIMEOUT 60
+                     SKIP_RETURN_CODE 77)

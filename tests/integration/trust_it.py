@@ -9,6 +9,8 @@ TEST is one of:
                 answers within 50 ms (the slowest of 20 probes; best of up to three series)
                 while 8 clients keep sending runaway queries; a full query pool answers 503
                 query_busy.
+  daemon_setup  deploy/granulard.conf.example documents every flag of `granulard --help` and
+                starts the daemon; started as root the daemon warns on stderr, as nobody not.
   bearer_case   the Authorization scheme is case-insensitive (RFC 7235): "bearer TOKEN" and
                 "BEARER TOKEN" pass, a wrong token or another scheme does not.
 
@@ -21,7 +23,10 @@ import http.client
 import json
 import multiprocessing
 import os
+import re
+import select
 import shutil
+import subprocess
 import sys
 import tempfile
 import threading
@@ -181,7 +186,60 @@ def test_bearer_case(tmp):
         d.stop()
 
 
-TESTS = {"query_guards": test_query_guards, "bearer_case": test_bearer_case}
+def test_daemon_setup(tmp):
+    """deploy/granulard.conf.example documents every flag and starts the daemon as it is; a
+    daemon started as root warns on stderr, one started as another user does not."""
+    example = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "deploy",
+                           "granulard.conf.example")
+    text = open(example).read()
+    help_text = subprocess.run([granular_it.ARGS.granulard, "--help"], capture_output=True,
+                               text=True, timeout=30).stdout
+    options = re.findall(r"^\s+(?:-\w,)?--([a-z][a-z0-9-]+)", help_text, re.M)
+    flags = sorted(set(options) - {"help", "config"})
+    check(len(flags) > 20, "too few flags in --help: %s" % flags)
+    undocumented = [f for f in flags if not re.search(r"^#? ?%s = " % re.escape(f), text, re.M)]
+    check(not undocumented, "keys missing from %s: %s" % (example, undocumented))
+    print("the example config documents all %d keys" % len(flags))
+
+    def start(*prefix):
+        data = os.path.join(tmp, "data-%d" % len(prefix))
+        os.makedirs(data)
+        os.chmod(data, 0o777)
+        os.chmod(tmp, 0o755)
+        log = os.path.join(tmp, "setup-%d.log" % len(prefix))
+        with open(log, "w") as err:
+            proc = subprocess.Popen([*prefix, granular_it.ARGS.granulard, "--config", example,
+                                     "--listen", "127.0.0.1:0", "--data-dir", data,
+                                     "--worker", granular_it.ARGS.worker],
+                                    stdout=subprocess.PIPE, stderr=err, text=True)
+            try:
+                ready, _, _ = select.select([proc.stdout], [], [], 30)
+                line = proc.stdout.readline() if ready else ""
+            finally:
+                proc.terminate()
+                proc.wait(timeout=60)
+        check(line.startswith("listening on "), "with the example config: %r, %s"
+              % (line, open(log).read()[-2000:]))
+        return open(log).read()
+
+    if os.geteuid() != 0:
+        check("running as root" not in start(), "warned about root as uid %d" % os.geteuid())
+        print("SKIPPED the root half: not running as root")
+        return
+    stderr = start()
+    check("WARNING: running as root" in stderr, "no warning as root: %r" % stderr[-500:])
+    print("as root: " + [l for l in stderr.splitlines() if "root" in l][0][:100])
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        print("SKIPPED the unprivileged half: setpriv (util-linux) is not installed")
+        return
+    stderr = start(setpriv, "--reuid=65534", "--regid=65534", "--clear-groups")
+    check("running as root" not in stderr, "warned about root as nobody: %r" % stderr[-500:])
+    print("as nobody: no warning")
+
+
+TESTS = {"query_guards": test_query_guards, "bearer_case": test_bearer_case,
+         "daemon_setup": test_daemon_setup}
 
 
 def main():
