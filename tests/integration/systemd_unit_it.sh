@@ -25,7 +25,8 @@ if [[ -n "$out" ]]; then
 fi
 for directive in '^User=granular$' '^PrivateTmp=yes$' '^ProtectSystem=strict$' \
                  '^ReadWritePaths=/var/lib/granular$' '^NoNewPrivileges=yes$' \
-                 '^CapabilityBoundingSet=$' '^ProtectHome=yes$' '^SystemCallFilter=@system-service$'; do
+                 '^CapabilityBoundingSet=$' '^ProtectHome=yes$' \
+                 '^SystemCallFilter=@system-service$'; do
   grep -q "$directive" "$unit" || { echo "FAILED: $unit lacks $directive"; exit 1; }
 done
 score=$(systemd-analyze security --offline=yes "$tmp/granulard.service" 2>&1 |
