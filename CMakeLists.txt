@@ -42,6 +42,19 @@ pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
 # The engine version is part of every job's identity (DESIGN §5): bump it when results change.
 set(GRANULAR_ENGINE_VERSION "${PROJECT_VERSION}")
 
+# libFuzzer targets (tests/fuzz): every library instrumented for coverage, ASan and UBSan.
+# Used by tests/fuzz/run.sh in a build directory of its own; needs clang++.
+option(GRANULAR_FUZZ "build the libFuzzer targets of tests/fuzz (clang++ only)" OFF)
+if(GRANULAR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GRANULAR_FUZZ=ON needs clang++ (CMAKE_CXX_COMPILER=clang++), not "
+                        "${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -gline-tables-only)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 enable_testing()
 
 add_subdirectory(schema)

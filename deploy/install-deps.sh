@@ -17,6 +17,7 @@ packages=(
   python3 python3-numpy                                         # example script, test helpers
   util-linux                                                    # `script` for pty tests, flock
   slurm-wlm munge                                               # the Slurm executor's integration test
+  clang libclang-rt-14-dev                                      # libFuzzer targets (tests/fuzz/run.sh)
   systemd                                                       # systemd-analyze verify of deploy/granulard.service
 )
 if [[ "${GRANULAR_WITH_LAMMPS:-0}" == 1 ]]; then

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang++ in their own build directory (ASan + UBSan, the
+# whole server instrumented) and runs each for RUNS inputs, starting from tests/fuzz/corpus/
+# and replaying tests/fuzz/regressions/ (inputs that once crashed) first. Fails on any crash,
+# leak, sanitizer report or timeout; the offending input is kept in BUILD_DIR/artifacts/.
+# Prints one line per target: executions, cov: and ft: of libFuzzer's final report.
+# Usage: tests/fuzz/run.sh [--if-built] RUNS [BUILD_DIR]  (default BUILD_DIR: build-fuzz in the
+# source tree). --if-built: exit 77 (skipped) unless BUILD_DIR has been configured already, so
+# that the test suite only updates and runs a fuzz build (a first clang build of the whole
+# server takes half an hour on two cores) and never starts one.
+# Exit 77 (skipped) where clang++ or libFuzzer's runtime (libclang-rt-14-dev) is missing.
+set -euo pipefail
+if_built=0
+if [[ "${1:-}" == --if-built ]]; then
+  if_built=1
+  shift
+fi
+runs=${1:?usage: run.sh [--if-built] RUNS [BUILD_DIR]}
+src=$(cd "$(dirname "$0")/../.." && pwd)
+build=${2:-$src/build-fuzz}
+cxx=${CXX_FUZZ:-clang++}
+if ((if_built)) && [[ ! -f "$build/CMakeCache.txt" ]]; then
+  echo "SKIPPED: no fuzz build in $build; create one with: tests/fuzz/run.sh 100000 $build"
+  exit 77
+fi
+
+probe=$(mktemp -d)
+trap 'rm -rf "$probe"' EXIT
+echo 'extern "C" int LLVMFuzzerTestOneInput(const unsigned char*, unsigned long) { return 0; }' \
+  >"$probe/probe.cpp"
+if ! command -v "$cxx" >/dev/null || ! "$cxx" -fsanitize=fuzzer "$probe/probe.cpp" \
+     -o "$probe/probe" 2>/dev/null; then
+  echo "SKIPPED: $cxx -fsanitize=fuzzer is unavailable (apt-get install clang libclang-rt-14-dev)"
+  exit 77
+fi
+
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+t0=$(date +%s)
+cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$cxx" \
+  -DGRANULAR_FUZZ=ON "${launcher[@]}" >"$build.configure.log" 2>&1 ||
+  { cat "$build.configure.log"; exit 1; }
+cmake --build "$build" -j"${FUZZ_BUILD_JOBS:-2}" --target fuzz_study_spec fuzz_http_request \
+  >"$build/build.log" 2>&1 || { tail -50 "$build/build.log"; exit 1; }
+echo "built the fuzz targets in $(( $(date +%s) - t0 )) s"
+
+status=0
+for name in study_spec http_request; do
+  fuzzer="$build/tests/fuzz/fuzz_$name"
+  corpus="$build/corpus/$name"
+  artifacts="$build/artifacts/$name"
+  mkdir -p "$corpus" "$artifacts"
+  regressions="$src/tests/fuzz/regressions/$name"
+  if [[ -d "$regressions" ]] && compgen -G "$regressions/*" >/dev/null; then
+    "$fuzzer" -runs=1 "$regressions"/* >"$build/$name.regressions.log" 2>&1 ||
+      { echo "FAILED: $name regression inputs"; tail -40 "$build/$name.regressions.log"; status=1; }
+  fi
+  t1=$(date +%s)
+  log="$build/$name.log"
+  if ! "$fuzzer" -runs="$runs" -max_len=4096 -timeout=10 -rss_limit_mb=4096 \
+       -print_final_stats=1 -artifact_prefix="$artifacts/" \
+       "$corpus" "$src/tests/fuzz/corpus/$name" \
+       >"$log" 2>&1; then
+    echo "FAILED: fuzz_$name (input kept in $artifacts/)"
+    grep -m 20 -E "ERROR|SUMMARY|Test unit written|==[0-9]+==" "$log" || tail -40 "$log"
+    status=1
+    continue
+  fi
+  done_line=$(grep -E "^#[0-9]+[[:space:]]+DONE" "$log" | tail -1)
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+  cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$done_line")
+  ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$done_line")
+  echo "fuzz_$name: $execs executions in $(( $(date +%s) - t1 )) s, cov: $cov ft: $ft, no crash"
+done
+exit $status
