@@ -38,8 +38,8 @@ launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 t0=$(date +%s)
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$cxx" \
-  -DGRANULAR_FUZZ=ON "${launcher[@]}" >"$build.configure.log" 2>&1 ||
-  { cat "$build.configure.log"; exit 1; }
+  -DGRANULAR_FUZZ=ON "${launcher[@]}" >"$probe/configure.log" 2>&1 ||
+  { cat "$probe/configure.log"; exit 1; }
 cmake --build "$build" -j"${FUZZ_BUILD_JOBS:-2}" --target fuzz_study_spec fuzz_http_request \
   >"$build/build.log" 2>&1 || { tail -50 "$build/build.log"; exit 1; }
 echo "built the fuzz targets in $(( $(date +%s) - t0 )) s"
