@@ -21,6 +21,8 @@ packages=(
   slurm-wlm munge                                               # the Slurm executor's integration test
   nodejs npm                                                    # the dashboard's three.js (npm ci --prefix server/web)
   chromium chromium-driver python3-selenium                     # the dashboard's browser test
+  clang libclang-rt-14-dev                                      # libFuzzer targets (tests/fuzz/run.sh)
+  systemd                                                       # systemd-analyze verify of deploy/granulard.service
 )
 if [[ "${GRANULAR_WITH_LAMMPS:-0}" == 1 ]]; then
   packages+=(lammps openmpi-bin)

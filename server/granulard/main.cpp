@@ -6,6 +6,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -64,6 +65,11 @@ int main(int argc, char** argv) {
   int exitCode = 0;
   const auto config = parseDaemonConfig(argc, argv, exitCode);
   if (!config) return exitCode;
+  if (::geteuid() == 0) {
+    std::cerr << "granulard: WARNING: running as root. A bug in the daemon, the worker or the "
+                 "SQLite query endpoint would then own the machine; run it as an unprivileged "
+                 "user (deploy/granulard.service: User=granular)\n";
+  }
   if (!isLoopbackHost(config->host) && config->token.empty()) {
     std::cerr << "granulard: refusing to listen on " << config->host
               << " (not loopback) without --token-file\n";
@@ -188,6 +194,11 @@ int main(int argc, char** argv) {
     apiConfig.planner.worker = jobConfig.worker;
     apiConfig.query.maxSeconds = config->queryTimeoutSeconds;
     apiConfig.query.maxRows = config->queryMaxRows;
+    // a query holds its HTTP thread while it waits: keep at least one thread for the rest
+    granular::schema::QueryPoolConfig queryPool;
+    queryPool.workers = std::max(1, config->httpThreads / 2);
+    queryPool.maxQueued = std::max(0, config->httpThreads - 1 - queryPool.workers);
+    store.configureQueries(queryPool);
     apiConfig.version = GRANULAR_VERSION;
     Api api(store, jobs, metrics, apiConfig);
 

@@ -3,6 +3,7 @@
 #include <boost/json.hpp>
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -296,10 +297,15 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
 
 bool Api::authorised(const HttpRequest& request) const {
   if (m_config.token.empty()) return true;
-  static const std::string kScheme = "Bearer ";
+  // the scheme name is case-insensitive (RFC 7235 section 2.1)
+  static const std::string kScheme = "bearer ";
   const std::string& header = request.authorization;
-  const std::string presented =
-      header.compare(0, kScheme.size(), kScheme) == 0 ? header.substr(kScheme.size()) : "";
+  const bool bearer =
+      header.size() >= kScheme.size() &&
+      std::equal(kScheme.begin(), kScheme.end(), header.begin(), [](char a, char b) {
+        return a == std::tolower(static_cast<unsigned char>(b));
+      });
+  const std::string presented = bearer ? header.substr(kScheme.size()) : "";
   return constantTimeEquals(presented, m_config.token);
 }
 
@@ -839,6 +845,11 @@ HttpResponse Api::query(const HttpRequest& request) const {
     return errorResponse(400, "missing_parameter", "the sql parameter is required", "sql");
   }
   const auto outcome = m_store.readOnlyQuery(it->second, m_config.query);
+  if (outcome.errorCode == "query_busy") {
+    auto busy = errorResponse(503, outcome.errorCode, outcome.errorMessage);
+    busy.headers.emplace_back("Retry-After", "1");
+    return busy;
+  }
   if (!outcome.ok()) {
     const int status = outcome.errorCode == "forbidden_sql" ? 403 : 400;
     return errorResponse(status, outcome.errorCode, outcome.errorMessage, "sql");
