@@ -1,10 +1,11 @@
 # schema/: the contract. Three targets so that each user links only what it needs:
 #   granular_schema       value types (Packing, JobSpec, JobResult, Statistics), their validation and LAMMPS text
-#                         formats; no I/O
+#                         formats; no I/O but AtomicFile (the one way any module writes a file)
 #   granular_schema_json  their JSON mapping (Boost.JSON), the canonical JSON writer and the
 #                         particle and contact tables (CSV/JSON rows, CSV reader)
 #   granular_store        the SQLite store and migrations (see schema/sql/)
 add_library(granular_schema
+  src/AtomicFile.cpp
   src/Packing.cpp
   src/LammpsFormat.cpp
   src/JobSpec.cpp)

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "State.hpp"
+#include "granular/schema/AtomicFile.hpp"
 
 namespace granular::engine {
 namespace {
@@ -158,24 +159,7 @@ void Simulation::checkpoint(const std::string& path, const std::string& fingerpr
   w.str(fingerprint);
   auto rngState = s.rng.state();
   fields(w, s, rngState);
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp);
-  const char* data = w.bytes().data();
-  std::size_t left = w.bytes().size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, data, left);
-    if (n <= 0) {
-      ::close(fd);
-      throw std::runtime_error("short write to checkpoint " + tmp);
-    }
-    data += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) throw std::runtime_error("cannot flush " + tmp);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    throw std::runtime_error("cannot rename checkpoint to " + path);
-  }
+  schema::writeFileAtomically(path, std::string_view(w.bytes().data(), w.bytes().size()));
 }
 
 Simulation Simulation::restore(const std::string& path, const std::string& fingerprint) {

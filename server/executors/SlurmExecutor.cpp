@@ -1,5 +1,7 @@
 #include "SlurmExecutor.hpp"
 
+#include "granular/schema/AtomicFile.hpp"
+
 #include <sys/stat.h>
 
 #include <boost/json.hpp>
@@ -369,16 +371,9 @@ std::unique_ptr<Execution> SlurmExecutor::start(const LaunchSpec& spec, std::err
       std::error_code ignored;
       fs::remove(dir / name, ignored);
     }
-    const fs::path temporary = script.string() + ".tmp";
-    {
-      std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-      out << slurmBatchScript(spec);
-      if (!out) throw std::runtime_error("cannot write " + temporary.string());
-    }
-    fs::permissions(temporary, fs::perms::owner_all | fs::perms::group_read |
-                                   fs::perms::group_exec | fs::perms::others_read |
-                                   fs::perms::others_exec);
-    fs::rename(temporary, script);
+    schema::writeFileAtomically(script, slurmBatchScript(spec), 0755);
+    fs::permissions(script, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                                fs::perms::others_read | fs::perms::others_exec);
   } catch (const std::exception& e) {
     error = std::make_error_code(std::errc::io_error);
     message = e.what();

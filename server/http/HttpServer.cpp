@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "BeastRequest.hpp"
 #include "common/Log.hpp"
 
 namespace granular::server {
@@ -24,7 +25,9 @@ namespace {
 constexpr auto kWriteTimeout = std::chrono::seconds(60);
 constexpr auto kTuple = asio::experimental::as_tuple(asio::use_awaitable);
 
-/// Converts a Beast request; a target that does not parse gives false.
+
+}  // namespace
+
 bool toRequest(const http::request<http::string_body>& in, HttpRequest& out) {
   out.method = std::string(in.method_string());
   const auto target = boost::urls::parse_origin_form(in.target());
@@ -37,8 +40,6 @@ bool toRequest(const http::request<http::string_body>& in, HttpRequest& out) {
   }
   return true;
 }
-
-}  // namespace
 
 bool isLoopbackHost(const std::string& host) {
   if (host == "localhost") return true;

@@ -1,5 +1,7 @@
 #include "EngineChecks.hpp"
 
+#include "granular/schema/AtomicFile.hpp"
+
 #include <stdlib.h>
 
 #include <boost/json.hpp>
@@ -104,12 +106,7 @@ EngineCheckAnswer askEngine(const fs::path& worker, const std::vector<EngineJobC
   if (worker.empty()) throw std::runtime_error("no worker is configured for the engine's checks");
   const PrivateDirectory dir;
   const fs::path request = dir.path() / "request.json";
-  {
-    std::ofstream out(dir.path() / "request.json.tmp", std::ios::binary | std::ios::trunc);
-    out << json::serialize(requestJson(jobs, collisionTimes));
-    if (!out) throw std::runtime_error("cannot write the engine check request");
-  }
-  fs::rename(dir.path() / "request.json.tmp", request);
+  schema::writeFileAtomically(request, json::serialize(requestJson(jobs, collisionTimes)));
   const CommandResult run =
       runCommand({worker.string(), "check", request.string()}, {}, kEngineCheckTimeoutSeconds);
   if (!run.ok()) throw std::runtime_error("granular-worker check: " + run.describe());

@@ -1,5 +1,7 @@
 #include "JobManager.hpp"
 
+#include "granular/schema/AtomicFile.hpp"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
@@ -32,13 +34,7 @@ double seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 
 /// Writes `text` to `path` atomically (temporary file, then rename).
 void writeAtomically(const fs::path& path, const std::string& text) {
-  const fs::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + temporary.string());
-  }
-  fs::rename(temporary, path);
+  schema::writeFileAtomically(path, text);
 }
 
 std::string errorJson(const std::string& code, const std::string& message,
@@ -300,7 +296,7 @@ void JobManager::schedulerLoop() {
 }
 
 bool JobManager::waitForLock(const fs::path& lockFile) {
-  const int fd = ::open(lockFile.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  const int fd = ::open(lockFile.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0) return false;
   const auto start = Clock::now();
   bool killed = false;

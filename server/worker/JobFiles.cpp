@@ -1,5 +1,7 @@
 #include "JobFiles.hpp"
 
+#include "granular/schema/AtomicFile.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -53,19 +55,10 @@ analysis::AnalysisConfig analysisConfigFromJson(const json::value& value) {
 
 namespace {
 
+/// A CSV table written through a 1 MiB buffer into an AtomicFile.
 class CsvWriter {
  public:
-  explicit CsvWriter(const std::string& path) : m_path(path), m_tmp(path + ".tmp") {
-    m_file = std::fopen(m_tmp.c_str(), "wb");
-    if (!m_file) throw std::runtime_error("cannot write " + m_tmp);
-    m_buffer.reserve(1 << 20);
-  }
-  ~CsvWriter() {
-    if (m_file) {
-      std::fclose(m_file);
-      std::remove(m_tmp.c_str());
-    }
-  }
+  explicit CsvWriter(const std::string& path) : m_file(path) { m_buffer.reserve(1 << 20); }
   void text(const std::string& s) { m_buffer += s; }
   /// The buffer to append one whole line to (newline included); then endLine().
   std::string& line() { return m_buffer; }
@@ -74,25 +67,15 @@ class CsvWriter {
   }
   void commit() {
     flush();
-    if (std::fflush(m_file) != 0 || ::fsync(fileno(m_file)) != 0) {
-      throw std::runtime_error("cannot flush " + m_tmp);
-    }
-    std::fclose(m_file);
-    m_file = nullptr;
-    if (std::rename(m_tmp.c_str(), m_path.c_str()) != 0) {
-      throw std::runtime_error("cannot rename " + m_tmp);
-    }
+    m_file.commit();
   }
 
  private:
   void flush() {
-    if (!m_buffer.empty() && std::fwrite(m_buffer.data(), 1, m_buffer.size(), m_file) != m_buffer.size()) {
-      throw std::runtime_error("short write to " + m_tmp);
-    }
+    m_file.write(m_buffer);
     m_buffer.clear();
   }
-  std::string m_path, m_tmp;
-  std::FILE* m_file = nullptr;
+  schema::AtomicFile m_file;
   std::string m_buffer;
 };
 
@@ -119,22 +102,7 @@ void writeContactsCsv(const schema::Packing& packing, const std::string& path) {
 }
 
 void writeFileAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write " + tmp);
-  const char* p = text.data();
-  std::size_t left = text.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, p, left);
-    if (n <= 0) {
-      ::close(fd);
-      throw std::runtime_error("short write to " + tmp);
-    }
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) throw std::runtime_error("cannot flush " + tmp);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp);
+  schema::writeFileAtomically(path, text);
 }
 
 }  // namespace granular::server

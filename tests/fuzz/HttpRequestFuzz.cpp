@@ -20,6 +20,7 @@
 #include "executors/Executor.hpp"
 #include "granular/schema/Store.hpp"
 #include "http/Api.hpp"
+#include "http/BeastRequest.hpp"
 #include "http/HttpServer.hpp"
 #include "jobs/JobManager.hpp"
 
@@ -64,19 +65,6 @@ struct Daemon {
   }
 };
 
-/// The conversion of HttpServer.cpp: false where the target is not origin-form.
-bool toRequest(const http::request<http::string_body>& in, HttpRequest& out) {
-  out.method = std::string(in.method_string());
-  const auto target = boost::urls::parse_origin_form(in.target());
-  if (!target) return false;
-  out.path = std::string(target->path());
-  for (const auto& param : target->params()) out.query[param.key] = param.value;
-  out.body = in.body();
-  if (const auto it = in.find(http::field::authorization); it != in.end()) {
-    out.authorization = std::string(it->value());
-  }
-  return true;
-}
 
 }  // namespace
 

@@ -13,6 +13,7 @@
 #include "granular/lammps/LammpsDeck.hpp"
 #include "granular/lammps/LammpsModel.hpp"
 #include "granular/lammps/LammpsResult.hpp"
+#include "granular/schema/AtomicFile.hpp"
 
 namespace granular::lammps {
 namespace {
@@ -109,10 +110,12 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
   const schema::Packing start = pour.packing();
   double top = 0.0;
   for (const auto& q : start.particles) top = std::max(top, q.position[2] + q.radius);
-  {
-    std::ofstream data(dir / DeckFiles::kInitial);
+  try {
+    std::ostringstream data;
     engine::writeLammpsData(start, data, 0.0, top + 0.25 * top + 5.0);
-    if (!data) throw LammpsError("lammps_output", "cannot write " + (dir / DeckFiles::kInitial).string());
+    schema::writeFileAtomically(dir / DeckFiles::kInitial, data.str());
+  } catch (const schema::FileWriteError& e) {
+    throw LammpsError("lammps_output", e.what());
   }
   result.frozen = pour.frozenCount();
   DeckOptions options;
@@ -124,10 +127,10 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
                         1e-6 * static_cast<double>(std::max<std::size_t>(pour.mobileCount(), 1));
   options.progressEvery = callbacks.progressEvery;
   const Deck deck = settleDeck(spec, options);
-  {
-    std::ofstream out(dir / DeckFiles::kDeck);
-    out << deck.text;
-    if (!out) throw LammpsError("lammps_output", "cannot write " + (dir / DeckFiles::kDeck).string());
+  try {
+    schema::writeFileAtomically(dir / DeckFiles::kDeck, deck.text);
+  } catch (const schema::FileWriteError& e) {
+    throw LammpsError("lammps_output", e.what());
   }
 
   // run it, following the log for progress and the status lines
