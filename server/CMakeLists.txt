@@ -12,7 +12,6 @@ add_library(granular_server STATIC
   jobs/EngineChecks.cpp
   jobs/StudyPlanner.cpp
   jobs/SpeedAccuracy.cpp
-  jobs/SeedAggregate.cpp
   jobs/ResultIngestor.cpp
   jobs/JobManager.cpp
   common/Log.cpp

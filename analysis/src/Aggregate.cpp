@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
+#include <tuple>
 
 #include "granular/analysis/Statistic.hpp"
 #include "granular/analysis/statistics/PackingScalars.hpp"
@@ -32,15 +35,179 @@ schema::AggregatedScalar meanAndError(const std::vector<double>& values) {
   if (finite.empty()) return out;
   const double n = static_cast<double>(finite.size());
   out.mean = std::accumulate(finite.begin(), finite.end(), 0.0) / n;
-  if (finite.size() >= 2) {
-    double ss = 0.0;
-    for (double v : finite) ss += (v - out.mean) * (v - out.mean);
-    out.standardError = std::sqrt(ss / (n - 1.0) / n);
+  if (finite.size() >= 2) out.standardError = standardErrorOf(finite, out.mean);
+  return out;
+}
+
+using Kind = SampleField::Kind;
+
+/// Numbers of every sample at one field, or nullopt when one of them is not a number.
+std::optional<std::vector<double>> numbersOf(const std::vector<const SampleField*>& samples) {
+  std::vector<double> x;
+  x.reserve(samples.size());
+  for (const SampleField* s : samples) {
+    if (s->kind != Kind::Number) return std::nullopt;
+    x.push_back(s->value);
+  }
+  return x;
+}
+
+/// Mean (NaN when not finite) and standard error of x (absent for n < 2 or a non-finite mean).
+std::pair<double, std::optional<double>> meanAndStandardError(const std::vector<double>& x) {
+  double sum = 0.0;
+  for (double v : x) sum += v;
+  const double mean = sum / static_cast<double>(x.size());
+  if (!std::isfinite(mean)) return {schema::kNotANumber, std::nullopt};
+  if (x.size() < 2) return {mean, std::nullopt};
+  return {mean, standardErrorOf(x, mean)};
+}
+
+/// The same text in every sample (or Missing in every sample): that field; else null.
+schema::AggregatedField commonText(const std::vector<const SampleField*>& samples) {
+  schema::AggregatedField out;
+  const SampleField& first = *samples.front();
+  for (const SampleField* s : samples) {
+    if (s->kind != first.kind || (first.kind != Kind::Text && first.kind != Kind::Missing) ||
+        s->text != first.text)
+      return out;
+  }
+  if (first.kind == Kind::Text) {
+    out.kind = schema::AggregatedField::Kind::Text;
+    out.text = first.text;
   }
   return out;
 }
 
 }  // namespace
+
+double standardErrorOf(const std::vector<double>& x, double mean) {
+  const double n = static_cast<double>(x.size());
+  double ss = 0.0;
+  for (double v : x) ss += (v - mean) * (v - mean);
+  return std::sqrt(ss / (n - 1.0)) / std::sqrt(n);
+}
+
+SampleField SampleField::number(double v) {
+  SampleField out;
+  if (std::isfinite(v)) {
+    out.kind = Kind::Number;
+    out.value = v;
+  }
+  return out;
+}
+
+SampleField SampleField::count(std::size_t v) { return number(static_cast<double>(v)); }
+
+SampleField SampleField::flag(bool v) { return number(v ? 1.0 : 0.0); }
+
+SampleField SampleField::textOf(std::string v) {
+  SampleField out;
+  out.kind = Kind::Text;
+  out.text = std::move(v);
+  return out;
+}
+
+SampleField SampleField::numbers(const std::vector<double>& v) {
+  SampleField out;
+  out.kind = Kind::List;
+  out.items.reserve(v.size());
+  for (double x : v) out.items.push_back(number(x));
+  return out;
+}
+
+SampleField SampleField::counts(const std::vector<std::size_t>& v) {
+  SampleField out;
+  out.kind = Kind::List;
+  out.items.reserve(v.size());
+  for (std::size_t x : v) out.items.push_back(count(x));
+  return out;
+}
+
+SampleField SampleField::object() {
+  SampleField out;
+  out.kind = Kind::Object;
+  return out;
+}
+
+SampleField& SampleField::add(std::string key, SampleField field) {
+  members.emplace_back(std::move(key), std::move(field));
+  return members.back().second;
+}
+
+schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& samples) {
+  using Out = schema::AggregatedField;
+  Out out;
+  if (samples.empty()) return out;
+  const SampleField& first = *samples.front();
+  if (const auto x = numbersOf(samples)) {
+    out.kind = Out::Kind::Scalar;
+    out.samples = samples.size();
+    std::tie(out.mean, out.standardError) = meanAndStandardError(*x);
+    return out;
+  }
+  const bool allObjects = std::all_of(samples.begin(), samples.end(),
+                                      [](const SampleField* s) { return s->kind == Kind::Object; });
+  if (allObjects) {
+    out.kind = Out::Kind::Object;
+    for (const auto& [key, value] : first.members) {
+      std::vector<const SampleField*> sub;
+      for (const SampleField* s : samples) {
+        const auto it = std::find_if(s->members.begin(), s->members.end(),
+                                     [&](const auto& m) { return m.first == key; });
+        if (it != s->members.end()) sub.push_back(&it->second);
+      }
+      if (sub.size() == samples.size()) out.members.emplace_back(key, aggregateFields(sub));
+    }
+    return out;
+  }
+  const bool allLists = std::all_of(samples.begin(), samples.end(), [&](const SampleField* s) {
+    return s->kind == Kind::List && s->items.size() == first.items.size();
+  });
+  if (!allLists) return commonText(samples);
+  const std::size_t length = first.items.size();
+  std::vector<std::vector<const SampleField*>> columns(length);
+  for (std::size_t k = 0; k < length; ++k) {
+    for (const SampleField* s : samples) columns[k].push_back(&s->items[k]);
+  }
+  const bool allNumbers = std::all_of(columns.begin(), columns.end(),
+                                      [](const auto& c) { return numbersOf(c).has_value(); });
+  if (allNumbers) {
+    out.kind = Out::Kind::Series;
+    out.samples = samples.size();
+    for (const auto& column : columns) {
+      const auto [mean, error] = meanAndStandardError(*numbersOf(column));
+      out.means.push_back(mean);
+      out.standardErrors.push_back(error);
+    }
+    return out;
+  }
+  out.kind = Out::Kind::List;
+  for (const auto& column : columns) out.items.push_back(aggregateFields(column));
+  return out;
+}
+
+schema::SeedAggregate aggregateSeeds(const std::vector<schema::Statistics>& samples) {
+  schema::SeedAggregate out;
+  if (samples.empty()) return out;
+  // the statistics block lists the statistics by name
+  std::map<std::string, const StatisticEntry*> byName;
+  for (const StatisticEntry* entry : statisticEntries()) byName[entry->name] = entry;
+  std::vector<SampleField> packings;
+  std::vector<SampleField> blocks;
+  for (const schema::Statistics& s : samples) {
+    packings.push_back(PackingScalarsStatistic::sample(s.packing));
+    SampleField block = SampleField::object();
+    for (const auto& [name, entry] : byName) entry->sample(s, block);
+    blocks.push_back(std::move(block));
+  }
+  std::vector<const SampleField*> p;
+  std::vector<const SampleField*> b;
+  for (const SampleField& f : packings) p.push_back(&f);
+  for (const SampleField& f : blocks) b.push_back(&f);
+  out.packing = aggregateFields(p);
+  out.statistics = aggregateFields(b);
+  return out;
+}
 
 double interpolateLinear(const std::vector<double>& x, const std::vector<double>& y, double xi) {
   if (x.empty() || x.size() != y.size()) return schema::kNotANumber;

@@ -208,8 +208,16 @@ json::object toJson(const PackingScalars& s, const json::object& runFacts) {
   o["bulk_z"] = json::array{number(s.bulkZMin), number(s.bulkZMax)};
   o["bulk_particles"] = static_cast<std::uint64_t>(s.bulkParticles);
   o["bulk_contacts"] = static_cast<std::uint64_t>(s.bulkContacts);
-  if (runFacts.empty()) return o;
-  for (const auto& [key, value] : runFacts) o[key] = value;
+  if (!runFacts.empty()) {
+    for (const auto& [key, value] : runFacts) o[key] = value;
+  } else if (s.run) {
+    o["settled"] = s.run->settled;
+    o["settle_criterion"] = s.run->settleCriterion;
+    o["time"] = number(s.run->time);
+    o["frozen"] = static_cast<std::uint64_t>(s.run->frozen);
+  } else {
+    return o;
+  }
   o["mean_overlap"] = s.meanOverlap;
   o["max_overlap"] = s.maxOverlap;
   return o;
@@ -236,6 +244,15 @@ PackingScalars packingScalarsFromJson(const json::object& o) {
   p.bulkContacts = countOr(o, "bulk_contacts", w);
   p.meanOverlap = numberOr(o, "mean_overlap", w, 0.0);
   p.maxOverlap = numberOr(o, "max_overlap", w, 0.0);
+  if (const json::value* settled = o.if_contains("settled")) {
+    if (!settled->is_bool()) badField(w + ".settled", "must be true or false");
+    RunFacts run;
+    run.settled = settled->get_bool();
+    run.settleCriterion = stringOr(o, "settle_criterion");
+    run.time = numberOr(o, "time", w);
+    run.frozen = countOr(o, "frozen", w);
+    p.run = run;
+  }
   return p;
 }
 
@@ -477,6 +494,41 @@ json::value toJson(const StatisticsAggregate& aggregate) {
                               {"n", counts(curve.samples)}};
   }
   return root;
+}
+
+json::value toJson(const AggregatedField& field) {
+  using Kind = AggregatedField::Kind;
+  auto error = [](const std::optional<double>& e) { return e ? json::value(*e) : json::value(nullptr); };
+  switch (field.kind) {
+    case Kind::Null:
+      return nullptr;
+    case Kind::Scalar:
+      return json::object{{"mean", number(field.mean)},
+                          {"stderr", error(field.standardError)},
+                          {"n", static_cast<std::uint64_t>(field.samples)}};
+    case Kind::Series: {
+      json::array errors;
+      errors.reserve(field.standardErrors.size());
+      for (const auto& e : field.standardErrors) errors.push_back(error(e));
+      return json::object{{"mean", numbers(field.means)},
+                          {"stderr", std::move(errors)},
+                          {"n", static_cast<std::uint64_t>(field.samples)}};
+    }
+    case Kind::Text:
+      return json::value(field.text);
+    case Kind::List: {
+      json::array items;
+      items.reserve(field.items.size());
+      for (const AggregatedField& item : field.items) items.push_back(toJson(item));
+      return items;
+    }
+    case Kind::Object: {
+      json::object members;
+      for (const auto& [key, value] : field.members) members[key] = toJson(value);
+      return members;
+    }
+  }
+  return nullptr;
 }
 
 json::value toJson(const ParameterSweep& sweep) {

@@ -23,7 +23,6 @@
 #include "JobFiles.hpp"
 #include "StaticFiles.hpp"
 #include "common/Log.hpp"
-#include "jobs/SeedAggregate.hpp"
 #include "jobs/SpeedAccuracy.hpp"
 #include "jobs/StudyPlanner.hpp"
 
@@ -578,10 +577,14 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
     if (job->state != JobState::Succeeded) continue;
     const auto result = m_store.result(job->id);
     if (!result) continue;
-    g.packings.push_back(parseStored(result->packing));
     json::object stats;
     for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
-    g.statistics.emplace_back(std::move(stats));
+    try {
+      g.samples.push_back(schema::statisticsFromJson(
+          json::object{{"packing", parseStored(result->packing)}, {"statistics", std::move(stats)}}));
+    } catch (const std::invalid_argument& e) {
+      logLine("study " + id + ": the results of job " + job->id + " are not readable: " + e.what());
+    }
   }
   std::vector<StudyGroup> out;
   for (const auto& key : order) out.push_back(std::move(groups[key]));
@@ -595,19 +598,16 @@ HttpResponse Api::studyResults(const std::string& id) const {
   std::vector<StudyGroup> groups = studyGroups(id, groupBy);
   json::array out;
   for (StudyGroup& g : groups) {
-    std::vector<const json::value*> packings;
-    std::vector<const json::value*> statistics;
-    for (const auto& p : g.packings) packings.push_back(&p);
-    for (const auto& s : g.statistics) statistics.push_back(&s);
+    const schema::SeedAggregate aggregate = analysis::aggregateSeeds(g.samples);
     json::object counts;
     for (const auto& [state, n] : g.counts) counts[state] = n;
     out.push_back(json::object{{"params", g.params},
                                {"jobs", g.jobs},
                                {"seeds", g.seeds},
                                {"counts", counts},
-                               {"samples", static_cast<std::int64_t>(g.packings.size())},
-                               {"packing", aggregateSamples(packings)},
-                               {"statistics", aggregateSamples(statistics)}});
+                               {"samples", static_cast<std::int64_t>(g.samples.size())},
+                               {"packing", schema::toJson(aggregate.packing)},
+                               {"statistics", schema::toJson(aggregate.statistics)}});
   }
   json::array groupByJson;
   for (const auto& k : groupBy) groupByJson.emplace_back(k);
@@ -663,11 +663,7 @@ HttpResponse Api::studyPlot(const std::string& id, const std::string& name) cons
   const std::string parameter = groupBy.size() == 1 ? *groupBy.begin() : (groupBy.empty() ? "study" : "group");
   std::vector<std::pair<double, std::vector<schema::Statistics>>> curves;
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    std::vector<schema::Statistics> samples;
-    for (std::size_t k = 0; k < groups[g].statistics.size(); ++k) {
-      samples.push_back(schema::statisticsFromJson(json::object{
-          {"packing", groups[g].packings[k]}, {"statistics", groups[g].statistics[k]}}));
-    }
+    std::vector<schema::Statistics>& samples = groups[g].samples;
     if (samples.empty()) continue;
     double value = static_cast<double>(g);
     if (groupBy.size() == 1 && groups[g].params.is_object()) {

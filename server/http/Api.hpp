@@ -14,6 +14,7 @@
 #include "common/Metrics.hpp"
 #include "Router.hpp"
 #include "granular/schema/LammpsFormat.hpp"
+#include "granular/schema/Statistics.hpp"
 #include "granular/schema/Store.hpp"
 #include "jobs/JobManager.hpp"
 #include "jobs/StudyPlanner.hpp"
@@ -65,13 +66,13 @@ class Api {
   HttpResponse cancelJob(const std::string& id) const;
   HttpResponse jobResults(const std::string& id) const;
   /// The jobs of a study grouped by their non-seed sweep values (in submission order), with
-  /// the stored packing and statistics blocks of the succeeded ones.
+  /// the typed results of the succeeded ones, read from their stored packing and statistics
+  /// blocks by the registered JSON readers.
   struct StudyGroup {
     boost::json::value params;
     boost::json::array jobs;
     boost::json::array seeds;
-    std::vector<boost::json::value> packings;
-    std::vector<boost::json::value> statistics;
+    std::vector<schema::Statistics> samples;
     std::map<std::string, int> counts;
   };
   std::vector<StudyGroup> studyGroups(const std::string& id, std::set<std::string>& groupBy) const;

@@ -90,4 +90,31 @@ const StatisticEntry& networksStatistic() {
   return entry;
 }
 
+SampleField ContactAnglesStatistic::sample(const Result& a) {
+  SampleField o = SampleField::object();
+  o.add("theta_deg", SampleField::numbers(a.thetaDeg));
+  o.add("all", SampleField::numbers(a.all));
+  o.add("strong", SampleField::numbers(a.strong));
+  o.add("fcut", SampleField::number(a.fcut));
+  o.add("bin_width_deg", SampleField::number(a.binWidthDeg));
+  o.add("all_count", SampleField::count(a.allCount));
+  o.add("strong_count", SampleField::count(a.strongCount));
+  return o;
+}
+
+SampleField NetworksStatistic::sample(const Result& n) {
+  SampleField o = SampleField::object();
+  o.add("fcut", SampleField::numbers(n.fcut));
+  o.add("contacts_above", SampleField::numbers(n.contactsAbove));
+  o.add("force_above", SampleField::numbers(n.forceAbove));
+  o.add("coordination", SampleField::numbers(n.coordination));
+  o.add("mean_cluster_size", SampleField::numbers(n.meanClusterSize));
+  o.add("contacts_below", SampleField::numbers(n.contactsBelow));
+  o.add("force_below", SampleField::numbers(n.forceBelow));
+  o.add("largest_cluster", SampleField::counts(n.largestCluster));
+  o.add("clusters", SampleField::counts(n.clusters));
+  o.add("particles", SampleField::counts(n.particles));
+  return o;
+}
+
 }  // namespace granular::analysis

@@ -59,4 +59,25 @@ const StatisticEntry& contactRdfStatistic() {
   return entry;
 }
 
+SampleField ForceCorrelationStatistic::sample(const Result& fc) {
+  SampleField o = SampleField::object();
+  o.add("r", SampleField::numbers(fc.r));
+  o.add("normal", SampleField::numbers(fc.normal));
+  o.add("tangential", SampleField::numbers(fc.tangential));
+  o.add("pairs", SampleField::counts(fc.pairs));
+  o.add("bin_width", SampleField::number(fc.binWidth));
+  return o;
+}
+
+SampleField ContactRdfStatistic::sample(const Result& rdf) {
+  SampleField o = SampleField::object();
+  o.add("r", SampleField::numbers(rdf.r));
+  o.add("g", SampleField::numbers(rdf.g));
+  o.add("bin_width", SampleField::number(rdf.binWidth));
+  o.add("points", SampleField::count(rdf.points));
+  o.add("density", SampleField::number(rdf.density));
+  o.add("method", SampleField::textOf(rdf.method));
+  return o;
+}
+
 }  // namespace granular::analysis

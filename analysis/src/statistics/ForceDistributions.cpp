@@ -149,4 +149,39 @@ const StatisticEntry& pfnWallStatistic() {
   return entry;
 }
 
+SampleField sampleDistribution(const schema::ForceDistribution& d) {
+  SampleField o = SampleField::object();
+  o.add("f", SampleField::numbers(d.f));
+  o.add("p", SampleField::numbers(d.p));
+  if (d.fit) {
+    const schema::ForceLawFit& fit = *d.fit;
+    SampleField f = SampleField::object();
+    f.add("a", SampleField::number(fit.a));
+    f.add("b", SampleField::number(fit.b));
+    f.add("beta", SampleField::number(fit.beta));
+    SampleField errors = SampleField::object();
+    errors.add("a", SampleField::number(fit.aStderr));
+    errors.add("b", SampleField::number(fit.bStderr));
+    errors.add("beta", SampleField::number(fit.betaStderr));
+    f.add("stderr", std::move(errors));
+    f.add("reduced_chi_square", SampleField::number(fit.reducedChiSquare));
+    f.add("dof", SampleField::count(fit.degreesOfFreedom));
+    f.add("bins", SampleField::count(fit.bins));
+    f.add("range", SampleField::numbers({fit.fMin, fit.fMax}));
+    f.add("converged", SampleField::flag(fit.converged));
+    f.add("solver_status", SampleField::number(static_cast<double>(fit.solverStatus)));
+    f.add("evaluations", SampleField::count(fit.evaluations));
+    o.add("fit", std::move(f));
+  }
+  o.add("p_stderr", SampleField::numbers(d.pStderr));
+  o.add("counts", SampleField::counts(d.counts));
+  o.add("bin_width", SampleField::number(d.binWidth));
+  o.add("samples", SampleField::count(d.samples));
+  o.add("overflow", SampleField::count(d.overflow));
+  o.add("mean_force", SampleField::number(d.meanForce));
+  o.add("mean_normalised", SampleField::number(d.meanNormalised));
+  o.add("normalisation", SampleField::textOf(d.normalisation));
+  return o;
+}
+
 }  // namespace granular::analysis

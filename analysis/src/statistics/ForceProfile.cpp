@@ -91,4 +91,15 @@ const StatisticEntry& forceProfileStatistic() {
   return entry;
 }
 
+SampleField ForceProfileStatistic::sample(const Result& profile) {
+  SampleField o = SampleField::object();
+  o.add("z", SampleField::numbers(profile.z));
+  o.add("f_mean", SampleField::numbers(profile.fMean));
+  o.add("f_stderr", SampleField::numbers(profile.fStderr));
+  o.add("counts", SampleField::counts(profile.counts));
+  o.add("slab_width", SampleField::number(profile.slabWidth));
+  o.add("mean_force", SampleField::number(profile.meanForce));
+  return o;
+}
+
 }  // namespace granular::analysis

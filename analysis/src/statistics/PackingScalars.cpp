@@ -165,4 +165,29 @@ void PackingScalarsStatistic::flatten(const Result& p, FlatSample& sample) {
   s["packing.bulk_contacts"] = static_cast<double>(p.bulkContacts);
 }
 
+SampleField PackingScalarsStatistic::sample(const Result& p) {
+  SampleField o = SampleField::object();
+  o.add("n", SampleField::count(p.n));
+  o.add("phi_bulk", SampleField::number(p.phiBulk));
+  o.add("z_mean", SampleField::number(p.zMean));
+  o.add("z_mean_no_rattlers", SampleField::number(p.zMeanNoRattlers));
+  o.add("height", SampleField::number(p.height));
+  o.add("contacts", SampleField::count(p.contacts));
+  o.add("wall_contacts", SampleField::count(p.wallContacts));
+  o.add("coulomb_fraction", SampleField::number(p.coulombFraction));
+  o.add("rattler_fraction", SampleField::number(p.rattlerFraction));
+  o.add("bulk_z", SampleField::numbers({p.bulkZMin, p.bulkZMax}));
+  o.add("bulk_particles", SampleField::count(p.bulkParticles));
+  o.add("bulk_contacts", SampleField::count(p.bulkContacts));
+  if (!p.run) return o;
+  // the worker's run facts, then the overlaps (the order of the job results)
+  o.add("settled", SampleField::flag(p.run->settled));
+  o.add("settle_criterion", SampleField::textOf(p.run->settleCriterion));
+  o.add("time", SampleField::number(p.run->time));
+  o.add("frozen", SampleField::count(p.run->frozen));
+  o.add("mean_overlap", SampleField::number(p.meanOverlap));
+  o.add("max_overlap", SampleField::number(p.maxOverlap));
+  return o;
+}
+
 }  // namespace granular::analysis

@@ -27,4 +27,12 @@ const StatisticEntry& phiProfileStatistic() {
   return entry;
 }
 
+SampleField PhiProfileStatistic::sample(const Result& profile) {
+  SampleField o = SampleField::object();
+  o.add("z", SampleField::numbers(profile.z));
+  o.add("phi", SampleField::numbers(profile.phi));
+  o.add("bin_width", SampleField::number(profile.binWidth));
+  return o;
+}
+
 }  // namespace granular::analysis

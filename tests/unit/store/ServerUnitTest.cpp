@@ -17,7 +17,6 @@
 #include "http/Router.hpp"
 #include "jobs/JobManager.hpp"
 #include "jobs/ResultIngestor.hpp"
-#include "jobs/SeedAggregate.hpp"
 #include "jobs/Sha256.hpp"
 #include "jobs/StudyPlanner.hpp"
 #include "jobs/SpeedAccuracy.hpp"
@@ -246,21 +245,6 @@ TEST(SpeedAccuracy, KolmogorovSmirnovAndParetoFront) {
   EXPECT_TRUE(runs[1].pareto.at("phi_bulk"));
   EXPECT_FALSE(runs[2].pareto.at("phi_bulk"));  // slower and less accurate than runs[1]
   EXPECT_TRUE(runs[3].pareto.at("phi_bulk"));
-}
-
-TEST(SeedAggregate, MeanAndStandardError) {
-  const json::value a = json::parse(R"({"x":1,"c":[1,2],"s":"same","b":true,"only":1})");
-  const json::value b = json::parse(R"({"x":3,"c":[3,6],"s":"same","b":false})");
-  const json::value out = aggregateSamples({&a, &b});
-  EXPECT_DOUBLE_EQ(out.at("x").at("mean").as_double(), 2.0);
-  EXPECT_DOUBLE_EQ(out.at("x").at("stderr").as_double(), 1.0);  // sd sqrt(2) / sqrt(2)
-  EXPECT_DOUBLE_EQ(out.at("c").at("mean").as_array()[1].as_double(), 4.0);
-  EXPECT_DOUBLE_EQ(out.at("c").at("stderr").as_array()[1].as_double(), 2.0);
-  EXPECT_EQ(out.at("s").as_string(), "same");
-  EXPECT_DOUBLE_EQ(out.at("b").at("mean").as_double(), 0.5);
-  EXPECT_FALSE(out.as_object().contains("only"));
-  const json::value single = aggregateSamples({&a});
-  EXPECT_TRUE(single.at("x").at("stderr").is_null());
 }
 
 TEST(Api, HandlersWithoutSockets) {

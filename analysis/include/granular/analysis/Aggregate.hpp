@@ -1,10 +1,13 @@
 #pragma once
 /// Study-level statistics: mean and standard error over seeds, and side by side across a
-/// swept parameter. What each statistic contributes is its flatten() (Statistic.hpp).
+/// swept parameter. What each statistic contributes is its sample() (aggregateSeeds, the
+/// study results) and its flatten() (aggregate, the study plots) (Statistic.hpp). Both take
+/// the standard error as sqrt(sum (x - mean)^2 / (n - 1)) / sqrt(n).
 
 #include <utility>
 #include <vector>
 
+#include "granular/analysis/Statistic.hpp"
 #include "granular/schema/Statistics.hpp"
 
 namespace granular::analysis {
@@ -17,11 +20,28 @@ namespace granular::analysis {
 /// ("packing.phi_bulk", "pfn.fit.beta", "pfn.p", "networks.coordination").
 schema::StatisticsAggregate aggregate(const std::vector<schema::Statistics>& samples);
 
+/// The seed aggregate of the job results of one parameter point, field by field in the order of
+/// the first sample: a number (counts and yes/no flags too, the latter as 0/1) present and
+/// finite in every sample becomes {mean, standard error (absent for n < 2), n}; a list of such
+/// numbers of one length in every sample becomes pointwise means and standard errors; other
+/// lists of one length recurse element by element; an object keeps the keys every sample has
+/// and recurses; anything else is kept when every sample has the same text and is null when
+/// they differ (lists of different lengths, a value missing in one sample). The packing block
+/// is PackingScalarsStatistic::sample; the statistics block holds every registered statistic's
+/// sample(), by name. No samples: both blocks null.
+schema::SeedAggregate aggregateSeeds(const std::vector<schema::Statistics>& samples);
+
+/// The seed aggregate (as aggregateSeeds) of the fields of the samples.
+schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& samples);
+
 /// Aggregates side by side across a swept parameter: groups[k] = (value, the statistics of its
 /// seeds); the result is sorted by value.
 schema::ParameterSweep sweep(
     const std::string& parameter,
     const std::vector<std::pair<double, std::vector<schema::Statistics>>>& groups);
+
+/// sqrt(sum (x - mean)^2 / (n - 1)) / sqrt(n), the standard error of the mean of x (n >= 2).
+double standardErrorOf(const std::vector<double>& x, double mean);
 
 /// Linear interpolation of (x, y) at xi; NaN outside [x.front(), x.back()]. x ascending.
 double interpolateLinear(const std::vector<double>& x, const std::vector<double>& y, double xi);

@@ -10,6 +10,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "granular/analysis/Analysis.hpp"
@@ -87,6 +88,36 @@ struct FlatSample {
   std::map<std::string, Curve> curves;
 };
 
+/// One field of one sample as the seed aggregation reads it (aggregateSeeds, Aggregate.hpp): a
+/// number, a text, a list or an object of fields in the order of the job results; Missing
+/// stands for a value the results hold as null (a non-finite number).
+struct SampleField {
+  /// What the field holds.
+  enum class Kind { Missing, Number, Text, List, Object };
+  Kind kind = Kind::Missing;
+  double value = schema::kNotANumber;                    ///< Number
+  std::string text;                                      ///< Text
+  std::vector<SampleField> items;                        ///< List
+  std::vector<std::pair<std::string, SampleField>> members;  ///< Object, in order
+
+  /// A number; Missing when v is not finite.
+  static SampleField number(double v);
+  /// A count.
+  static SampleField count(std::size_t v);
+  /// A yes/no value, counted as 1/0 (its mean is a fraction).
+  static SampleField flag(bool v);
+  /// A text.
+  static SampleField textOf(std::string v);
+  /// A list of numbers (non-finite ones Missing).
+  static SampleField numbers(const std::vector<double>& v);
+  /// A list of counts.
+  static SampleField counts(const std::vector<std::size_t>& v);
+  /// An empty object.
+  static SampleField object();
+  /// Appends the member key (an Object's) and returns it.
+  SampleField& add(std::string key, SampleField field);
+};
+
 /// A registered statistic, type-erased (see entryOf).
 struct StatisticEntry {
   const char* name;  ///< its result name ("pfn")
@@ -99,6 +130,9 @@ struct StatisticEntry {
   void (*draw)(const PlotContext& context, std::vector<Picture>& pictures);
   /// Adds its scalars and curves when stats holds it.
   void (*flatten)(const schema::Statistics& stats, FlatSample& sample);
+  /// Adds block[name] = its fields, named and ordered as in the job results, when stats holds
+  /// it (the input of aggregateSeeds).
+  void (*sample)(const schema::Statistics& stats, SampleField& block);
 };
 
 /// Base of a statistic class Derived with result type ResultT: keeps the whole config for
@@ -123,7 +157,8 @@ class Statistic {
 /// AnalysisConfig that validates (StatisticConfigError), std::optional<Result>
 /// compute(const PackingContext&) const, static slot(Statistics&) / slot(const Statistics&)
 /// (where its result lives), static plot(const Result&, const PlotContext&,
-/// std::vector<Picture>&) and static flatten(const Result&, FlatSample&).
+/// std::vector<Picture>&), static flatten(const Result&, FlatSample&) and static
+/// sample(const Result&) -> SampleField (its fields as its JSON mapping writes them).
 template <class S>
 StatisticEntry entryOf() {
   return StatisticEntry{
@@ -136,6 +171,9 @@ StatisticEntry entryOf() {
       },
       [](const schema::Statistics& stats, FlatSample& sample) {
         if (const auto& result = S::slot(stats)) S::flatten(*result, sample);
+      },
+      [](const schema::Statistics& stats, SampleField& block) {
+        if (const auto& result = S::slot(stats)) block.add(S::kName, S::sample(*result));
       }};
 }
 

@@ -10,6 +10,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace granular::schema {
@@ -110,7 +111,17 @@ struct PhiProfile {
   double binWidth = 0.0;    ///< Δz [d]
 };
 
-/// Scalars of one packing (the fields of the job results' "packing" block analysis computes).
+/// How the run that poured a packing ended (the worker's fields of the job results' "packing"
+/// block, between bulk_contacts and mean_overlap).
+struct RunFacts {
+  bool settled = false;         ///< the run ended on a settling criterion
+  std::string settleCriterion;  ///< the name of the way the run ended (engine::runEndName)
+  double time = kNotANumber;    ///< simulated time at the end of the run
+  std::size_t frozen = 0;       ///< frozen base particles
+};
+
+/// Scalars of one packing (the fields of the job results' "packing" block analysis computes,
+/// and the run facts the worker adds).
 struct PackingScalars {
   std::size_t n = 0;                     ///< mobile particles
   double phiBulk = kNotANumber;          ///< packing fraction of the bulk region
@@ -127,6 +138,7 @@ struct PackingScalars {
   std::size_t bulkContacts = 0;          ///< pp/pf contacts with their point in the bulk
   double meanOverlap = 0.0;              ///< mean overlap of the pp/pf contacts (0 if none) [d]
   double maxOverlap = 0.0;               ///< largest overlap of the pp/pf contacts [d]
+  std::optional<RunFacts> run;           ///< absent unless read from a worker's results
 };
 
 /// Every statistic of one packing; absent members were not asked for (or do not apply).
@@ -187,6 +199,29 @@ struct StatisticsAggregate {
   std::size_t samples = 0;
   std::map<std::string, AggregatedScalar> scalars;
   std::map<std::string, AggregatedCurve> curves;
+};
+
+/// One field of the seed aggregate of the job results (see analysis::aggregateSeeds): a number
+/// aggregated over the samples, a number array aggregated pointwise, a text all samples share,
+/// a list or an object of fields, or null (the samples disagree, or a value is missing).
+struct AggregatedField {
+  /// What the field holds.
+  enum class Kind { Null, Scalar, Series, Text, List, Object };
+  Kind kind = Kind::Null;
+  std::size_t samples = 0;                ///< Scalar, Series: n
+  double mean = kNotANumber;              ///< Scalar (NaN: not finite)
+  std::optional<double> standardError;    ///< Scalar; absent for n < 2 or a non-finite mean
+  std::vector<double> means;              ///< Series, pointwise (NaN: not finite)
+  std::vector<std::optional<double>> standardErrors;  ///< Series, pointwise
+  std::string text;                       ///< Text
+  std::vector<AggregatedField> items;     ///< List
+  std::vector<std::pair<std::string, AggregatedField>> members;  ///< Object, in order
+};
+
+/// The seed aggregate of one parameter point as GET /v1/studies/{id}/results serves it.
+struct SeedAggregate {
+  AggregatedField packing;     ///< the "packing" block (Null without samples)
+  AggregatedField statistics;  ///< the "statistics" block, statistics by name (Null without)
 };
 
 /// Aggregates side by side across one swept parameter (e.g. P(f_n) for mu = 0, 0.1, 0.5).

@@ -12,10 +12,12 @@ namespace granular::schema {
 /// The job-results "packing" block: n, phi_bulk, z_mean, z_mean_no_rattlers, height, contacts,
 /// wall_contacts, coulomb_fraction, rattler_fraction, bulk_z [min, max], bulk_particles,
 /// bulk_contacts; when runFacts is not empty (the worker's settled, settle_criterion, time,
-/// frozen), those follow, and then mean_overlap and max_overlap.
+/// frozen), those follow, and then mean_overlap and max_overlap; the same when runFacts is empty
+/// and scalars.run is set (its fields).
 boost::json::object toJson(const PackingScalars& scalars, const boost::json::object& runFacts = {});
 
-/// Inverse of toJson(const PackingScalars&, ...); the run facts are ignored. Throws
+/// Inverse of toJson(const PackingScalars&, ...); the run facts are read into run when the
+/// block has "settled". Throws
 /// std::invalid_argument naming the field on a wrong shape.
 PackingScalars packingScalarsFromJson(const boost::json::object& packing);
 
@@ -35,6 +37,11 @@ Statistics statisticsFromJson(const boost::json::value& json);
 /// {"mean", "stderr", "n"}}, "pfn": {"f": [...], "p": {"mean": [...], "stderr": [...],
 /// "n": [...]}, "fit": {"beta": {"mean", "stderr", "n"}}}, ...}.
 boost::json::value toJson(const StatisticsAggregate& aggregate);
+
+/// A field of the seed aggregate: a Scalar {"mean", "stderr", "n"} (non-finite mean and absent
+/// standard error null), a Series {"mean": [...], "stderr": [...], "n"}, a text, a list, an
+/// object (in order) or null.
+boost::json::value toJson(const AggregatedField& field);
 
 /// {"parameter": "mu", "values": [...], "aggregates": [toJson(aggregate), ...]}.
 boost::json::value toJson(const ParameterSweep& sweep);

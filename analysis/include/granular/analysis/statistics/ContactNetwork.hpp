@@ -24,6 +24,8 @@ class ContactAnglesStatistic : public Statistic<ContactAnglesStatistic, schema::
   static void plot(const Result& a, const PlotContext& context, std::vector<Picture>& out);
   /// Curves contact_angles.all and .strong (x "theta_deg").
   static void flatten(const Result& a, FlatSample& sample);
+  /// Its fields as its JSON mapping writes them (the seed aggregation's input).
+  static SampleField sample(const Result& a);
 
  private:
   double m_fcut;
@@ -47,6 +49,8 @@ class NetworksStatistic : public Statistic<NetworksStatistic, schema::ForceNetwo
   /// Curves networks.{contacts,force}_{above,below}, .coordination, .mean_cluster_size,
   /// .largest_cluster (x "fcut").
   static void flatten(const Result& n, FlatSample& sample);
+  /// Its fields as its JSON mapping writes them (the seed aggregation's input).
+  static SampleField sample(const Result& n);
 
  private:
   std::vector<double> m_fcutGrid;

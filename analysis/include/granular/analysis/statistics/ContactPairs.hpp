@@ -33,6 +33,8 @@ class ForceCorrelationStatistic
   static void plot(const Result& fc, const PlotContext& context, std::vector<Picture>& out);
   /// Curves force_correlation.normal and .tangential (x "r").
   static void flatten(const Result& fc, FlatSample& sample);
+  /// Its fields as its JSON mapping writes them (the seed aggregation's input).
+  static SampleField sample(const Result& fc);
 };
 
 /// Edge-corrected g(r) of the bulk contact points.
@@ -51,6 +53,8 @@ class ContactRdfStatistic : public Statistic<ContactRdfStatistic, schema::Contac
   static void plot(const Result& rdf, const PlotContext& context, std::vector<Picture>& out);
   /// Curve contact_rdf.g (x "r").
   static void flatten(const Result& rdf, FlatSample& sample);
+  /// Its fields as its JSON mapping writes them (the seed aggregation's input).
+  static SampleField sample(const Result& rdf);
 };
 
 }  // namespace granular::analysis

@@ -19,6 +19,9 @@ struct HistogramConfig {
   static HistogramConfig from(const AnalysisConfig& config);
 };
 
+/// The fields of a P(f) as its JSON mapping writes them (the seed aggregation's input).
+SampleField sampleDistribution(const schema::ForceDistribution& d);
+
 /// Curve NAME.p and scalars NAME.samples, NAME.mean_force, NAME.fit.{a, b, beta,
 /// reduced_chi_square} of the seed aggregation.
 void flattenDistribution(const std::string& name, const schema::ForceDistribution& d,
@@ -38,6 +41,8 @@ class ForceDistributionStatistic
   static void flatten(const schema::ForceDistribution& d, FlatSample& sample) {
     flattenDistribution(Which::kName, d, sample);
   }
+  /// sampleDistribution.
+  static SampleField sample(const schema::ForceDistribution& d) { return sampleDistribution(d); }
 
  protected:
   HistogramConfig m_histogram;

@@ -27,6 +27,8 @@ class ForceProfileStatistic : public Statistic<ForceProfileStatistic, schema::Fo
   static void plot(const Result& profile, const PlotContext& context, std::vector<Picture>& out);
   /// Curve force_profile.f_mean (x "z") and scalar force_profile.mean_force.
   static void flatten(const Result& profile, FlatSample& sample);
+  /// Its fields as its JSON mapping writes them (the seed aggregation's input).
+  static SampleField sample(const Result& profile);
 
  private:
   double m_slabWidth;

@@ -26,6 +26,8 @@ class PackingScalarsStatistic : public Statistic<PackingScalarsStatistic, schema
   std::optional<Result> compute(const PackingContext& context) const;
   /// Scalars "packing.NAME" of the seed aggregation.
   static void flatten(const Result& scalars, FlatSample& sample);
+  /// Its fields as its JSON mapping writes them (the seed aggregation's input).
+  static SampleField sample(const Result& scalars);
 };
 
 }  // namespace granular::analysis

@@ -22,6 +22,8 @@ class PhiProfileStatistic : public Statistic<PhiProfileStatistic, schema::PhiPro
   static void plot(const Result& profile, const PlotContext& context, std::vector<Picture>& out);
   /// Curve phi_profile.phi (x "z").
   static void flatten(const Result& profile, FlatSample& sample);
+  /// Its fields as its JSON mapping writes them (the seed aggregation's input).
+  static SampleField sample(const Result& profile);
 };
 
 }  // namespace granular::analysis
