@@ -7,6 +7,7 @@
 #include "SyntheticPackings.hpp"
 #include "granular/analysis/Aggregate.hpp"
 #include "granular/analysis/Analysis.hpp"
+#include "granular/analysis/statistics/PackingScalars.hpp"
 #include "granular/schema/StatisticsJson.hpp"
 
 namespace granular::analysis {
@@ -81,6 +82,102 @@ TEST(StatisticsJson, RoundTrip) {
   EXPECT_EQ(back.networks->largestCluster, s.networks->largestCluster);
   EXPECT_THROW(schema::statisticsFromJson(json::parse(R"({"packing": {"phi_bulk": "x"}})")),
                std::invalid_argument);
+}
+
+/// v with every number as a double and true/false as 1/0 (how the seed aggregation reads them).
+json::value asNumbers(const json::value& v) {
+  if (v.is_bool()) return v.get_bool() ? 1.0 : 0.0;
+  if (v.is_number()) return v.to_number<double>();
+  if (v.is_array()) {
+    json::array out;
+    for (const json::value& x : v.get_array()) out.push_back(asNumbers(x));
+    return out;
+  }
+  if (v.is_object()) {
+    json::object out;
+    for (const auto& [key, x] : v.get_object()) out[key] = asNumbers(x);
+    return out;
+  }
+  return v;
+}
+
+/// The JSON a SampleField stands for (Missing as null).
+json::value fieldJson(const SampleField& f) {
+  switch (f.kind) {
+    case SampleField::Kind::Missing:
+      return nullptr;
+    case SampleField::Kind::Number:
+      return f.value;
+    case SampleField::Kind::Text:
+      return json::value(f.text);
+    case SampleField::Kind::List: {
+      json::array out;
+      for (const SampleField& x : f.items) out.push_back(fieldJson(x));
+      return out;
+    }
+    case SampleField::Kind::Object: {
+      json::object out;
+      for (const auto& [key, x] : f.members) out[key] = fieldJson(x);
+      return out;
+    }
+  }
+  return nullptr;
+}
+
+TEST(StatisticsJson, EachStatisticSamplesTheFieldsItsMappingWrites) {
+  schema::Statistics s = smallPileStatistics();
+  s.packing.run = schema::RunFacts{true, "kinetic", 2.5, 7};
+  s.packing.meanOverlap = 0.001;
+  const json::value v = schema::toJson(s);
+  // names, order and values, field by field: the served aggregate depends on all three
+  EXPECT_EQ(json::serialize(fieldJson(PackingScalarsStatistic::sample(s.packing))),
+            json::serialize(asNumbers(v.at("packing"))));
+  SampleField block = SampleField::object();
+  for (const StatisticEntry* entry : statisticEntries()) entry->sample(s, block);
+  EXPECT_EQ(json::serialize(fieldJson(block)), json::serialize(asNumbers(v.at("statistics"))));
+  EXPECT_GE(block.members.size(), 8u);
+}
+
+TEST(StatisticsJson, RunFactsAreReadFromThePackingBlock) {
+  const schema::Statistics s = schema::statisticsFromJson(json::parse(
+      R"({"packing": {"n": 3, "settled": false, "settle_criterion": "max_time", "time": 3,)"
+      R"( "frozen": 2, "mean_overlap": 0.5}})"));
+  ASSERT_TRUE(s.packing.run);
+  EXPECT_FALSE(s.packing.run->settled);
+  EXPECT_EQ(s.packing.run->settleCriterion, "max_time");
+  EXPECT_DOUBLE_EQ(s.packing.run->time, 3.0);
+  EXPECT_EQ(s.packing.run->frozen, 2u);
+  EXPECT_FALSE(schema::statisticsFromJson(json::parse(R"({"packing": {"n": 3}})")).packing.run);
+  EXPECT_THROW(schema::statisticsFromJson(json::parse(R"({"packing": {"settled": 1}})")),
+               std::invalid_argument);
+}
+
+TEST(StatisticsJson, SeedAggregateAsServed) {
+  SampleField a = SampleField::object();
+  a.add("x", SampleField::count(1));
+  a.add("c", SampleField::numbers({1.0, 2.0}));
+  a.add("s", SampleField::textOf("same"));
+  a.add("b", SampleField::flag(true));
+  a.add("only", SampleField::count(1));
+  a.add("gap", SampleField::numbers({1.0, schema::kNotANumber}));
+  a.add("short", SampleField::numbers({1.0, 2.0}));
+  a.add("differ", SampleField::textOf("one"));
+  SampleField b = SampleField::object();
+  b.add("differ", SampleField::textOf("two"));
+  b.add("short", SampleField::numbers({1.0}));
+  b.add("gap", SampleField::numbers({3.0, 4.0}));
+  b.add("b", SampleField::flag(false));
+  b.add("s", SampleField::textOf("same"));
+  b.add("c", SampleField::numbers({3.0, 6.0}));
+  b.add("x", SampleField::count(3));
+  // keys in the first sample's order; stderr = sd / sqrt(n): sqrt(2) / sqrt(2) = 1
+  EXPECT_EQ(json::serialize(schema::toJson(aggregateFields({&a, &b}))),
+            R"({"x":{"mean":2E0,"stderr":1E0,"n":2},"c":{"mean":[2E0,4E0],"stderr":[1E0,2E0],"n":2},)"
+            R"("s":"same","b":{"mean":5E-1,"stderr":5E-1,"n":2},)"
+            R"("gap":[{"mean":2E0,"stderr":1E0,"n":2},null],"short":null,"differ":null})");
+  EXPECT_EQ(json::serialize(schema::toJson(aggregateFields({&a}))).substr(0, 36),
+            R"({"x":{"mean":1E0,"stderr":null,"n":1)");
+  EXPECT_EQ(json::serialize(schema::toJson(aggregateFields({}))), "null");
 }
 
 TEST(StatisticsJson, AggregateIsNestedByPath) {
