@@ -24,28 +24,31 @@ FlatSample flatten(const schema::Statistics& s) {
   return out;
 }
 
-/// Accumulates mean and standard error of values, NaN skipped.
+/// Mean and standard error of values by the seed aggregation, NaN skipped.
 schema::AggregatedScalar meanAndError(const std::vector<double>& values) {
+  std::vector<SampleField> column;
+  column.reserve(values.size());
+  for (double v : values) column.push_back(SampleField::number(v));
+  std::vector<const SampleField*> samples;
+  for (const SampleField& f : column) samples.push_back(&f);
+  const schema::AggregatedField field = aggregateFields(samples, MissingValues::Skip);
   schema::AggregatedScalar out;
-  std::vector<double> finite;
-  for (double v : values) {
-    if (std::isfinite(v)) finite.push_back(v);
-  }
-  out.samples = finite.size();
-  if (finite.empty()) return out;
-  const double n = static_cast<double>(finite.size());
-  out.mean = std::accumulate(finite.begin(), finite.end(), 0.0) / n;
-  if (finite.size() >= 2) out.standardError = standardErrorOf(finite, out.mean);
+  out.mean = field.mean;
+  out.standardError = field.standardError.value_or(schema::kNotANumber);
+  out.samples = field.samples;
   return out;
 }
 
 using Kind = SampleField::Kind;
 
-/// Numbers of every sample at one field, or nullopt when one of them is not a number.
-std::optional<std::vector<double>> numbersOf(const std::vector<const SampleField*>& samples) {
+/// Numbers of every sample at one field, or nullopt when one of them is not a number (under
+/// Skip: when one is neither a number nor Missing; the Missing ones are left out).
+std::optional<std::vector<double>> numbersOf(const std::vector<const SampleField*>& samples,
+                                             MissingValues missing) {
   std::vector<double> x;
   x.reserve(samples.size());
   for (const SampleField* s : samples) {
+    if (s->kind == Kind::Missing && missing == MissingValues::Skip) continue;
     if (s->kind != Kind::Number) return std::nullopt;
     x.push_back(s->value);
   }
@@ -134,14 +137,15 @@ SampleField& SampleField::add(std::string key, SampleField field) {
   return members.back().second;
 }
 
-schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& samples) {
+schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& samples,
+                                        MissingValues missing) {
   using Out = schema::AggregatedField;
   Out out;
   if (samples.empty()) return out;
   const SampleField& first = *samples.front();
-  if (const auto x = numbersOf(samples)) {
+  if (const auto x = numbersOf(samples, missing)) {
     out.kind = Out::Kind::Scalar;
-    out.samples = samples.size();
+    out.samples = x->size();
     std::tie(out.mean, out.standardError) = meanAndStandardError(*x);
     return out;
   }
@@ -156,7 +160,8 @@ schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& s
                                      [&](const auto& m) { return m.first == key; });
         if (it != s->members.end()) sub.push_back(&it->second);
       }
-      if (sub.size() == samples.size()) out.members.emplace_back(key, aggregateFields(sub));
+      if (sub.size() == samples.size())
+        out.members.emplace_back(key, aggregateFields(sub, missing));
     }
     return out;
   }
@@ -170,19 +175,19 @@ schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& s
     for (const SampleField* s : samples) columns[k].push_back(&s->items[k]);
   }
   const bool allNumbers = std::all_of(columns.begin(), columns.end(),
-                                      [](const auto& c) { return numbersOf(c).has_value(); });
+                                      [&](const auto& c) { return numbersOf(c, missing).has_value(); });
   if (allNumbers) {
     out.kind = Out::Kind::Series;
     out.samples = samples.size();
     for (const auto& column : columns) {
-      const auto [mean, error] = meanAndStandardError(*numbersOf(column));
+      const auto [mean, error] = meanAndStandardError(*numbersOf(column, missing));
       out.means.push_back(mean);
       out.standardErrors.push_back(error);
     }
     return out;
   }
   out.kind = Out::Kind::List;
-  for (const auto& column : columns) out.items.push_back(aggregateFields(column));
+  for (const auto& column : columns) out.items.push_back(aggregateFields(column, missing));
   return out;
 }
 

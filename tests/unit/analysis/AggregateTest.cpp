@@ -70,6 +70,23 @@ TEST(Aggregate, SweepIsSortedByValue) {
   EXPECT_NEAR(s.aggregates[0].curves.at("pfn.p").mean[0], 0.6, 1e-12);
 }
 
+TEST(Aggregate, AMissingNumberNullsTheFieldOrIsSkipped) {
+  const SampleField one = SampleField::number(1.0);
+  const SampleField three = SampleField::count(3);
+  const SampleField missing = SampleField::number(std::nan(""));
+  const schema::AggregatedField served = aggregateFields({&one, &missing, &three});
+  EXPECT_EQ(served.kind, schema::AggregatedField::Kind::Null);
+  const schema::AggregatedField skipped =
+      aggregateFields({&one, &missing, &three}, MissingValues::Skip);
+  ASSERT_EQ(skipped.kind, schema::AggregatedField::Kind::Scalar);
+  EXPECT_EQ(skipped.samples, 2u);
+  EXPECT_DOUBLE_EQ(skipped.mean, 2.0);
+  ASSERT_TRUE(skipped.standardError);
+  EXPECT_DOUBLE_EQ(*skipped.standardError, 1.0);  // sd sqrt(2) / sqrt(2)
+  const schema::AggregatedField single = aggregateFields({&one});
+  EXPECT_FALSE(single.standardError);
+}
+
 TEST(Aggregate, LinearInterpolation) {
   EXPECT_DOUBLE_EQ(interpolateLinear({0, 1, 2}, {0, 10, 40}, 1.5), 25.0);
   EXPECT_TRUE(std::isnan(interpolateLinear({0, 1}, {0, 1}, 1.5)));

@@ -12,7 +12,7 @@
 
 namespace granular::analysis {
 
-/// Mean and standard error (sample standard deviation / sqrt(n)) over the samples of every
+/// Mean and standard error (aggregateFields under MissingValues::Skip) over the samples of every
 /// scalar (packing scalars, fit parameters and their reduced chi-square) and every curve.
 /// Curves go onto a common grid: the grid of the sample with the most points (the first such);
 /// a sample whose grid differs is linearly interpolated onto it, and counts only at the grid
@@ -31,8 +31,14 @@ schema::StatisticsAggregate aggregate(const std::vector<schema::Statistics>& sam
 /// sample(), by name. No samples: both blocks null.
 schema::SeedAggregate aggregateSeeds(const std::vector<schema::Statistics>& samples);
 
+/// What the seed aggregation does with a number missing in some samples (NaN, null in the
+/// results): NullTheField (the study results) makes the field null; Skip (the study plots)
+/// aggregates the others (n counts them; no number at all: a NaN mean, n = 0).
+enum class MissingValues { NullTheField, Skip };
+
 /// The seed aggregate (as aggregateSeeds) of the fields of the samples.
-schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& samples);
+schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& samples,
+                                        MissingValues missing = MissingValues::NullTheField);
 
 /// Aggregates side by side across a swept parameter: groups[k] = (value, the statistics of its
 /// seeds); the result is sorted by value.
