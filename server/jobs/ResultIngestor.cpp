@@ -53,6 +53,19 @@ void ingestContacts(schema::ResultIngest& ingest, const fs::path& path, IngestOu
   });
 }
 
+/// True for the result.json of a succeeded `granular-worker probe` run (run.probe is set):
+/// statistics of the engine, not of a packing (a failed probe reads as any failed result).
+bool isProbeResult(const json::value& text) {
+  const json::object* o = text.if_object();
+  if (o == nullptr) return false;
+  const json::value* state = o->if_contains("state");
+  const json::value* run = o->if_contains("run");
+  return state != nullptr && state->is_string() && state->get_string() == "succeeded" &&
+         run != nullptr && run->is_object() && run->get_object().contains("probe") &&
+         o->contains("params") && o->contains("packing") && o->contains("statistics") &&
+         o->at("statistics").is_object();
+}
+
 }  // namespace
 
 IngestOutcome ingestJobDirectory(schema::Store& store, const std::string& jobId,
@@ -65,13 +78,19 @@ IngestOutcome ingestJobDirectory(schema::Store& store, const std::string& jobId,
     boost::system::error_code ec;
     const json::value text = json::parse(readFile(resultPath), ec);
     if (ec) throw std::runtime_error("result.json is not a JSON object");
-    const schema::JobResult result = schema::jobResultFromJson(text);
-    if (!result.succeeded) {
-      out.workerFailed = true;
-      out.error = json::serialize(schema::toJson(result).at("error"));
-      return out;
+    json::object blocks;
+    if (isProbeResult(text)) {
+      // a speed-accuracy probe's restitutions and stability map: stored as the worker wrote them
+      blocks = text.get_object();
+    } else {
+      const schema::JobResult result = schema::jobResultFromJson(text);
+      if (!result.succeeded) {
+        out.workerFailed = true;
+        out.error = json::serialize(schema::toJson(result).at("error"));
+        return out;
+      }
+      blocks = schema::toJson(result);
     }
-    const json::object blocks = schema::toJson(result);
     auto ingest = store.beginIngest(jobId);
     if (fs::exists(dir / "particles.csv")) ingestParticles(*ingest, dir / "particles.csv", out);
     if (fs::exists(dir / "contacts.csv")) ingestContacts(*ingest, dir / "contacts.csv", out);

@@ -117,7 +117,7 @@ class LammpsBackendTest(unittest.TestCase):
         r = run_worker(spec, os.path.join(self.dir, "cyl"))
         self.assertEqual(r.returncode, 2, r.stderr)
         self.assertIn("field engine", r.stderr)
-        self.assertIn("Hertz", r.stderr)
+        self.assertIn("law = hertz", r.stderr)
 
     def test_unknown_engine_is_a_bad_spec(self):
         r = run_worker(dict(TINY, engine="gromacs"), os.path.join(self.dir, "bad"))

@@ -93,7 +93,7 @@ TEST(Sha256, KnownVectors) {
 TEST(Sha256, IdentityHashesOfExistingSpecsAreUnchanged) {
   // the job and study identities of client/examples/quickstart-study.json and of
   // tests/regression/specs/cylinder.json (as a study base, run on LAMMPS), as stored jobs have them
-  PlannerConfig config{"0.1.0", 1, {}};
+  PlannerConfig config{"0.1.0", 1, {}, GRANULAR_TEST_WORKER};
   const auto quickstart = planStudyText(
       R"({"name":"quickstart-friction","base":{"scene":"periodic-rough","n":800,"box":[6,6],
           "law":"hooke","mu":0.5,"seed":1,"settle":{"max_time":30}},
