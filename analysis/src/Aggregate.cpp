@@ -174,8 +174,9 @@ schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& s
   for (std::size_t k = 0; k < length; ++k) {
     for (const SampleField* s : samples) columns[k].push_back(&s->items[k]);
   }
-  const bool allNumbers = std::all_of(columns.begin(), columns.end(),
-                                      [&](const auto& c) { return numbersOf(c, missing).has_value(); });
+  const bool allNumbers = std::all_of(columns.begin(), columns.end(), [&](const auto& c) {
+    return numbersOf(c, missing).has_value();
+  });
   if (allNumbers) {
     out.kind = Out::Kind::Series;
     out.samples = samples.size();

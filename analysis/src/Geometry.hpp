@@ -18,6 +18,8 @@ inline double sphereSlabVolume(double zc, double r, double a, double b) {
 }
 
 /// Euclidean length of v.
-inline double norm(const schema::Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+inline double norm(const schema::Vec3& v) {
+  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 }  // namespace granular::analysis

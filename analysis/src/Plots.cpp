@@ -95,8 +95,7 @@ void polyline(Figure& fig, const std::vector<double>& x, const std::vector<doubl
 }
 
 /// Finite range of a set of series, padded.
-std::pair<double, double> range(const std::vector<const std::vector<double>*>& series,
-                                double pad) {
+std::pair<double, double> range(const std::vector<const std::vector<double>*>& series, double pad) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto* s : series) {
     for (double v : *s) {
@@ -113,8 +112,8 @@ std::pair<double, double> range(const std::vector<const std::vector<double>*>& s
 }
 
 /// P(f) on a log scale with binomial error bars and the fitted seed Eq. 1.
-std::string plotDistribution(const schema::ForceDistribution& d,
-                      const std::string& xlabel, const std::string& title) {
+std::string plotDistribution(const schema::ForceDistribution& d, const std::string& xlabel,
+                             const std::string& title) {
   Figure fig(720, 540);
   std::vector<PLFLT> x, logP, lo, hi;
   double fLast = 0.0;
@@ -196,7 +195,7 @@ std::string plotRdf(const schema::ContactRdf& rdf) {
 
 /// A histogram drawn as steps over bins of width w centred on x.
 static void steps(Figure& fig, const std::vector<double>& x, const std::vector<double>& y, double w,
-           PLINT colour, PLINT style) {
+                  PLINT colour, PLINT style) {
   std::vector<double> sx, sy;
   for (std::size_t k = 0; k < x.size(); ++k) {
     sx.push_back(x[k] - 0.5 * w);
@@ -280,8 +279,7 @@ std::string plotNetworks(const schema::ForceNetworks& n) {
   return fig.svg();
 }
 
-std::string plotProfile(const schema::PhiProfile& profile,
-                 const schema::PackingScalars& scalars) {
+std::string plotProfile(const schema::PhiProfile& profile, const schema::PackingScalars& scalars) {
   Figure fig(540, 720);
   const double zmin = profile.z.empty() ? 0.0 : profile.z.front() - 0.5 * profile.binWidth;
   const double zmax = profile.z.empty() ? 1.0 : profile.z.back() + 0.5 * profile.binWidth;
@@ -548,7 +546,6 @@ std::vector<std::string> renderStudyPlots(const schema::ParameterSweep& sweep,
   return {path.string()};
 }
 
-
 namespace {
 
 /// One series ("dt" or "kn") of quantity q on the speed-accuracy chart: the errors joined
@@ -574,7 +571,8 @@ void drawErrorSeries(Figure& fig, const std::vector<schema::SpeedAccuracyRun>& r
   }
   polyline(fig, x, y, colour, series == "dt" ? 1 : 2, 1.5);
   fig->col0(colour);
-  if (!px.empty()) fig->poin(static_cast<PLINT>(px.size()), px.data(), py.data(), series == "dt" ? 4 : 7);
+  if (!px.empty())
+    fig->poin(static_cast<PLINT>(px.size()), px.data(), py.data(), series == "dt" ? 4 : 7);
   fig->col0(kBlack);
   if (!fx.empty()) fig->poin(static_cast<PLINT>(fx.size()), fx.data(), fy.data(), 6);
 }
@@ -601,7 +599,8 @@ std::string renderSpeedAccuracyChart(const std::vector<schema::SpeedAccuracyRun>
   const std::lock_guard<std::mutex> lock(plplotMutex());
   Figure fig(900, 620);
   const auto& quantities = schema::speedAccuracyQuantities();
-  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY, reference = schema::kNotANumber;
+  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY,
+         reference = schema::kNotANumber;
   for (const auto& r : runs) {
     if (!std::isfinite(r.wallSeconds) || r.wallSeconds <= 0.0) continue;
     const double x = std::log10(r.wallSeconds);
@@ -686,9 +685,9 @@ std::string renderStabilityMap(const schema::StabilityMap& map) {
     const bool hooke = law.law == schema::ContactLaw::Hooke;
     fig->col0(kBlack);
     fig->env(0.0, xmax * 1.04, -0.01 * ymax, ymax * 1.08, 0, 0);
-    const std::string title = std::string(hooke ? "Hooke" : "Hertz") + ", 2/#gw = " +
-                              format("%.3g", law.dtUnit) + " #gt" +
-                              (hooke ? "" : " (at #gd = " + format("%.3g", law.referenceOverlap) + ")");
+    const std::string title =
+        std::string(hooke ? "Hooke" : "Hertz") + ", 2/#gw = " + format("%.3g", law.dtUnit) +
+        " #gt" + (hooke ? "" : " (at #gd = " + format("%.3g", law.referenceOverlap) + ")");
     fig->lab("dt / (2/#gw)", "#gg#dn#u dt", title.c_str());
     // each probe, by what happened
     struct Class {
@@ -701,18 +700,25 @@ std::string renderStabilityMap(const schema::StabilityMap& map) {
         collision{kPurple, 2, {}, {}};
     for (const auto& p : law.points) {
       Class* c = &poor;
-      if (p.stopped) c = &stopped;
-      else if (p.collisionStopped) c = &collision;
-      else if (!std::isfinite(p.restitution)) c = &stuck;
-      else if (std::isfinite(p.energyGrowth) && p.energyGrowth > map.energyThreshold) c = &grows;
-      else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.01) c = &accurate;
-      else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.10) c = &fair;
+      if (p.stopped)
+        c = &stopped;
+      else if (p.collisionStopped)
+        c = &collision;
+      else if (!std::isfinite(p.restitution))
+        c = &stuck;
+      else if (std::isfinite(p.energyGrowth) && p.energyGrowth > map.energyThreshold)
+        c = &grows;
+      else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.01)
+        c = &accurate;
+      else if (std::isfinite(p.restitutionError) && p.restitutionError < 0.10)
+        c = &fair;
       c->x.push_back(p.dtFraction);
       c->y.push_back(p.gammaDt);
     }
     for (Class* c : {&accurate, &fair, &poor, &grows, &stopped, &stuck, &collision}) {
       fig->col0(c->colour);
-      if (!c->x.empty()) fig->poin(static_cast<PLINT>(c->x.size()), c->x.data(), c->y.data(), c->symbol);
+      if (!c->x.empty())
+        fig->poin(static_cast<PLINT>(c->x.size()), c->x.data(), c->y.data(), c->symbol);
     }
     auto line = [&](auto member, PLINT colour, PLINT style, double width) {
       std::vector<double> x, y;
@@ -733,23 +739,27 @@ std::string renderStabilityMap(const schema::StabilityMap& map) {
     fig->adv(0);
     fig->vpor(0.0, 1.0, 0.0, 1.0);
     fig->wind(0.0, 1.0, 0.0, 1.0);
-    std::vector<LegendEntry> entries{
-        {"e error < 1 %", kGreen, false},         {"e error 1-10 %", kBlue, false},
-        {"e error > 10 %", kOrange, false},       {"energy grows", kRed, false},
-        {"held contact stopped by a guard (x)", kBlack, false},
-        {"a collision stopped by a guard (+)", kPurple, false},
-        {"no bounce (overdamped, o)", kGrey, false},
-        {"e error = 1 %", kGreen, true, 2, 2.0},
-        {"e error = 10 %", kBlue, true, 2, 2.0},   {"energy starts to grow", kRed, true, 1, 2.0},
-        {"guard stops the run", kBlack, true, 2, 1.5}, {"engine refuses dt", kGrey, true, 1, 5.0},
-        {"analytic sqrt(1 - #gg#deff#u dt/2)", kPurple, true, 3, 2.0}};
+    std::vector<LegendEntry> entries{{"e error < 1 %", kGreen, false},
+                                     {"e error 1-10 %", kBlue, false},
+                                     {"e error > 10 %", kOrange, false},
+                                     {"energy grows", kRed, false},
+                                     {"held contact stopped by a guard (x)", kBlack, false},
+                                     {"a collision stopped by a guard (+)", kPurple, false},
+                                     {"no bounce (overdamped, o)", kGrey, false},
+                                     {"e error = 1 %", kGreen, true, 2, 2.0},
+                                     {"e error = 10 %", kBlue, true, 2, 2.0},
+                                     {"energy starts to grow", kRed, true, 1, 2.0},
+                                     {"guard stops the run", kBlack, true, 2, 1.5},
+                                     {"engine refuses dt", kGrey, true, 1, 5.0},
+                                     {"analytic sqrt(1 - #gg#deff#u dt/2)", kPurple, true, 3, 2.0}};
     for (std::size_t k = 0; k < 7; ++k) entries[k].symbol = true;
     fig->schr(0.0, 0.75);
     legend(fig, entries, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE);
     fig->col0(kBlack);
     fig->mtex("b", -4.0, 0.02, 0.0, "e: head-on collision vs the damped oscillator");
     fig->mtex("b", -2.5, 0.02, 0.0, "(Hertz: vs dt = 0.002 (2/#gw)), mean over 8 phases;");
-    fig->mtex("b", -1.0, 0.02, 0.0, ("energy: a held contact over " + std::to_string(map.periods) + " periods").c_str());
+    fig->mtex("b", -1.0, 0.02, 0.0,
+              ("energy: a held contact over " + std::to_string(map.periods) + " periods").c_str());
   }
   return fig.svg();
 }

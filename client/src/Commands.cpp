@@ -1,8 +1,8 @@
 #include "granular/client/Commands.hpp"
 
-#include <algorithm>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <algorithm>
 
 #include <boost/json.hpp>
 #include <cerrno>
@@ -273,7 +273,8 @@ ResolvedId resolveId(Context& ctx, const std::string& id, std::optional<IdKind> 
   // the full id: one GET each
   for (const IdKind kind : {IdKind::Job, IdKind::Study}) {
     if (only && *only != kind) continue;
-    const std::string target = (kind == IdKind::Job ? "/v1/jobs/" : "/v1/studies/") + pathSegment(id);
+    const std::string target =
+        (kind == IdKind::Job ? "/v1/jobs/" : "/v1/studies/") + pathSegment(id);
     const HttpResult r = ctx.http.get(target);
     if (r.ok()) return {kind, id};
     if (r.status != 404) throwHttpError(r, std::string(kindName(kind)) + " " + id);
@@ -289,12 +290,14 @@ ResolvedId resolveId(Context& ctx, const std::string& id, std::optional<IdKind> 
   if (matches.size() > 1) {
     std::string list;
     for (std::size_t k = 0; k < matches.size() && k < 8; ++k) {
-      list += (k == 0 ? "" : ", ") + std::string(kindName(matches[k].first)) + " " + matches[k].second;
+      list +=
+          (k == 0 ? "" : ", ") + std::string(kindName(matches[k].first)) + " " + matches[k].second;
     }
     if (matches.size() > 8) list += ", ... (" + std::to_string(matches.size()) + " in all)";
     throw usageError("the ID prefix " + id + " is ambiguous: " + list + "; give more characters");
   }
-  const std::string what = only ? std::string("no ") + kindName(*only) : std::string("no job or study");
+  const std::string what =
+      only ? std::string("no ") + kindName(*only) : std::string("no job or study");
   throw failure(what + " " + id + " on " + ctx.http.server().url +
                 " (granctl jobs / granctl studies list them)");
 }
@@ -400,8 +403,7 @@ class RestartTolerance {
   std::chrono::milliseconds m_backoff{1000};
 };
 
-WatchOutcome watchStudy(Context& ctx, const std::string& id, ProgressView& view,
-                        std::FILE* notes) {
+WatchOutcome watchStudy(Context& ctx, const std::string& id, ProgressView& view, std::FILE* notes) {
   const std::string action = "study " + id;
   RestartTolerance tolerance(ctx, notes);
   for (;;) {
@@ -608,8 +610,8 @@ std::map<std::string, std::string> settledByJob(Context& ctx) {
         if (!row.is_array() || row.get_array().size() < 2) continue;
         const auto& a = row.get_array();
         if (!a[0].is_string()) continue;
-        const bool settled = (a[1].is_int64() && a[1].get_int64() != 0) ||
-                             (a[1].is_bool() && a[1].get_bool());
+        const bool settled =
+            (a[1].is_int64() && a[1].get_int64() != 0) || (a[1].is_bool() && a[1].get_bool());
         out[std::string(a[0].get_string())] = settled ? "yes" : "no";
       }
     }
@@ -640,7 +642,8 @@ void printJobsTable(Context& ctx, const json::object& body, bool pendingOnly) {
         row.study = cell(studies->front()).substr(0, 12);
         if (studies->size() > 1) row.study += " +" + std::to_string(studies->size() - 1);
       }
-      if (const json::object* params = objectAt(o, "params")) flattenParams(*params, "", row.params);
+      if (const json::object* params = objectAt(o, "params"))
+        flattenParams(*params, "", row.params);
       rows.push_back(std::move(row));
     }
   }
@@ -722,8 +725,8 @@ void printFit(const char* name, const json::object& stats) {
     }
     return meanCell(v);
   };
-  std::printf("  %-12s a=%s  b=%s  beta=%s\n", name, parameter("a").c_str(),
-              parameter("b").c_str(), parameter("beta").c_str());
+  std::printf("  %-12s a=%s  b=%s  beta=%s\n", name, parameter("a").c_str(), parameter("b").c_str(),
+              parameter("beta").c_str());
 }
 
 void printJobResultsTable(const json::object& results) {
@@ -865,7 +868,8 @@ class OutputFile {
   }
   void commit() {
     if (!m_owned) {
-      if (std::fflush(m_file) != 0) throw failure("cannot write stdout: " + std::string(std::strerror(errno)));
+      if (std::fflush(m_file) != 0)
+        throw failure("cannot write stdout: " + std::string(std::strerror(errno)));
       m_committed = true;
       return;
     }
@@ -1008,12 +1012,13 @@ int statusCommand(Context& ctx, const StatusOptions& options) {
   const IdKind kind = resolveKind(ctx, id, std::nullopt);
   if (options.watch) {
     ProgressView view(progress, isTerminal(progress));
-    const WatchOutcome outcome = kind == IdKind::Study ? watchStudy(ctx, id, view, stderr)
-                                                       : watchJob(ctx, id, view, stderr);
+    const WatchOutcome outcome =
+        kind == IdKind::Study ? watchStudy(ctx, id, view, stderr) : watchJob(ctx, id, view, stderr);
     if (mode == OutputMode::Json) printBody(outcome.body);
     return outcomeExitCode(outcome.jobs);
   }
-  const std::string target = (kind == IdKind::Study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(id);
+  const std::string target =
+      (kind == IdKind::Study ? "/v1/studies/" : "/v1/jobs/") + pathSegment(id);
   const std::string action = (kind == IdKind::Study ? "study " : "job ") + id;
   const HttpResult response = expectOk(ctx.http.get(target), action);
   if (mode == OutputMode::Json) {
@@ -1166,7 +1171,8 @@ int deleteCommand(Context& ctx, const std::string& givenId) {
     return kExitSuccess;
   }
   const json::object body = parseObject(response, action);
-  const std::size_t deleted = arrayAt(body, "deleted_jobs") ? arrayAt(body, "deleted_jobs")->size() : 0;
+  const std::size_t deleted =
+      arrayAt(body, "deleted_jobs") ? arrayAt(body, "deleted_jobs")->size() : 0;
   const std::size_t kept = arrayAt(body, "kept_jobs") ? arrayAt(body, "kept_jobs")->size() : 0;
   std::printf("deleted study %s and %zu jobs; kept %zu jobs another study uses\n", id.c_str(),
               deleted, kept);
@@ -1176,10 +1182,9 @@ int deleteCommand(Context& ctx, const std::string& givenId) {
 int logsCommand(Context& ctx, const std::string& givenId) {
   const std::string id = resolveId(ctx, givenId, IdKind::Job).id;
   const std::string action = "log of job " + id;
-  const HttpResult response =
-      ctx.http.getStreamed("/v1/jobs/" + pathSegment(id) + "/log", [](std::string_view piece) {
-        std::fwrite(piece.data(), 1, piece.size(), stdout);
-      });
+  const HttpResult response = ctx.http.getStreamed(
+      "/v1/jobs/" + pathSegment(id) + "/log",
+      [](std::string_view piece) { std::fwrite(piece.data(), 1, piece.size(), stdout); });
   if (!response.ok()) throwHttpError(response, action);
   std::fflush(stdout);
   return kExitSuccess;
@@ -1251,7 +1256,8 @@ int studiesCommand(Context& ctx, std::optional<int> limit) {
       if (!s.is_object()) continue;
       const json::object& o = s.get_object();
       const auto [state, counts] = studyStateAndCounts(ctx, stringAt(o, "id"));
-      table.addRow({stringAt(o, "id"), stringAt(o, "name"), state, counts, timeCell(o, "created_at")});
+      table.addRow(
+          {stringAt(o, "id"), stringAt(o, "name"), state, counts, timeCell(o, "created_at")});
     }
   }
   if (table.size() == 0) {

@@ -125,7 +125,7 @@ HttpResult HttpClient::exchange(Method method, const std::string& target, const 
       });
       if (ec) {
         throw NetworkError("cannot resolve " + m_server.host + " (from " + where +
-                      "): " + lowerFirst(ec.message()));
+                           "): " + lowerFirst(ec.message()));
       }
       c.stream.expires_after(m_timeouts.connect);
       ec = c.run([&](auto handler) { c.stream.async_connect(endpoints, handler); });
@@ -136,7 +136,7 @@ HttpResult HttpClient::exchange(Method method, const std::string& target, const 
                 ? "no answer within " + std::to_string(m_timeouts.connect.count()) + " s"
                 : lowerFirst(ec.message());
         throw NetworkError("cannot connect to " + where + ": " + reason +
-                      " (is granulard running? set --server or GRANCTL_SERVER)");
+                           " (is granulard running? set --server or GRANCTL_SERVER)");
       }
       c.open = true;
     }

@@ -76,7 +76,8 @@ void manSection(const CLI::App& app, const std::string& path, std::string& out) 
   if (!path.empty()) {
     std::string synopsis = path;
     for (const auto* o : optionsOf(app)) {
-      if (!o->nonpositional()) synopsis += o->get_required() ? " " + o->get_name() : " [" + o->get_name() + "]";
+      if (!o->nonpositional())
+        synopsis += o->get_required() ? " " + o->get_name() : " [" + o->get_name() + "]";
     }
     if (!verbsOf(app).empty()) synopsis += " VERB";
     out += ".SS \"" + roff(synopsis).substr(0, roff(synopsis).size() - 1) + "\"\n";
@@ -158,8 +159,9 @@ std::string completionScript(const CLI::App& app, const std::string& shell) {
   collectEntries(app, "granctl", entries);
   std::string script;
   if (shell == "zsh") {
-    script += "#compdef granctl\n# zsh completion of granctl (granctl completion zsh)\n"
-              "autoload -U +X bashcompinit && bashcompinit\n";
+    script +=
+        "#compdef granctl\n# zsh completion of granctl (granctl completion zsh)\n"
+        "autoload -U +X bashcompinit && bashcompinit\n";
   } else {
     script += "# bash completion of granctl (granctl completion bash)\n";
   }

@@ -116,7 +116,8 @@ int run(int argc, char** argv) {
       "\nExit codes: 0 success; 1 failure (a job failed, no such job or study, server error,\n"
       "server unreachable); 2 usage or input error (bad flag or file, unknown verb, ambiguous\n"
       "ID prefix, HTTP 4xx but 404 and 409).\n"
-      "IDs: a full job or study id, or any unique prefix of one (the 12 characters progress shows).\n"
+      "IDs: a full job or study id, or any unique prefix of one (the 12 characters progress "
+      "shows).\n"
       "-o json prints the server's body (with a final newline); -o table is for people. Default:\n"
       "json for `fetch results`, table otherwise. Files are -O/--out, never -o. Progress\n"
       "(--wait, --watch: the same) goes to stdout with -o table and to stderr with -o json: bars\n"
@@ -146,11 +147,11 @@ int run(int argc, char** argv) {
 
   // submit
   SubmitOptions submit;
-  auto* submitApp = withExample(
-      app.add_subcommand("submit", "submit a study spec (JSON); prints the study"),
-      "  granctl submit client/examples/quickstart-study.json --wait\n"
-      "  granctl submit study.json --dry-run            # validate, queue nothing\n"
-      "  cat study.json | granctl submit - -o json | jq -r .id");
+  auto* submitApp =
+      withExample(app.add_subcommand("submit", "submit a study spec (JSON); prints the study"),
+                  "  granctl submit client/examples/quickstart-study.json --wait\n"
+                  "  granctl submit study.json --dry-run            # validate, queue nothing\n"
+                  "  cat study.json | granctl submit - -o json | jq -r .id");
   submitApp->add_option("FILE", submit.file, "study spec file, or - for stdin")->required();
   submitApp->add_flag("--wait,--watch", submit.wait,
                       "wait until every job has ended, with progress; exit 1 if any failed");
@@ -204,8 +205,9 @@ int run(int argc, char** argv) {
       "  granctl fetch contacts JOB_ID --format json | jq '.contacts | length'\n"
       "  granctl fetch contacts JOB_ID --format lammps -O contacts.dump   # OVITO: dump local");
   contactsApp->add_option("ID", contacts.id, "job ID")->required();
-  contactsApp->add_option("--format", contacts.format,
-                          "csv (default), json, or lammps (a LAMMPS dump local frame)")
+  contactsApp
+      ->add_option("--format", contacts.format,
+                   "csv (default), json, or lammps (a LAMMPS dump local frame)")
       ->check(CLI::IsMember({"csv", "json", "lammps"}));
   contactsApp->add_option("-O,--out", contacts.outFile, "write to FILE (default stdout)");
   contactsApp->add_flag("--force", contacts.force, "overwrite FILE if it exists");
@@ -258,10 +260,10 @@ int run(int argc, char** argv) {
 
   // delete
   std::string deleteId;
-  auto* deleteApp = withExample(
-      app.add_subcommand("delete",
-                         "delete a study and its results; jobs another study uses are kept"),
-      "  granctl delete STUDY_ID");
+  auto* deleteApp =
+      withExample(app.add_subcommand(
+                      "delete", "delete a study and its results; jobs another study uses are kept"),
+                  "  granctl delete STUDY_ID");
   deleteApp->add_option("STUDY", deleteId, "study ID")->required();
   deleteApp->callback([&] { verb = [&](Context& c) { return deleteCommand(c, deleteId); }; });
 
@@ -273,18 +275,18 @@ int run(int argc, char** argv) {
   logsApp->callback([&] { verb = [&](Context& c) { return logsCommand(c, logsId); }; });
 
   // version
-  auto* versionApp = withExample(
-      app.add_subcommand("version", "show granctl's version and the server's"),
-      "  granctl version\n  granctl --server http://10.0.0.5:8470 version -o json");
+  auto* versionApp =
+      withExample(app.add_subcommand("version", "show granctl's version and the server's"),
+                  "  granctl version\n  granctl --server http://10.0.0.5:8470 version -o json");
   versionApp->callback(
       [&] { verb = [&](Context& c) { return versionCommand(c, kVersionNumber); }; });
 
   // completion, man: written from this very command line, no server needed
   std::string shell;
-  auto* completionApp = withExample(
-      app.add_subcommand("completion", "print a shell completion script (bash or zsh)"),
-      "  source <(granctl completion bash)\n"
-      "  granctl completion zsh > \"${fpath[1]}/_granctl\"");
+  auto* completionApp =
+      withExample(app.add_subcommand("completion", "print a shell completion script (bash or zsh)"),
+                  "  source <(granctl completion bash)\n"
+                  "  granctl completion zsh > \"${fpath[1]}/_granctl\"");
   completionApp->add_option("SHELL", shell, "bash or zsh")
       ->required()
       ->check(CLI::IsMember({"bash", "zsh"}));

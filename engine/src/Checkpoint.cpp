@@ -57,7 +57,8 @@ class Reader {
   void vec(std::vector<T>& v) {
     std::uint64_t n = 0;
     pod(n);
-    if (n > (m_bytes.size() - m_at) / sizeof(T)) throw std::runtime_error("checkpoint is truncated");
+    if (n > (m_bytes.size() - m_at) / sizeof(T))
+      throw std::runtime_error("checkpoint is truncated");
     v.resize(n);
     std::memcpy(v.data(), m_bytes.data() + m_at, n * sizeof(T));
     m_at += n * sizeof(T);

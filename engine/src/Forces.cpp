@@ -50,9 +50,8 @@ struct SingleContact {
 /// ratio (|F_t| / (mu |F_n|) at the cap, 0 below it).
 template <class Law, bool Friction, bool Damped, bool Advance>
 inline double contactForce(const Coefficients& c, const V3& n, double overlap,
-                           double contactDiameter, double effectiveMass,
-                           const V3& relativeVelocity, const V3& rolledSpin, V3& spring,
-                           V3& normalForce, V3& tangentialForce) {
+                           double contactDiameter, double effectiveMass, const V3& relativeVelocity,
+                           const V3& rolledSpin, V3& spring, V3& normalForce, V3& tangentialForce) {
   SingleContact out;
   contactKernel<Law, Friction, Damped, Advance>(
       c, out, 0, n.x, n.y, n.z, overlap, contactDiameter, effectiveMass, relativeVelocity.x,
@@ -122,10 +121,10 @@ void batchForces(PairBatch& b, const Coefficients& c, int count) {
     const double inv = 1.0 / r;
     b.overlap[m] = overlap;
     contactKernel<Law, Friction, Damped, Advance>(
-        c, b, m, inv * b.dx[m], inv * b.dy[m], inv * b.dz[m], overlap, b.radsum[m],
-        1.0 / b.meff[m], b.vx[m], b.vy[m], b.vz[m], Friction ? b.wx[m] : 0.0,
-        Friction ? b.wy[m] : 0.0, Friction ? b.wz[m] : 0.0, Friction ? b.sx[m] : 0.0,
-        Friction ? b.sy[m] : 0.0, Friction ? b.sz[m] : 0.0);
+        c, b, m, inv * b.dx[m], inv * b.dy[m], inv * b.dz[m], overlap, b.radsum[m], 1.0 / b.meff[m],
+        b.vx[m], b.vy[m], b.vz[m], Friction ? b.wx[m] : 0.0, Friction ? b.wy[m] : 0.0,
+        Friction ? b.wz[m] : 0.0, Friction ? b.sx[m] : 0.0, Friction ? b.sy[m] : 0.0,
+        Friction ? b.sz[m] : 0.0);
   }
 }
 
@@ -141,13 +140,13 @@ struct RowSums {
 /// a frozen particle's force is never used: thread 0 keeps it in the main arrays (it clears
 /// them), the others drop it.
 struct Targets {
-  const std::uint8_t* flag = nullptr;  ///< fusedFlag, per mobile particle
+  const std::uint8_t* flag = nullptr;       ///< fusedFlag, per mobile particle
   const std::int32_t* firstUser = nullptr;  ///< per mobile particle
   std::int32_t thread = 0;
   std::int32_t nMobile = 0;
   bool frozenToMain = true;
   std::vector<Simulation::State::SharedEntry>* logs = nullptr;  ///< this thread's, by finisher
-  const std::int32_t* finisher = nullptr;  ///< per deferred particle
+  const std::int32_t* finisher = nullptr;                       ///< per deferred particle
 };
 
 /// a -= r * l, rounded once (the same bits in the main arrays and in the log's fold)
@@ -259,8 +258,8 @@ struct RowSweep {
   int m = 0;
   Diagnostics diag;
 
-  [[gnu::noinline]] void sweep(Simulation::State& s, const Coefficients& c,
-                               std::int32_t rowBegin, std::int32_t rowEnd, const Targets& to) {
+  [[gnu::noinline]] void sweep(Simulation::State& s, const Coefficients& c, std::int32_t rowBegin,
+                               std::int32_t rowEnd, const Targets& to) {
     const V3* pos = s.pos.data();
     const double* radius = s.radius.data();
     const std::int32_t* start = s.list.start.data();
@@ -338,8 +337,9 @@ inline void forgetSpring(V3& spring) {
 
 /// Contacts of mobile particle i with the flat base and the cylinder wall (walls: m_eff = m).
 template <class Law, bool Friction, bool Damped, bool Advance, class Sink>
-[[gnu::always_inline]] inline void wallContacts(const Simulation::State& s, const Coefficients& c, std::size_t i,
-                         V3* baseSpring, V3* cylinderSpring, Sink&& sink) {
+[[gnu::always_inline]] inline void wallContacts(const Simulation::State& s, const Coefficients& c,
+                                                std::size_t i, V3* baseSpring, V3* cylinderSpring,
+                                                Sink&& sink) {
   const V3 x = s.pos[i];
   const double ri = s.radius[i];
   if (s.baseWall) {
@@ -382,7 +382,8 @@ void pairPhaseT(Simulation::State& s, int) {
   const Coefficients c = coefficientsOf(s.spec);
   const std::size_t lo = Advance ? s.nMobile : 0;
   std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(lo), s.force.end(), V3{});
-  if constexpr (Friction) std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(lo), s.torque.end(), V3{});
+  if constexpr (Friction)
+    std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(lo), s.torque.end(), V3{});
   pairRows<Law, Friction, Damped, Advance>(s, c, 0, static_cast<std::int32_t>(s.nMobile),
                                            s.threadDiagnostics[0]);
 }
@@ -398,8 +399,8 @@ template <class Law, bool Friction, bool Damped, bool Advance>
                                                   double& predicted) {
   wallContacts<Law, Friction, Damped, Advance>(
       s, c, i, s.baseSpring.data(), s.cylinderSpring.data(),
-      [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn,
-          const V3& ft, double ratio) {
+      [&](schema::WallKind, const V3& nrm, double overlap, const V3&, const V3& fn, const V3& ft,
+          double ratio) {
         s.force[i] += fn + ft;
         if constexpr (Friction) {
           s.torque[i] -= s.radius[i] * cross(nrm, ft);
@@ -417,7 +418,8 @@ template <class Law, bool Friction, bool Damped, bool Advance>
     // written out as fma (State::fusedMultiplyAdd): the same bits wherever this is inlined
     s.vel[i] = Simulation::State::fusedMultiplyAdd(half * s.invMass[i], s.force[i], s.vel[i]);
     if constexpr (Friction) {
-      s.spin[i] = Simulation::State::fusedMultiplyAdd(half * s.invInertia[i], s.torque[i], s.spin[i]);
+      s.spin[i] =
+          Simulation::State::fusedMultiplyAdd(half * s.invInertia[i], s.torque[i], s.spin[i]);
     }
     predicted = std::max(predicted, s.nextDrift2(i, c.dt, half));
   }
@@ -449,7 +451,8 @@ template <class Law, bool Friction, bool Damped>
                                      std::size_t hi, Diagnostics& result) {
   Diagnostics d = result;
   double predicted = 0.0;
-  for (std::size_t i = lo; i < hi; ++i) finishParticle<Law, Friction, Damped, true>(s, c, i, d, predicted);
+  for (std::size_t i = lo; i < hi; ++i)
+    finishParticle<Law, Friction, Damped, true>(s, c, i, d, predicted);
   result = d;
   return predicted;
 }
@@ -467,13 +470,15 @@ void fusedEarlyT(Simulation::State& s, int t) {
   const auto tt = static_cast<std::size_t>(t);
   if (t == 0) {  // the frozen rows of the main arrays (their forces are never used)
     std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.force.end(), V3{});
-    if constexpr (Friction) std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.torque.end(), V3{});
+    if constexpr (Friction)
+      std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(s.nMobile), s.torque.end(), V3{});
   }
   const std::size_t threads = s.chunk.size() - 1;
   for (std::size_t f = 0; f < threads; ++f) s.sharedLog[tt * threads + f].clear();
   if (!s.sweepDrifts) return;
   const double dt = s.spec.dt, half = 0.5 * s.spec.dt;
-  for (const std::int32_t i : s.fusedSchedule[tt].kicks) s.kickDriftParticle<Friction>(static_cast<std::size_t>(i), dt, half);
+  for (const std::int32_t i : s.fusedSchedule[tt].kicks)
+    s.kickDriftParticle<Friction>(static_cast<std::size_t>(i), dt, half);
 }
 
 /// Part 2 of 3: the sweep (after every thread's part 1). Split: more than one thread.

@@ -119,8 +119,8 @@ LammpsState readLammpsData(std::istream& in) {
     if (!wrong.empty()) fail(wrong);
   }
   if (atoms >= 0 && static_cast<long>(byId.size()) != atoms) {
-    throw std::runtime_error("LAMMPS data: header says " + std::to_string(atoms) + " atoms, found " +
-                             std::to_string(byId.size()));
+    throw std::runtime_error("LAMMPS data: header says " + std::to_string(atoms) +
+                             " atoms, found " + std::to_string(byId.size()));
   }
   for (const auto& [id, a] : byId) (a.type == 2 ? state.frozen : state.mobile).push_back(a.p);
   return state;

@@ -19,7 +19,8 @@ void Simulation::State::computeFusedSchedule() {
   fusedFlag.assign(nMobile, 0);
   firstUser.assign(nMobile, 0);
   for (std::size_t t = 0; t < threads; ++t) {
-    for (std::int32_t i = chunk[t]; i < chunk[t + 1]; ++i) firstUser[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(t);
+    for (std::int32_t i = chunk[t]; i < chunk[t + 1]; ++i)
+      firstUser[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(t);
   }
   // the last row of its own thread that uses each mobile particle (its own row, or a row that
   // has it as a partner); a particle another thread's rows use too is shared: drifted early,
@@ -30,7 +31,8 @@ void Simulation::State::computeFusedSchedule() {
   for (std::size_t t = 0; t < threads; ++t) {
     const std::int32_t a = chunk[t], b = chunk[t + 1];
     for (std::int32_t r = a; r < b; ++r) {
-      for (std::int32_t k = list.start[static_cast<std::size_t>(r)]; k < list.start[static_cast<std::size_t>(r) + 1]; ++k) {
+      for (std::int32_t k = list.start[static_cast<std::size_t>(r)];
+           k < list.start[static_cast<std::size_t>(r) + 1]; ++k) {
         const std::int32_t j = list.j[static_cast<std::size_t>(k)];
         const auto jj = static_cast<std::size_t>(j);
         if (j >= a && j < b) {
@@ -61,7 +63,8 @@ void Simulation::State::computeFusedSchedule() {
       const std::int32_t r1 = std::min(b, r0 + kFusedBlockRows);
       for (std::int32_t r = r0; r < r1; ++r) {
         reach = std::max(reach, r + 1);
-        for (std::int32_t k = list.start[static_cast<std::size_t>(r)]; k < list.start[static_cast<std::size_t>(r) + 1]; ++k) {
+        for (std::int32_t k = list.start[static_cast<std::size_t>(r)];
+             k < list.start[static_cast<std::size_t>(r) + 1]; ++k) {
           const std::int32_t j = list.j[static_cast<std::size_t>(k)];
           if (j >= a && j < b) reach = std::max(reach, j + 1);
         }
@@ -84,11 +87,14 @@ void Simulation::State::computeFusedSchedule() {
   finisher.assign(nMobile, -1);
   for (std::size_t t = 0; t < threads; ++t) {
     FusedSchedule& plan = fusedSchedule[t];
-    plan.kicks.assign(early.begin() + static_cast<std::ptrdiff_t>(early.size() * t / threads),
-                      early.begin() + static_cast<std::ptrdiff_t>(early.size() * (t + 1) / threads));
-    plan.finishes.assign(deferred.begin() + static_cast<std::ptrdiff_t>(deferred.size() * t / threads),
-                         deferred.begin() + static_cast<std::ptrdiff_t>(deferred.size() * (t + 1) / threads));
-    for (const std::int32_t i : plan.finishes) finisher[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(t);
+    plan.kicks.assign(
+        early.begin() + static_cast<std::ptrdiff_t>(early.size() * t / threads),
+        early.begin() + static_cast<std::ptrdiff_t>(early.size() * (t + 1) / threads));
+    plan.finishes.assign(
+        deferred.begin() + static_cast<std::ptrdiff_t>(deferred.size() * t / threads),
+        deferred.begin() + static_cast<std::ptrdiff_t>(deferred.size() * (t + 1) / threads));
+    for (const std::int32_t i : plan.finishes)
+      finisher[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(t);
   }
 }
 
@@ -206,8 +212,9 @@ struct CellGrid {
   std::array<double, 3> origin{}, size{};
   std::array<int, 3> axis{0, 1, 2};  ///< fast, middle, slow
   std::size_t count = 0;
-  std::vector<std::int32_t> cellOf;         ///< per particle
-  std::vector<std::int32_t> cellStart;      ///< cell c holds cellParticles[cellStart[c], cellStart[c+1])
+  std::vector<std::int32_t> cellOf;  ///< per particle
+  std::vector<std::int32_t>
+      cellStart;  ///< cell c holds cellParticles[cellStart[c], cellStart[c+1])
   std::vector<std::int32_t> cellParticles;  ///< particles by cell, stable within a cell
 
   int index(const int* idx) const {
@@ -247,7 +254,8 @@ CellGrid makeGrid(const Simulation::State& s, double cutoff) {
       } else {
         g.size[a] = cutoff * scale;
         g.origin[a] = lo[a] - 1e-9;
-        g.cells[a] = std::max(1, static_cast<int>(std::floor((hi[a] - g.origin[a]) / g.size[a])) + 1);
+        g.cells[a] =
+            std::max(1, static_cast<int>(std::floor((hi[a] - g.origin[a]) / g.size[a])) + 1);
       }
       total *= g.cells[a];
     }
@@ -365,7 +373,10 @@ std::vector<Offset> halfStencil(const CellGrid& g) {
 class PairFinder {
  public:
   PairFinder(const Simulation::State& s, const CellGrid& g, double cutoff)
-      : m_s(s), m_g(g), m_cut2(cutoff * cutoff), m_stencil(halfStencil(g)),
+      : m_s(s),
+        m_g(g),
+        m_cut2(cutoff * cutoff),
+        m_stencil(halfStencil(g)),
         m_cellHasFrozen(g.count, 0) {
     for (std::size_t i = s.nMobile; i < s.nTotal; ++i) {
       m_cellHasFrozen[static_cast<std::size_t>(g.cellOf[i])] = 1;
@@ -464,7 +475,8 @@ void carrySprings(NeighbourList& list, const NeighbourList& old) {
   for (std::size_t i = 0; i + 1 < list.start.size(); ++i) {
     for (std::int32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
       V3 spring;
-      if (previousSpring(old, static_cast<std::int32_t>(i), list.j[static_cast<std::size_t>(k)], spring)) {
+      if (previousSpring(old, static_cast<std::int32_t>(i), list.j[static_cast<std::size_t>(k)],
+                         spring)) {
         list.spring[static_cast<std::size_t>(k)] = spring;
       }
     }

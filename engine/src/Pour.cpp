@@ -50,17 +50,20 @@ class PlacementGrid {
  private:
   long cellX(double x) const {
     if (!m_periodic) return static_cast<long>(std::floor(x));
-    return std::clamp(static_cast<long>(std::floor(x / m_lx * m_nx)), 0L, static_cast<long>(m_nx - 1));
+    return std::clamp(static_cast<long>(std::floor(x / m_lx * m_nx)), 0L,
+                      static_cast<long>(m_nx - 1));
   }
   long cellY(double y) const {
     if (!m_periodic) return static_cast<long>(std::floor(y));
-    return std::clamp(static_cast<long>(std::floor(y / m_ly * m_ny)), 0L, static_cast<long>(m_ny - 1));
+    return std::clamp(static_cast<long>(std::floor(y / m_ly * m_ny)), 0L,
+                      static_cast<long>(m_ny - 1));
   }
   long wrapX(long c) const { return m_periodic ? (c % m_nx + m_nx) % m_nx : c; }
   long wrapY(long c) const { return m_periodic ? (c % m_ny + m_ny) % m_ny : c; }
   static std::uint64_t key(long x, long y, long z) {
     return (static_cast<std::uint64_t>(x + (1L << 20)) << 42) ^
-           (static_cast<std::uint64_t>(y + (1L << 20)) << 21) ^ static_cast<std::uint64_t>(z + (1L << 20));
+           (static_cast<std::uint64_t>(y + (1L << 20)) << 21) ^
+           static_cast<std::uint64_t>(z + (1L << 20));
   }
   bool m_periodic;
   double m_lx, m_ly;
@@ -97,7 +100,8 @@ Simulation Simulation::pour(const SceneSpec& spec) {
     const long failuresToStop = static_cast<long>(200.0 * area) + 1000;
     long failures = 0;
     while (failures < failuresToStop) {
-      const V3 p = randomColumnPoint(spec, baseRng, 0.0, radius + baseRng.uniform(0.0, 0.5 * diameter));
+      const V3 p =
+          randomColumnPoint(spec, baseRng, 0.0, radius + baseRng.uniform(0.0, 0.5 * diameter));
       if (baseGrid.overlaps(p, diameter)) {
         ++failures;
         continue;
@@ -113,8 +117,9 @@ Simulation Simulation::pour(const SceneSpec& spec) {
   for (const ParticleState& f : frozen) floorZ = std::max(floorZ, f.position.z + radius);
 
   // the dilute column: volume fraction `fill` over the base area
-  const double area = periodic ? spec.lx * spec.ly
-                               : std::numbers::pi * std::pow(0.5 * spec.cylinderDiameter - radius, 2);
+  const double area = periodic
+                          ? spec.lx * spec.ly
+                          : std::numbers::pi * std::pow(0.5 * spec.cylinderDiameter - radius, 2);
   double height = static_cast<double>(spec.n) * std::numbers::pi / 6.0 / (spec.fill * area);
   height = std::max(height, diameter);
   Random rng(spec.seed);

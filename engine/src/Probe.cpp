@@ -133,9 +133,9 @@ ContactProbe sustainedContact(const SceneSpec& model, double overlap, std::int64
   const SceneSpec spec = freeSpace(model);
   ContactProbe out;
   // the linearised mode: two springs of stiffness dF/d(delta) on a mass m = 1
-  const double stiffness = std::visit(
-      [&]<class Law>(Law) { return Law::normalStiffness(spec.kn, overlap, 1.0); },
-      contactLawModel(spec.law));
+  const double stiffness =
+      std::visit([&]<class Law>(Law) { return Law::normalStiffness(spec.kn, overlap, 1.0); },
+                 contactLawModel(spec.law));
   const double omega = std::sqrt(2.0 * stiffness);
   ParticleState left, middle, right;
   left.position = {10.0 - (1.0 - overlap), 10.0, 10.0};
@@ -185,10 +185,10 @@ namespace {
 
 struct LawSetup {
   ContactLaw law;
-  double dtUnit;          ///< 2/omega
-  double overlap;         ///< the sustained contact's pre-compression [d]
-  double dampingFactor;   ///< f(delta/d) at that overlap: the law damps with f m_eff gamma_n
-  double speed;           ///< of the binary collisions [d/tau]
+  double dtUnit;         ///< 2/omega
+  double overlap;        ///< the sustained contact's pre-compression [d]
+  double dampingFactor;  ///< f(delta/d) at that overlap: the law damps with f m_eff gamma_n
+  double speed;          ///< of the binary collisions [d/tau]
 };
 
 /// Law's row of the map: the sustained contact pre-compressed by `overlap`, omega^2 = 2 k_eff
@@ -233,8 +233,8 @@ bool refusedAt(const StabilityMapOptions& o, const LawSetup& law, double x, doub
 double referenceRestitution(const StabilityMapOptions& o, const LawSetup& law, double x, double y) {
   const double dt = x * law.dtUnit;
   const double gamma = y / dt;
-  const bool linear = std::visit(
-      []<class Law>(Law) { return std::is_same_v<Law, HookeLaw>; }, contactLawModel(law.law));
+  const bool linear = std::visit([]<class Law>(Law) { return std::is_same_v<Law, HookeLaw>; },
+                                 contactLawModel(law.law));
   if (linear) {
     const double omega2 = 2.0 * o.kn - 0.25 * gamma * gamma;
     if (omega2 <= 0.0) return kNaN;  // overdamped: no bounce in continuous time
@@ -256,10 +256,12 @@ double restitutionError(const RestitutionProbe& r, double reference) {
 
 std::int64_t contactSteps(const StabilityMapOptions& o, double x) {
   // omega dt = 2x: a period is pi/x steps
-  return std::max<std::int64_t>(400, static_cast<std::int64_t>(std::ceil(o.periods * std::numbers::pi / x)));
+  return std::max<std::int64_t>(
+      400, static_cast<std::int64_t>(std::ceil(o.periods * std::numbers::pi / x)));
 }
 
-schema::StabilityPoint evaluate(const StabilityMapOptions& o, const LawSetup& law, double x, double y) {
+schema::StabilityPoint evaluate(const StabilityMapOptions& o, const LawSetup& law, double x,
+                                double y) {
   schema::StabilityPoint p;
   p.dtFraction = x;
   p.gammaDt = y;
@@ -348,8 +350,10 @@ schema::StabilityMap stabilityMap(const StabilityMapOptions& options) {
         const ContactProbe h = contact(x);
         return h.stopped || h.energyGrowth > o.energyThreshold;
       });
-      b.blowUp = boundary(o.dtFractions, o.bisections, [&](double x) { return contact(x).stopped; });
-      b.refused = boundary(o.dtFractions, o.bisections, [&](double x) { return refusedAt(o, law, x, y); });
+      b.blowUp =
+          boundary(o.dtFractions, o.bisections, [&](double x) { return contact(x).stopped; });
+      b.refused =
+          boundary(o.dtFractions, o.bisections, [&](double x) { return refusedAt(o, law, x, y); });
       const double effective = law.dampingFactor * y;
       b.analytic = effective < 2.0 ? std::sqrt(1.0 - 0.5 * effective) : 0.0;
       out.boundaries.push_back(b);

@@ -51,7 +51,9 @@ double criticalTimeStep(const SceneSpec& s) {
   // the law's scale f and its stiffness d|F_n|/d delta = p k_n f at the largest overlap allowed
   // (Hooke: f = 1, p = 1; Hertz: f = sqrt(delta/d), p = 3/2)
   const auto [f, stiffness] = std::visit(
-      [&]<class Law>(Law) { return std::pair{Law::scale(s.overlapBound, 1.0), Law::kForceExponent}; },
+      [&]<class Law>(Law) {
+        return std::pair{Law::scale(s.overlapBound, 1.0), Law::kForceExponent};
+      },
       contactLawModel(s.law));
   double dtc = INFINITY;
   // normal modes: particle-particle (m_eff = m/2) and particle-wall (m_eff = m)
@@ -72,7 +74,8 @@ double criticalTimeStep(const SceneSpec& s) {
 
 namespace {
 /// How the critical time step's stiffness is taken, for its error message: "hooke", or a law
-/// with an overlap-dependent stiffness "at the largest overlap allowed" (e.g. "hertz at 5% overlap").
+/// with an overlap-dependent stiffness "at the largest overlap allowed" (e.g. "hertz at 5%
+/// overlap").
 template <class Law>
 std::string stiffestContact(double overlapBound) {
   if constexpr (Law::kForceExponent == 1.0) {

@@ -19,12 +19,18 @@ namespace granular::engine {
 
 const char* runEndName(RunEnd end) {
   switch (end) {
-    case RunEnd::Running: return "running";
-    case RunEnd::SettledKinetic: return "kinetic";
-    case RunEnd::SettledStructural: return "structural";
-    case RunEnd::TimeLimit: return "time_limit";
-    case RunEnd::Cancelled: return "cancelled";
-    case RunEnd::StepLimit: return "step_limit";
+    case RunEnd::Running:
+      return "running";
+    case RunEnd::SettledKinetic:
+      return "kinetic";
+    case RunEnd::SettledStructural:
+      return "structural";
+    case RunEnd::TimeLimit:
+      return "time_limit";
+    case RunEnd::Cancelled:
+      return "cancelled";
+    case RunEnd::StepLimit:
+      return "step_limit";
   }
   return "?";
 }
@@ -159,7 +165,8 @@ void Simulation::State::mergeDiagnostics() {
   ForceDiagnostics best;
   auto fold = [&](ForceDiagnostics& d) {
     if (d.maxOverlap > best.maxOverlap ||
-        (d.maxOverlap == best.maxOverlap && d.i >= 0 && (best.i < 0 || d.i < best.i || (d.i == best.i && d.j < best.j)))) {
+        (d.maxOverlap == best.maxOverlap && d.i >= 0 &&
+         (best.i < 0 || d.i < best.i || (d.i == best.i && d.j < best.j)))) {
       best.maxOverlap = d.maxOverlap;
       best.i = d.i;
       best.j = d.j;
@@ -220,8 +227,8 @@ double Simulation::State::gravitationalEnergy() const {
 
 void Simulation::State::checkInvariants() {
   for (std::size_t i = 0; i < nMobile; ++i) {
-    const double sum = pos[i].x + pos[i].y + pos[i].z + vel[i].x + vel[i].y + vel[i].z +
-                       spin[i].x + spin[i].y + spin[i].z;
+    const double sum = pos[i].x + pos[i].y + pos[i].z + vel[i].x + vel[i].y + vel[i].z + spin[i].x +
+                       spin[i].y + spin[i].z;
     if (!std::isfinite(sum)) {
       std::ostringstream msg;
       msg << "non-finite state of particle " << tag[i] << " at step " << step
@@ -271,7 +278,8 @@ void Simulation::State::contactSignature(std::int64_t& count, std::uint64_t& has
   for (std::size_t i = 0; i < nMobile; ++i) {
     const bool onBase = baseWall && pos[i].z - baseZ < radius[i];
     const bool onCylinder =
-        cylinderWall && std::sqrt(pos[i].x * pos[i].x + pos[i].y * pos[i].y) + radius[i] > cylinderRadius;
+        cylinderWall &&
+        std::sqrt(pos[i].x * pos[i].x + pos[i].y * pos[i].y) + radius[i] > cylinderRadius;
     wall[i] = static_cast<char>(onBase) | static_cast<char>(onCylinder ? 2 : 0);
     contacts[i] += (onBase ? 1 : 0) + (onCylinder ? 1 : 0);
   }
@@ -556,9 +564,10 @@ RunEnd Simulation::run(const RunCallbacks& callbacks, std::int64_t maxSteps) {
       p.time = s.time;
       p.kineticPerParticle =
           s.kineticEnergy() / static_cast<double>(std::max<std::size_t>(s.nMobile, 1));
-      p.particleStepsPerSecond =
-          seconds > 0.0 ? static_cast<double>(s.nMobile) * static_cast<double>(s.step - lastReportStep) / seconds
-                        : 0.0;
+      p.particleStepsPerSecond = seconds > 0.0
+                                     ? static_cast<double>(s.nMobile) *
+                                           static_cast<double>(s.step - lastReportStep) / seconds
+                                     : 0.0;
       p.maxOverlap = s.lastStepMaxOverlap;
       if (callbacks.progress) callbacks.progress(p);
       lastReport = t1;

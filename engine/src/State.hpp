@@ -47,12 +47,12 @@ struct NeighbourList {
 /// Settle monitor (the kinetic and structural criteria of Simulation::run); part of the
 /// checkpointed state.
 struct SettleMonitor {
-  std::int64_t keBelowSince = -1;       ///< first step of the current run of low-KE checks
-  std::int64_t snapshotStep = -1;       ///< step of the structural snapshot (-1: none)
-  std::vector<V3> snapshot;             ///< positions by index at snapshotStep
+  std::int64_t keBelowSince = -1;  ///< first step of the current run of low-KE checks
+  std::int64_t snapshotStep = -1;  ///< step of the structural snapshot (-1: none)
+  std::vector<V3> snapshot;        ///< positions by index at snapshotStep
   std::int64_t snapshotContacts = 0;
   std::uint64_t snapshotHash = 0;
-  double windowMaxKe = 0.0;             ///< largest KE per particle seen in the window
+  double windowMaxKe = 0.0;  ///< largest KE per particle seen in the window
   /// Mobile particles that were rattlers at the last structural check (empty before it): the
   /// kinetic criterion averages over the others.
   std::vector<char> rattler;
@@ -92,7 +92,6 @@ struct Simulation::State {
   // wall springs, per mobile particle
   std::vector<V3> baseSpring, cylinderSpring;
 
-
   // counters
   std::int64_t step = 0;
   double time = 0.0;
@@ -120,7 +119,7 @@ struct Simulation::State {
   };
   std::vector<ForceDiagnostics> threadDiagnostics;  ///< per thread: its pairs
   std::vector<ForceDiagnostics> wallDiagnostics;    ///< per thread: its particles' walls
-  std::vector<double> threadDisplacement;      ///< per thread: largest squared drift
+  std::vector<double> threadDisplacement;           ///< per thread: largest squared drift
   /// One contribution to a shared particle's force (one more than one thread's rows use), in
   /// a thread's log: a pair's force on partner i (pair: subtract f, and r x lever from the
   /// torque) or the sum of i's own row (add f and t). The first thread whose rows use i sums

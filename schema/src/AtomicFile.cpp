@@ -76,9 +76,9 @@ void AtomicFile::commit() {
   if (::rename(m_temporary.c_str(), m_path.c_str()) != 0) {
     const int error = errno;
     ::unlink(m_temporary.c_str());
-    throw FileWriteError("cannot rename " + m_temporary.string() + " to " + m_path.string() +
-                             ": " + reason(error),
-                         error);
+    throw FileWriteError(
+        "cannot rename " + m_temporary.string() + " to " + m_path.string() + ": " + reason(error),
+        error);
   }
   // the rename itself durable: the directory's entry
   const fs::path dir = m_path.has_parent_path() ? m_path.parent_path() : fs::path(".");

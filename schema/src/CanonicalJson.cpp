@@ -48,10 +48,18 @@ void appendObject(std::string& out, const json::object& o, bool sortKeys) {
 
 void appendJson(std::string& out, const json::value& v, bool sortKeys) {
   switch (v.kind()) {
-    case json::kind::null: out += "null"; break;
-    case json::kind::bool_: out += v.get_bool() ? "true" : "false"; break;
-    case json::kind::int64: out += std::to_string(v.get_int64()); break;
-    case json::kind::uint64: out += std::to_string(v.get_uint64()); break;
+    case json::kind::null:
+      out += "null";
+      break;
+    case json::kind::bool_:
+      out += v.get_bool() ? "true" : "false";
+      break;
+    case json::kind::int64:
+      out += std::to_string(v.get_int64());
+      break;
+    case json::kind::uint64:
+      out += std::to_string(v.get_uint64());
+      break;
     case json::kind::double_:
       // JSON has no NaN or infinity; the parser never produces them, computed values might
       if (std::isfinite(v.get_double())) {
@@ -60,9 +68,15 @@ void appendJson(std::string& out, const json::value& v, bool sortKeys) {
         out += "null";
       }
       break;
-    case json::kind::string: out += json::serialize(v); break;
-    case json::kind::array: appendArray(out, v.get_array(), sortKeys); break;
-    case json::kind::object: appendObject(out, v.get_object(), sortKeys); break;
+    case json::kind::string:
+      out += json::serialize(v);
+      break;
+    case json::kind::array:
+      appendArray(out, v.get_array(), sortKeys);
+      break;
+    case json::kind::object:
+      appendObject(out, v.get_object(), sortKeys);
+      break;
   }
 }
 

@@ -108,7 +108,8 @@ std::string stringAt(const json::object& o, const char* key, const std::string& 
   return std::string(v.get_string());
 }
 
-std::vector<std::string> stringsAt(const json::object& o, const char* key, const std::string& path) {
+std::vector<std::string> stringsAt(const json::object& o, const char* key,
+                                   const std::string& path) {
   const json::value& v = member(o, key, path);
   if (!v.is_array()) bad(path + key, "an array of strings");
   std::vector<std::string> out;
@@ -143,7 +144,8 @@ RunRecord runFromJson(const json::object& o) {
   r.particleStepsPerSecond = numberAt(o, "particle_steps_per_s", at);
   r.threads = static_cast<int>(integerAt(o, "threads", at));
   r.engineVersion = stringAt(o, "engine_version", at);
-  if (!parseEngineKind(stringAt(o, "engine", at), r.engine)) bad(at + "engine", "granular or lammps");
+  if (!parseEngineKind(stringAt(o, "engine", at), r.engine))
+    bad(at + "engine", "granular or lammps");
   if (r.engine == EngineKind::Lammps) {
     r.lammps.mpiRanks = static_cast<int>(integerAt(o, "mpi_ranks", at));
     r.lammps.lammpsVersion = stringAt(o, "lammps_version", at);

@@ -46,9 +46,12 @@ LammpsBox lammpsBox(const Cell& cell, double zlo, double zhi) {
 
 int lammpsContactKind(const Contact& contact) {
   switch (contact.kind) {
-    case ContactKind::ParticleParticle: return 1;
-    case ContactKind::ParticleFrozen: return 2;
-    case ContactKind::ParticleWall: return contact.wall == WallKind::Cylinder ? 4 : 3;
+    case ContactKind::ParticleParticle:
+      return 1;
+    case ContactKind::ParticleFrozen:
+      return 2;
+    case ContactKind::ParticleWall:
+      return contact.wall == WallKind::Cylinder ? 4 : 3;
   }
   return 0;
 }

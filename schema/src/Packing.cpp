@@ -28,34 +28,43 @@ bool parseSceneKind(const std::string& name, SceneKind& out) {
 
 const char* sceneKindName(SceneKind kind) {
   switch (kind) {
-    case SceneKind::PeriodicFlat: return "periodic-flat";
-    case SceneKind::PeriodicRough: return "periodic-rough";
-    case SceneKind::Cylinder: return "cylinder";
+    case SceneKind::PeriodicFlat:
+      return "periodic-flat";
+    case SceneKind::PeriodicRough:
+      return "periodic-rough";
+    case SceneKind::Cylinder:
+      return "cylinder";
   }
   return "?";
 }
 
 const char* contactKindName(ContactKind kind) {
   switch (kind) {
-    case ContactKind::ParticleParticle: return "pp";
-    case ContactKind::ParticleFrozen: return "pf";
-    case ContactKind::ParticleWall: return "pw";
+    case ContactKind::ParticleParticle:
+      return "pp";
+    case ContactKind::ParticleFrozen:
+      return "pf";
+    case ContactKind::ParticleWall:
+      return "pw";
   }
   return "?";
 }
 
 const char* wallKindName(WallKind kind) {
   switch (kind) {
-    case WallKind::None: return "";
-    case WallKind::Base: return "base";
-    case WallKind::Cylinder: return "cylinder";
+    case WallKind::None:
+      return "";
+    case WallKind::Base:
+      return "base";
+    case WallKind::Cylinder:
+      return "cylinder";
   }
   return "?";
 }
 
 std::size_t Packing::mobileCount() const {
-  return static_cast<std::size_t>(
-      std::count_if(particles.begin(), particles.end(), [](const Particle& p) { return !p.frozen; }));
+  return static_cast<std::size_t>(std::count_if(particles.begin(), particles.end(),
+                                                [](const Particle& p) { return !p.frozen; }));
 }
 
 }  // namespace granular::schema

@@ -52,10 +52,12 @@ std::array<double, 10> particleNumbers(const Particle& p) {
 
 /// The numeric columns of a contact after its kind, in column order (fnx ... nz).
 std::array<double, 13> contactNumbers(const Contact& c) {
-  return {c.normalForce[0],     c.normalForce[1],     c.normalForce[2],
-          c.tangentialForce[0], c.tangentialForce[1], c.tangentialForce[2],
-          c.point[0],           c.point[1],           c.point[2],
-          c.overlap,            c.normal[0],          c.normal[1],
+  return {c.normalForce[0],     c.normalForce[1],
+          c.normalForce[2],     c.tangentialForce[0],
+          c.tangentialForce[1], c.tangentialForce[2],
+          c.point[0],           c.point[1],
+          c.point[2],           c.overlap,
+          c.normal[0],          c.normal[1],
           c.normal[2]};
 }
 
@@ -228,7 +230,8 @@ void readParticlesCsv(std::istream& in, const std::string& name,
                       const std::function<void(const Particle&)>& row) {
   CsvReader csv(in, name);
   int col[kParticleColumns.size()];
-  for (std::size_t k = 0; k < kParticleColumns.size(); ++k) col[k] = csv.require(kParticleColumns[k]);
+  for (std::size_t k = 0; k < kParticleColumns.size(); ++k)
+    col[k] = csv.require(kParticleColumns[k]);
   Particle p;
   while (csv.next()) {
     p.id = csv.integer(col[0]);

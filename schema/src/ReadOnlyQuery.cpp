@@ -18,10 +18,10 @@ namespace {
 constexpr int kProgressInstructions = 1000;  ///< VM steps between deadline checks
 constexpr int kMaxValueBytes = 1 << 20;      ///< longest string or blob a query may build
 constexpr int kMaxCompoundSelect = 50;
-constexpr int kMaxColumns = 100;             ///< result columns (each value <= kMaxValueBytes)
+constexpr int kMaxColumns = 100;  ///< result columns (each value <= kMaxValueBytes)
 constexpr int kMaxFunctionArguments = 32;
-constexpr int kMaxLikePatternBytes = 256;    ///< LIKE/GLOB cost is value length x pattern length
-constexpr int kQueryCacheKiB = 16384;        ///< page cache (and in-memory sort) per connection
+constexpr int kMaxLikePatternBytes = 256;  ///< LIKE/GLOB cost is value length x pattern length
+constexpr int kQueryCacheKiB = 16384;      ///< page cache (and in-memory sort) per connection
 
 /// Nice value of the query workers: a CPU-bound query yields to the HTTP threads.
 constexpr int kWorkerNice = 10;
@@ -47,25 +47,96 @@ constexpr auto kCallerGrace = std::chrono::milliseconds(250);
 /// randomblob (allocate up to the length limit per call), json_set/insert/replace/remove/patch,
 /// load_extension, fts3_tokenizer (returns a pointer, and installs tokenizers), and every
 /// function that reports on or changes the connection (changes, sqlite_*, last_insert_rowid).
-constexpr const char* kAllowedFunctions[] = {
-    "->",          "->>",          "abs",          "acos",         "acosh",
-    "asin",        "asinh",        "atan",         "atan2",        "atanh",
-    "avg",         "ceil",         "ceiling",      "char",         "coalesce",
-    "cos",         "cosh",         "count",        "cume_dist",    "date",
-    "datetime",    "degrees",      "dense_rank",   "exp",          "first_value",
-    "floor",       "glob",         "group_concat", "hex",          "ifnull",
-    "iif",         "json",         "json_array",   "json_array_length", "json_each",
-    "json_extract", "json_group_array", "json_group_object", "json_object", "json_quote",
-    "json_tree",   "json_type",    "json_valid",   "julianday",    "lag",
-    "last_value",  "lead",         "length",       "like",         "likelihood",
-    "likely",      "ln",           "log",          "log10",        "log2",
-    "lower",       "max",          "min",          "mod",          "nth_value",
-    "ntile",       "nullif",       "percent_rank", "pi",           "pow",
-    "power",       "quote",        "radians",      "random",       "rank",
-    "round",       "row_number",   "sign",         "sin",          "sinh",
-    "sqrt",        "strftime",     "substr",       "substring",    "sum",
-    "tan",         "tanh",         "time",         "total",        "trunc",
-    "typeof",      "unicode",      "unixepoch",    "unlikely",     "upper"};
+constexpr const char* kAllowedFunctions[] = {"->",
+                                             "->>",
+                                             "abs",
+                                             "acos",
+                                             "acosh",
+                                             "asin",
+                                             "asinh",
+                                             "atan",
+                                             "atan2",
+                                             "atanh",
+                                             "avg",
+                                             "ceil",
+                                             "ceiling",
+                                             "char",
+                                             "coalesce",
+                                             "cos",
+                                             "cosh",
+                                             "count",
+                                             "cume_dist",
+                                             "date",
+                                             "datetime",
+                                             "degrees",
+                                             "dense_rank",
+                                             "exp",
+                                             "first_value",
+                                             "floor",
+                                             "glob",
+                                             "group_concat",
+                                             "hex",
+                                             "ifnull",
+                                             "iif",
+                                             "json",
+                                             "json_array",
+                                             "json_array_length",
+                                             "json_each",
+                                             "json_extract",
+                                             "json_group_array",
+                                             "json_group_object",
+                                             "json_object",
+                                             "json_quote",
+                                             "json_tree",
+                                             "json_type",
+                                             "json_valid",
+                                             "julianday",
+                                             "lag",
+                                             "last_value",
+                                             "lead",
+                                             "length",
+                                             "like",
+                                             "likelihood",
+                                             "likely",
+                                             "ln",
+                                             "log",
+                                             "log10",
+                                             "log2",
+                                             "lower",
+                                             "max",
+                                             "min",
+                                             "mod",
+                                             "nth_value",
+                                             "ntile",
+                                             "nullif",
+                                             "percent_rank",
+                                             "pi",
+                                             "pow",
+                                             "power",
+                                             "quote",
+                                             "radians",
+                                             "random",
+                                             "rank",
+                                             "round",
+                                             "row_number",
+                                             "sign",
+                                             "sin",
+                                             "sinh",
+                                             "sqrt",
+                                             "strftime",
+                                             "substr",
+                                             "substring",
+                                             "sum",
+                                             "tan",
+                                             "tanh",
+                                             "time",
+                                             "total",
+                                             "trunc",
+                                             "typeof",
+                                             "unicode",
+                                             "unixepoch",
+                                             "unlikely",
+                                             "upper"};
 
 bool functionAllowed(const char* name) {
   if (name == nullptr) return false;
@@ -135,9 +206,9 @@ QueryOutcome timeout(const QueryLimits& limits) {
 
 QueryOutcome forbidden(const AuthState& auth) {
   if (!auth.deniedFunction.empty()) {
-    return fail("forbidden_sql", "the function " + auth.deniedFunction +
-                                     "() is not allowed in a query; allowed: " +
-                                     queryFunctionAllowList());
+    return fail("forbidden_sql",
+                "the function " + auth.deniedFunction +
+                    "() is not allowed in a query; allowed: " + queryFunctionAllowList());
   }
   return fail("forbidden_sql", "only read-only SELECT statements are allowed");
 }
@@ -174,11 +245,11 @@ void guardQueryConnection(Database& database) {
   database.exec(cache.c_str());
 }
 
-QueryOutcome runReadOnlyQuery(Database& database, const std::string& sql,
-                              const QueryLimits& limits, QueryClock::time_point deadline) {
+QueryOutcome runReadOnlyQuery(Database& database, const std::string& sql, const QueryLimits& limits,
+                              QueryClock::time_point deadline) {
   if (sql.size() > limits.maxSqlBytes) {
-    return fail("invalid_sql", "the SQL text is longer than " +
-                                   std::to_string(limits.maxSqlBytes) + " bytes");
+    return fail("invalid_sql",
+                "the SQL text is longer than " + std::to_string(limits.maxSqlBytes) + " bytes");
   }
   sqlite3* db = database.handle();
   AuthState auth;
@@ -343,17 +414,15 @@ QueryOutcome QueryPool::run(const std::string& sql, const QueryLimits& limits) {
     const int idle = static_cast<int>(m_workers.size()) - m_busy;
     const int waiting = static_cast<int>(m_queue.size());
     if (m_stopping || waiting - idle >= m_config.maxQueued) {
-      return fail("query_busy", "all " + std::to_string(m_workers.size()) +
-                                    " query workers are busy and " +
-                                    std::to_string(m_config.maxQueued) +
-                                    " queries wait already; retry later");
+      return fail("query_busy",
+                  "all " + std::to_string(m_workers.size()) + " query workers are busy and " +
+                      std::to_string(m_config.maxQueued) + " queries wait already; retry later");
     }
     m_queue.push_back(task);
   }
   m_taskReady.notify_one();
   std::unique_lock lock(task->mutex);
-  if (!task->done.wait_until(lock, task->deadline + kCallerGrace,
-                             [&] { return task->finished; })) {
+  if (!task->done.wait_until(lock, task->deadline + kCallerGrace, [&] { return task->finished; })) {
     return timeout(limits);  // the worker ignores the interrupt for now; it stays busy
   }
   return task->outcome;
@@ -376,10 +445,10 @@ void QueryPool::workerLoop(Worker& worker) {
       ++m_busy;
     }
     m_watchdogWake.notify_one();
-    QueryOutcome outcome = QueryClock::now() >= task->deadline
-                               ? timeout(task->limits)
-                               : runReadOnlyQuery(*worker.db, task->sql, task->limits,
-                                                  task->deadline);
+    QueryOutcome outcome =
+        QueryClock::now() >= task->deadline
+            ? timeout(task->limits)
+            : runReadOnlyQuery(*worker.db, task->sql, task->limits, task->deadline);
     {
       std::lock_guard lock(m_mutex);
       worker.running = false;

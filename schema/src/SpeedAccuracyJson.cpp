@@ -16,7 +16,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-json::value plainNumber(double v) { return std::isfinite(v) ? json::value(v) : json::value(nullptr); }
+json::value plainNumber(double v) {
+  return std::isfinite(v) ? json::value(v) : json::value(nullptr);
+}
 
 json::value number(double v, NumberSpelling spelling) {
   return spelling == NumberSpelling::Exact ? exactNumber(v) : plainNumber(v);
@@ -81,17 +83,18 @@ json::value stabilityMapToJson(const StabilityMap& map, NumberSpelling spelling)
   for (const auto& law : map.laws) {
     json::array points, boundaries;
     for (const auto& p : law.points) {
-      json::object o{{"dt_fraction", n(p.dtFraction)},
-                     {"gamma_dt", n(p.gammaDt)},
-                     {"refused", p.refused},
-                     {"restitution", n(p.restitution)},
-                     {"restitution_reference", n(p.restitutionReference)},
-                     {"restitution_error", n(p.restitutionError)},
-                     {"energy_growth", std::isinf(p.energyGrowth) && spelling == NumberSpelling::Json
-                                           ? json::value("inf")
-                                           : n(p.energyGrowth)},
-                     {"stopped", p.stopped},
-                     {"collision_stopped", p.collisionStopped}};
+      json::object o{
+          {"dt_fraction", n(p.dtFraction)},
+          {"gamma_dt", n(p.gammaDt)},
+          {"refused", p.refused},
+          {"restitution", n(p.restitution)},
+          {"restitution_reference", n(p.restitutionReference)},
+          {"restitution_error", n(p.restitutionError)},
+          {"energy_growth", std::isinf(p.energyGrowth) && spelling == NumberSpelling::Json
+                                ? json::value("inf")
+                                : n(p.energyGrowth)},
+          {"stopped", p.stopped},
+          {"collision_stopped", p.collisionStopped}};
       if (p.stopped || p.collisionStopped || p.refused) o["diagnostic"] = p.diagnostic;
       points.push_back(std::move(o));
     }

@@ -26,8 +26,7 @@ void Statement::bind(int index, std::int64_t value) {
 }
 void Statement::bind(int index, std::string_view text) {
   check(m_db,
-        sqlite3_bind_text64(m_stmt, index, text.data(), text.size(), SQLITE_TRANSIENT,
-                            SQLITE_UTF8),
+        sqlite3_bind_text64(m_stmt, index, text.data(), text.size(), SQLITE_TRANSIENT, SQLITE_UTF8),
         "bind");
 }
 void Statement::bindNull(int index) { check(m_db, sqlite3_bind_null(m_stmt, index), "bind"); }
@@ -69,9 +68,7 @@ bool Statement::isNull(int column) const {
   return sqlite3_column_type(m_stmt, column) == SQLITE_NULL;
 }
 double Statement::columnDouble(int column) const { return sqlite3_column_double(m_stmt, column); }
-std::int64_t Statement::columnInt(int column) const {
-  return sqlite3_column_int64(m_stmt, column);
-}
+std::int64_t Statement::columnInt(int column) const { return sqlite3_column_int64(m_stmt, column); }
 std::string Statement::columnText(int column) const { return std::string(columnTextView(column)); }
 std::string_view Statement::columnTextView(int column) const {
   const auto* text = sqlite3_column_text(m_stmt, column);
@@ -87,8 +84,8 @@ std::optional<double> Statement::columnOptionalDouble(int column) const {
 Database::Database(const std::string& path, int flags, int busyTimeoutMs) {
   const int rc = sqlite3_open_v2(path.c_str(), &m_db, flags, nullptr);
   if (rc != SQLITE_OK) {
-    std::string message = "open " + path + ": " +
-                          (m_db != nullptr ? sqlite3_errmsg(m_db) : sqlite3_errstr(rc));
+    std::string message =
+        "open " + path + ": " + (m_db != nullptr ? sqlite3_errmsg(m_db) : sqlite3_errstr(rc));
     sqlite3_close_v2(m_db);
     m_db = nullptr;
     throw StoreError(rc, message);

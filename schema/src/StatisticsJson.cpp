@@ -48,8 +48,7 @@ double toNumber(const json::value& v, const std::string& field) {
 
 }  // namespace
 
-double numberOr(const json::object& o, const char* key, const std::string& where,
-                double fallback) {
+double numberOr(const json::object& o, const char* key, const std::string& where, double fallback) {
   const json::value* v = o.if_contains(key);
   return v ? toNumber(*v, where + "." + key) : fallback;
 }
@@ -261,7 +260,7 @@ PackingScalars packingScalarsFromJson(const json::object& o) {
 namespace {
 
 /// The entry of a P(f) statistic held in the member Slot of Statistics.
-#define GRANULAR_DISTRIBUTION_JSON(id, key)                                                    \
+#define GRANULAR_DISTRIBUTION_JSON(id, key)                                                  \
   const StatisticJsonEntry& id##Json() {                                                     \
     static const StatisticJsonEntry entry{                                                   \
         key,                                                                                 \
@@ -315,32 +314,32 @@ const StatisticJsonEntry& forceCorrelationJson() {
 
 // {"r", "g", "bin_width", "points", "density", "method"}
 const StatisticJsonEntry& contactRdfJson() {
-  static const StatisticJsonEntry entry{
-      "contact_rdf",
-      [](const Statistics& s, json::object& block) {
-        if (!s.contactRdf) return;
-        const ContactRdf& r = *s.contactRdf;
-        block["contact_rdf"] = json::object{{"r", numbers(r.r)},
-                                            {"g", numbers(r.g)},
-                                            {"bin_width", number(r.binWidth)},
-                                            {"points", static_cast<std::uint64_t>(r.points)},
-                                            {"density", number(r.density)},
-                                            {"method", r.method}};
-      },
-      [](const json::object& block, Statistics& s) {
-        const json::value* v = block.if_contains("contact_rdf");
-        if (!v) return;
-        const std::string w = "statistics.contact_rdf";
-        const json::object& c = objectAt(*v, w);
-        ContactRdf rdf;
-        rdf.r = numbersAt(c, "r", w);
-        rdf.g = numbersAt(c, "g", w);
-        rdf.binWidth = numberOr(c, "bin_width", w, 0.0);
-        rdf.points = countOr(c, "points", w);
-        rdf.density = numberOr(c, "density", w);
-        rdf.method = stringOr(c, "method");
-        s.contactRdf = std::move(rdf);
-      }};
+  static const StatisticJsonEntry entry{"contact_rdf",
+                                        [](const Statistics& s, json::object& block) {
+                                          if (!s.contactRdf) return;
+                                          const ContactRdf& r = *s.contactRdf;
+                                          block["contact_rdf"] = json::object{
+                                              {"r", numbers(r.r)},
+                                              {"g", numbers(r.g)},
+                                              {"bin_width", number(r.binWidth)},
+                                              {"points", static_cast<std::uint64_t>(r.points)},
+                                              {"density", number(r.density)},
+                                              {"method", r.method}};
+                                        },
+                                        [](const json::object& block, Statistics& s) {
+                                          const json::value* v = block.if_contains("contact_rdf");
+                                          if (!v) return;
+                                          const std::string w = "statistics.contact_rdf";
+                                          const json::object& c = objectAt(*v, w);
+                                          ContactRdf rdf;
+                                          rdf.r = numbersAt(c, "r", w);
+                                          rdf.g = numbersAt(c, "g", w);
+                                          rdf.binWidth = numberOr(c, "bin_width", w, 0.0);
+                                          rdf.points = countOr(c, "points", w);
+                                          rdf.density = numberOr(c, "density", w);
+                                          rdf.method = stringOr(c, "method");
+                                          s.contactRdf = std::move(rdf);
+                                        }};
   return entry;
 }
 
@@ -381,64 +380,64 @@ const StatisticJsonEntry& contactAnglesJson() {
 // {"fcut", "contacts_above", "force_above", "coordination", "mean_cluster_size",
 //  "contacts_below", "force_below", "largest_cluster", "clusters", "particles"}
 const StatisticJsonEntry& networksJson() {
-  static const StatisticJsonEntry entry{
-      "networks",
-      [](const Statistics& s, json::object& block) {
-        if (!s.networks) return;
-        const ForceNetworks& n = *s.networks;
-        block["networks"] = json::object{{"fcut", numbers(n.fcut)},
-                                         {"contacts_above", numbers(n.contactsAbove)},
-                                         {"force_above", numbers(n.forceAbove)},
-                                         {"coordination", numbers(n.coordination)},
-                                         {"mean_cluster_size", numbers(n.meanClusterSize)},
-                                         {"contacts_below", numbers(n.contactsBelow)},
-                                         {"force_below", numbers(n.forceBelow)},
-                                         {"largest_cluster", counts(n.largestCluster)},
-                                         {"clusters", counts(n.clusters)},
-                                         {"particles", counts(n.particles)}};
-      },
-      [](const json::object& block, Statistics& s) {
-        const json::value* v = block.if_contains("networks");
-        if (!v) return;
-        const std::string w = "statistics.networks";
-        const json::object& c = objectAt(*v, w);
-        ForceNetworks n;
-        n.fcut = numbersAt(c, "fcut", w);
-        n.contactsAbove = numbersAt(c, "contacts_above", w);
-        n.forceAbove = numbersAt(c, "force_above", w);
-        n.coordination = numbersAt(c, "coordination", w);
-        n.meanClusterSize = numbersAt(c, "mean_cluster_size", w);
-        n.contactsBelow = numbersAt(c, "contacts_below", w);
-        n.forceBelow = numbersAt(c, "force_below", w);
-        n.largestCluster = countsAt(c, "largest_cluster", w);
-        n.clusters = countsAt(c, "clusters", w);
-        n.particles = countsAt(c, "particles", w);
-        s.networks = std::move(n);
-      }};
+  static const StatisticJsonEntry entry{"networks",
+                                        [](const Statistics& s, json::object& block) {
+                                          if (!s.networks) return;
+                                          const ForceNetworks& n = *s.networks;
+                                          block["networks"] = json::object{
+                                              {"fcut", numbers(n.fcut)},
+                                              {"contacts_above", numbers(n.contactsAbove)},
+                                              {"force_above", numbers(n.forceAbove)},
+                                              {"coordination", numbers(n.coordination)},
+                                              {"mean_cluster_size", numbers(n.meanClusterSize)},
+                                              {"contacts_below", numbers(n.contactsBelow)},
+                                              {"force_below", numbers(n.forceBelow)},
+                                              {"largest_cluster", counts(n.largestCluster)},
+                                              {"clusters", counts(n.clusters)},
+                                              {"particles", counts(n.particles)}};
+                                        },
+                                        [](const json::object& block, Statistics& s) {
+                                          const json::value* v = block.if_contains("networks");
+                                          if (!v) return;
+                                          const std::string w = "statistics.networks";
+                                          const json::object& c = objectAt(*v, w);
+                                          ForceNetworks n;
+                                          n.fcut = numbersAt(c, "fcut", w);
+                                          n.contactsAbove = numbersAt(c, "contacts_above", w);
+                                          n.forceAbove = numbersAt(c, "force_above", w);
+                                          n.coordination = numbersAt(c, "coordination", w);
+                                          n.meanClusterSize = numbersAt(c, "mean_cluster_size", w);
+                                          n.contactsBelow = numbersAt(c, "contacts_below", w);
+                                          n.forceBelow = numbersAt(c, "force_below", w);
+                                          n.largestCluster = countsAt(c, "largest_cluster", w);
+                                          n.clusters = countsAt(c, "clusters", w);
+                                          n.particles = countsAt(c, "particles", w);
+                                          s.networks = std::move(n);
+                                        }};
   return entry;
 }
 
 // {"z", "phi", "bin_width"}
 const StatisticJsonEntry& phiProfileJson() {
-  static const StatisticJsonEntry entry{
-      "phi_profile",
-      [](const Statistics& s, json::object& block) {
-        if (!s.phiProfile) return;
-        block["phi_profile"] = json::object{{"z", numbers(s.phiProfile->z)},
-                                            {"phi", numbers(s.phiProfile->phi)},
-                                            {"bin_width", number(s.phiProfile->binWidth)}};
-      },
-      [](const json::object& block, Statistics& s) {
-        const json::value* v = block.if_contains("phi_profile");
-        if (!v) return;
-        const std::string w = "statistics.phi_profile";
-        const json::object& c = objectAt(*v, w);
-        PhiProfile p;
-        p.z = numbersAt(c, "z", w);
-        p.phi = numbersAt(c, "phi", w);
-        p.binWidth = numberOr(c, "bin_width", w, 0.0);
-        s.phiProfile = std::move(p);
-      }};
+  static const StatisticJsonEntry entry{"phi_profile",
+                                        [](const Statistics& s, json::object& block) {
+                                          if (!s.phiProfile) return;
+                                          block["phi_profile"] = json::object{
+                                              {"z", numbers(s.phiProfile->z)},
+                                              {"phi", numbers(s.phiProfile->phi)},
+                                              {"bin_width", number(s.phiProfile->binWidth)}};
+                                        },
+                                        [](const json::object& block, Statistics& s) {
+                                          const json::value* v = block.if_contains("phi_profile");
+                                          if (!v) return;
+                                          const std::string w = "statistics.phi_profile";
+                                          const json::object& c = objectAt(*v, w);
+                                          PhiProfile p;
+                                          p.z = numbersAt(c, "z", w);
+                                          p.phi = numbersAt(c, "phi", w);
+                                          p.binWidth = numberOr(c, "bin_width", w, 0.0);
+                                          s.phiProfile = std::move(p);
+                                        }};
   return entry;
 }
 
@@ -498,7 +497,9 @@ json::value toJson(const StatisticsAggregate& aggregate) {
 
 json::value toJson(const AggregatedField& field) {
   using Kind = AggregatedField::Kind;
-  auto error = [](const std::optional<double>& e) { return e ? json::value(*e) : json::value(nullptr); };
+  auto error = [](const std::optional<double>& e) {
+    return e ? json::value(*e) : json::value(nullptr);
+  };
   switch (field.kind) {
     case Kind::Null:
       return nullptr;

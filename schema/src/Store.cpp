@@ -106,8 +106,7 @@ bool parseJobState(const std::string& name, JobState& out) {
 }
 
 bool isTerminal(JobState state) {
-  return state == JobState::Succeeded || state == JobState::Failed ||
-         state == JobState::Cancelled;
+  return state == JobState::Succeeded || state == JobState::Failed || state == JobState::Cancelled;
 }
 
 double Store::now() {
@@ -414,7 +413,8 @@ std::optional<JobRecord> Store::nextQueued(const std::vector<std::string>& execu
       "FROM members GROUP BY study), "
       "pick AS (SELECT w.study, w.position FROM waiting w JOIN load l ON l.study = w.study "
       "ORDER BY l.running, l.last_start IS NOT NULL, l.last_start, w.study LIMIT 1) "
-      "SELECT " GRANULAR_JOB_COLUMNS " FROM jobs WHERE key = (SELECT sj.job FROM study_jobs sj "
+      "SELECT " GRANULAR_JOB_COLUMNS
+      " FROM jobs WHERE key = (SELECT sj.job FROM study_jobs sj "
       "JOIN pick p ON sj.study = p.study AND sj.position = p.position)");
   if (filter) {
     s->bind(1, *filter);
@@ -611,9 +611,10 @@ std::unique_ptr<ResultIngest> Store::beginIngest(const std::string& jobId) {
   impl->jobId = jobId;
   impl->tx.emplace(*impl->db);
   impl->job = jobKey(*impl->db, jobId);
-  for (const char* sql : {"DELETE FROM contacts WHERE job = ?", "DELETE FROM particles WHERE job = ?",
-                          "DELETE FROM statistics WHERE job = ?", "DELETE FROM plots WHERE job = ?",
-                          "DELETE FROM results WHERE job = ?"}) {
+  for (const char* sql :
+       {"DELETE FROM contacts WHERE job = ?", "DELETE FROM particles WHERE job = ?",
+        "DELETE FROM statistics WHERE job = ?", "DELETE FROM plots WHERE job = ?",
+        "DELETE FROM results WHERE job = ?"}) {
     auto s = impl->db->prepare(sql);
     s->bind(1, impl->job);
     s->run();
@@ -692,7 +693,9 @@ bool ContactCursor::next(Contact& c) {
            : kind == "pf" ? ContactKind::ParticleFrozen
                           : ContactKind::ParticleWall;
   const std::string_view wall = s.columnTextView(3);
-  c.wall = wall == "base" ? WallKind::Base : wall == "cylinder" ? WallKind::Cylinder : WallKind::None;
+  c.wall = wall == "base"       ? WallKind::Base
+           : wall == "cylinder" ? WallKind::Cylinder
+                                : WallKind::None;
   for (int k = 0; k < 3; ++k) {
     c.normalForce[k] = s.columnDouble(4 + k);
     c.tangentialForce[k] = s.columnDouble(7 + k);

@@ -41,8 +41,8 @@ std::string Metrics::render() const {
       out << "granular_http_request_duration_seconds_bucket{route=\"" << route << "\",le=\""
           << kLatencyBuckets[k] << "\"} " << h.buckets[k] << "\n";
     }
-    out << "granular_http_request_duration_seconds_bucket{route=\"" << route
-        << "\",le=\"+Inf\"} " << h.count << "\n";
+    out << "granular_http_request_duration_seconds_bucket{route=\"" << route << "\",le=\"+Inf\"} "
+        << h.count << "\n";
     out << "granular_http_request_duration_seconds_sum{route=\"" << route << "\"} " << h.sum
         << "\n";
     out << "granular_http_request_duration_seconds_count{route=\"" << route << "\"} " << h.count

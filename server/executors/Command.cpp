@@ -32,8 +32,9 @@ std::string firstLines(const std::string& text) {
 
 std::string CommandResult::describe() const {
   if (startError) return "could not start: " + startError.message();
-  std::string text = timedOut ? "timed out" : exited ? "exit code " + std::to_string(code)
-                                                     : "killed by a signal";
+  std::string text = timedOut ? "timed out"
+                     : exited ? "exit code " + std::to_string(code)
+                              : "killed by a signal";
   const std::string detail = firstLines(err.empty() ? out : err);
   return detail.empty() ? text : text + ": " + detail;
 }

@@ -13,9 +13,9 @@ struct CommandResult {
   std::error_code startError;  ///< set when it could not be started at all
   bool exited = false;         ///< it exited (then `code`); false: killed or not started
   int code = -1;
-  bool timedOut = false;       ///< killed at the time limit
-  std::string out;             ///< its stdout
-  std::string err;             ///< its stderr
+  bool timedOut = false;  ///< killed at the time limit
+  std::string out;        ///< its stdout
+  std::string err;        ///< its stderr
   bool ok() const { return !startError && exited && code == 0; }
   /// One line for logs and error messages: "exit code 1: sbatch: error: ...".
   std::string describe() const;

@@ -24,12 +24,12 @@ struct ResourceRequest {
 /// How to run one worker process. Any command line works: the executors know nothing of
 /// granular-worker's own options.
 struct LaunchSpec {
-  std::string jobId;                   ///< the granular job id (Slurm job name and tag)
-  std::filesystem::path jobDirectory;  ///< the job's directory (on shared storage for Slurm)
-  std::filesystem::path program;       ///< the executable (granular-worker)
-  std::vector<std::string> arguments;  ///< argv[1..]
-  std::filesystem::path logFile;       ///< stderr is appended here
-  std::filesystem::path lockFile;      ///< held (flock) by the worker for its whole life
+  std::string jobId;                     ///< the granular job id (Slurm job name and tag)
+  std::filesystem::path jobDirectory;    ///< the job's directory (on shared storage for Slurm)
+  std::filesystem::path program;         ///< the executable (granular-worker)
+  std::vector<std::string> arguments;    ///< argv[1..]
+  std::filesystem::path logFile;         ///< stderr is appended here
+  std::filesystem::path lockFile;        ///< held (flock) by the worker for its whole life
   std::vector<std::string> environment;  ///< extra NAME=value entries
   ResourceRequest resources;
 };

@@ -7,10 +7,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <atomic>
 #include <mutex>
 
 #include "Executor.hpp"
@@ -154,7 +154,8 @@ std::unique_ptr<Execution> LocalExecutor::start(const LaunchSpec& spec, std::err
     error = std::error_code(errno, std::generic_category());
     return nullptr;
   }
-  const int logFd = ::open(spec.logFile.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
+  const int logFd =
+      ::open(spec.logFile.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
   const int lockFd = ::open(spec.lockFile.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
   const int nullFd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   auto closeAll = [&] {

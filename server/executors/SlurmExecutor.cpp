@@ -162,9 +162,9 @@ std::vector<SlurmJobInfo> parseSqueueJson(const std::string& text) {
 }
 
 bool isTerminalSlurmState(const std::string& state) {
-  static const char* const kTerminal[] = {"COMPLETED", "FAILED",       "CANCELLED", "TIMEOUT",
-                                          "NODE_FAIL", "OUT_OF_MEMORY", "BOOT_FAIL", "DEADLINE",
-                                          "PREEMPTED", "REVOKED",      "SPECIAL_EXIT"};
+  static const char* const kTerminal[] = {"COMPLETED", "FAILED",        "CANCELLED",   "TIMEOUT",
+                                          "NODE_FAIL", "OUT_OF_MEMORY", "BOOT_FAIL",   "DEADLINE",
+                                          "PREEMPTED", "REVOKED",       "SPECIAL_EXIT"};
   for (const char* s : kTerminal) {
     if (state == s) return true;
   }
@@ -187,11 +187,14 @@ std::string slurmBatchScript(const LaunchSpec& spec) {
   const fs::path dir = spec.jobDirectory;
   std::string script =
       "#!/bin/sh\n"
-      "# granular job " + spec.jobId + ", written by granulard's Slurm executor.\n"
+      "# granular job " +
+      spec.jobId +
+      ", written by granulard's Slurm executor.\n"
       "# The shell outlives SIGTERM (time limit, scancel) so that it records the worker's exit\n"
       "# code; the worker itself checkpoints on SIGTERM.\n"
       "trap 'true' TERM INT\n"
-      "cd " + shellQuote(dir.string()) + " || exit 1\n";
+      "cd " +
+      shellQuote(dir.string()) + " || exit 1\n";
   for (const std::string& entry : spec.environment) {
     const auto eq = entry.find('=');
     if (eq == std::string::npos || eq == 0) continue;

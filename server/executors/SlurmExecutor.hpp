@@ -21,7 +21,7 @@ namespace granular::server {
 
 /// The daemon's Slurm settings (granulard --slurm-* flags).
 struct SlurmSettings {
-  std::string sbatch = "sbatch";    ///< executables (PATH is searched when there is no '/')
+  std::string sbatch = "sbatch";  ///< executables (PATH is searched when there is no '/')
   std::string squeue = "squeue";
   std::string scancel = "scancel";
   std::filesystem::path slurmConf;  ///< SLURM_CONF for the commands and the jobs; empty: inherit

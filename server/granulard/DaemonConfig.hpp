@@ -14,8 +14,8 @@ struct DaemonConfig {
   std::string host = "127.0.0.1";
   std::uint16_t port = 8470;
   std::filesystem::path dataDir = "granular-data";
-  int jobs = 1;                  ///< concurrent workers
-  int threads = 1;               ///< engine threads of a job whose spec does not say
+  int jobs = 1;     ///< concurrent workers
+  int threads = 1;  ///< engine threads of a job whose spec does not say
   std::filesystem::path tokenFile;
   std::string token;             ///< read from tokenFile
   std::filesystem::path worker;  ///< granular-worker; default next to granulard
@@ -41,11 +41,11 @@ struct DaemonConfig {
   std::filesystem::path slurmJobRoot;  ///< shared job directories; empty: DATA/jobs
   std::string slurmPartition;
   std::string slurmTimeLimit;
-  int slurmCpusPerJob = 0;             ///< 0: the job's engine threads
-  double slurmPollInterval = 5.0;      ///< seconds between two squeue calls
-  int slurmMaxJobs = 200;              ///< jobs handed to Slurm at once
+  int slurmCpusPerJob = 0;         ///< 0: the job's engine threads
+  double slurmPollInterval = 5.0;  ///< seconds between two squeue calls
+  int slurmMaxJobs = 200;          ///< jobs handed to Slurm at once
   std::vector<std::string> slurmSbatchArgs;
-  std::string slurmTag;                ///< comment tag of this daemon's jobs; empty: from DATA
+  std::string slurmTag;  ///< comment tag of this daemon's jobs; empty: from DATA
 };
 
 /// Parses the command line (and a --config file, TOML/INI with the flags' long names as keys).

@@ -12,21 +12,21 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <iostream>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
-#include <filesystem>
-#include <iostream>
 
 #include "DaemonConfig.hpp"
+#include "common/Log.hpp"
 #include "executors/Executor.hpp"
 #include "executors/SlurmExecutor.hpp"
 #include "granular/schema/Store.hpp"
 #include "http/Api.hpp"
 #include "http/HttpServer.hpp"
 #include "jobs/JobManager.hpp"
-#include "common/Log.hpp"
 #include "jobs/Sha256.hpp"
 
 #ifndef GRANULAR_ENGINE_VERSION
@@ -131,8 +131,7 @@ int main(int argc, char** argv) {
       return kExitDataDirLocked;
     }
     const std::string pidText = std::to_string(::getpid()) + "\n";
-    if (::ftruncate(lockFd, 0) != 0 ||
-        ::pwrite(lockFd, pidText.data(), pidText.size(), 0) < 0) {
+    if (::ftruncate(lockFd, 0) != 0 || ::pwrite(lockFd, pidText.data(), pidText.size(), 0) < 0) {
       logLine("note: cannot write the pid into " + lockPath.string());
     }
     granular::schema::Store store((config->dataDir / "granular.sqlite").string(),
@@ -176,9 +175,8 @@ int main(int argc, char** argv) {
       executors.push_back("slurm");
       std::string extra;
       for (const auto& a : settings.extraSbatchArguments) extra += " " + a;
-      logLine("Slurm executor: " + settings.sbatch + extra + ", jobs in " +
-              slot.jobRoot.string() + ", tag " + settings.tag +
-              (config->executor == "slurm" ? " (the default)" : ""));
+      logLine("Slurm executor: " + settings.sbatch + extra + ", jobs in " + slot.jobRoot.string() +
+              ", tag " + settings.tag + (config->executor == "slurm" ? " (the default)" : ""));
     }
 
     ApiConfig apiConfig;

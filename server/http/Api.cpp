@@ -1,8 +1,8 @@
 #include "Api.hpp"
 
-#include <boost/json.hpp>
 #include <algorithm>
 #include <atomic>
+#include <boost/json.hpp>
 #include <cctype>
 #include <charconv>
 #include <filesystem>
@@ -13,18 +13,18 @@
 #include <cmath>
 #include <set>
 
+#include "JobFiles.hpp"
+#include "StaticFiles.hpp"
+#include "common/Log.hpp"
 #include "granular/analysis/Aggregate.hpp"
 #include "granular/analysis/Plots.hpp"
 #include "granular/schema/ConfigError.hpp"
-#include "granular/schema/StatisticsJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/NumberText.hpp"
 #include "granular/schema/PackingTables.hpp"
 #include "granular/schema/SpeedAccuracyJson.hpp"
-#include "JobFiles.hpp"
-#include "StaticFiles.hpp"
-#include "common/Log.hpp"
+#include "granular/schema/StatisticsJson.hpp"
 #include "jobs/SpeedAccuracy.hpp"
 #include "jobs/StudyPlanner.hpp"
 
@@ -65,12 +65,11 @@ json::object jobJson(const JobRecord& j, const std::vector<std::string>& studies
       {"analysis", parseStored(j.analysis)},
       {"seed", j.seed},
       {"attempts", j.attempts},
-      {"progress",
-       json::object{{"fraction", j.progress},
-                    {"step", j.step},
-                    {"steps_max", j.stepsMax},
-                    {"ke", optionalValue(j.kineticEnergy)},
-                    {"particle_steps_per_s", optionalValue(j.particleStepsPerSecond)}}},
+      {"progress", json::object{{"fraction", j.progress},
+                                {"step", j.step},
+                                {"steps_max", j.stepsMax},
+                                {"ke", optionalValue(j.kineticEnergy)},
+                                {"particle_steps_per_s", optionalValue(j.particleStepsPerSecond)}}},
       {"created_at", j.createdAt},
       {"started_at", optionalValue(j.startedAt)},
       {"finished_at", optionalValue(j.finishedAt)},
@@ -79,8 +78,8 @@ json::object jobJson(const JobRecord& j, const std::vector<std::string>& studies
       {"engine_version", j.engineVersion},
       {"executor", j.executor.empty() ? json::value(nullptr) : json::value(j.executor)},
       {"worker_pid", j.workerPid ? json::value(*j.workerPid) : json::value(nullptr)},
-      {"executor_request", j.executorRequest.empty() ? json::value(nullptr)
-                                                     : parseStored(j.executorRequest)},
+      {"executor_request",
+       j.executorRequest.empty() ? json::value(nullptr) : parseStored(j.executorRequest)},
       {"slurm_job_id", j.slurmJobId ? json::value(*j.slurmJobId) : json::value(nullptr)},
       {"hash", j.hash},
       {"studies", studyIds}};
@@ -216,10 +215,9 @@ std::optional<HttpResponse> parseLimit(const HttpRequest& request, int& limit) {
   const auto r = std::from_chars(text.data(), text.data() + text.size(), limit);
   if (r.ec != std::errc() || r.ptr != text.data() + text.size() || limit < 1 ||
       limit > Api::kMaxListLimit) {
-    return errorResponse(400, "invalid_parameter",
-                         "limit must be an integer in [1, " + std::to_string(Api::kMaxListLimit) +
-                             "]",
-                         "limit");
+    return errorResponse(
+        400, "invalid_parameter",
+        "limit must be an integer in [1, " + std::to_string(Api::kMaxListLimit) + "]", "limit");
   }
   return std::nullopt;
 }
@@ -283,12 +281,10 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
         [this](const R&, const P& p) { return jobPlotList(p.at("id")); });
   r.add("GET", "/v1/jobs/{id}/plots/{name}.svg",
         [this](const R&, const P& p) { return jobPlot(p.at("id"), p.at("name")); });
-  r.add("GET", "/", [this](const R&, const P&) {
-    return serveStaticFile(m_config.webRoot, "index.html");
-  });
-  r.add("GET", "/web/{name}", [this](const R&, const P& p) {
-    return serveStaticFile(m_config.webRoot, p.at("name"));
-  });
+  r.add("GET", "/",
+        [this](const R&, const P&) { return serveStaticFile(m_config.webRoot, "index.html"); });
+  r.add("GET", "/web/{name}",
+        [this](const R&, const P& p) { return serveStaticFile(m_config.webRoot, p.at("name")); });
   r.add("GET", "/v1/query", [this](const R& q, const P&) { return query(q); });
   r.add("GET", "/healthz", [this](const R&, const P&) { return health(); });
   r.add("GET", "/metrics", [this](const R&, const P&) { return this->metrics(); });
@@ -301,9 +297,8 @@ bool Api::authorised(const HttpRequest& request) const {
   const std::string& header = request.authorization;
   const bool bearer =
       header.size() >= kScheme.size() &&
-      std::equal(kScheme.begin(), kScheme.end(), header.begin(), [](char a, char b) {
-        return a == std::tolower(static_cast<unsigned char>(b));
-      });
+      std::equal(kScheme.begin(), kScheme.end(), header.begin(),
+                 [](char a, char b) { return a == std::tolower(static_cast<unsigned char>(b)); });
   const std::string presented = bearer ? header.substr(kScheme.size()) : "";
   return constantTimeEquals(presented, m_config.token);
 }
@@ -364,22 +359,23 @@ HttpResponse Api::postStudy(const HttpRequest& request) const {
       for (const auto& job : plan.jobs) {
         const auto stored = m_store.job(job.id);
         if (stored) ++existing;
-        jobs.push_back(json::object{
-            {"id", job.id},
-            {"sweep", parseStored(job.sweep)},
-            {"params", parseStored(job.params)},
-            {"analysis", parseStored(job.analysis)},
-            {"stored_state",
-             stored ? json::value(schema::jobStateName(stored->state)) : json::value(nullptr)}});
+        jobs.push_back(
+            json::object{{"id", job.id},
+                         {"sweep", parseStored(job.sweep)},
+                         {"params", parseStored(job.params)},
+                         {"analysis", parseStored(job.analysis)},
+                         {"stored_state", stored ? json::value(schema::jobStateName(stored->state))
+                                                 : json::value(nullptr)}});
       }
       const std::int64_t total = static_cast<std::int64_t>(plan.jobs.size());
-      return jsonResponse(200, jsonText(json::object{{"dry_run", true},
-                                                     {"id", plan.study.id},
-                                                     {"name", plan.study.name},
-                                                     {"exists", m_store.study(plan.study.id).has_value()},
-                                                     {"new_jobs", total - existing},
-                                                     {"reused_jobs", existing},
-                                                     {"jobs", jobs}}));
+      return jsonResponse(
+          200, jsonText(json::object{{"dry_run", true},
+                                     {"id", plan.study.id},
+                                     {"name", plan.study.name},
+                                     {"exists", m_store.study(plan.study.id).has_value()},
+                                     {"new_jobs", total - existing},
+                                     {"reused_jobs", existing},
+                                     {"jobs", jobs}}));
     }
   }
   const auto outcome = m_store.insertStudy(plan.study, plan.jobs);
@@ -416,9 +412,9 @@ HttpResponse Api::deleteStudy(const std::string& id) const {
     const auto job = m_store.job(member.jobId);
     if (!job || (job->state != JobState::Queued && job->state != JobState::Running)) continue;
     if (m_store.studiesOfJob(job->id).size() > 1) continue;
-    return errorResponse(409, "not_finished",
-                         "study " + id + " has unfinished job " + job->id +
-                             "; cancel the study first");
+    return errorResponse(
+        409, "not_finished",
+        "study " + id + " has unfinished job " + job->id + "; cancel the study first");
   }
   const auto outcome = m_store.deleteStudy(id);
   if (!outcome) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
@@ -426,8 +422,8 @@ HttpResponse Api::deleteStudy(const std::string& id) const {
   json::array kept;
   for (const auto& j : outcome->deletedJobs) deleted.emplace_back(j);
   for (const auto& j : outcome->keptJobs) kept.emplace_back(j);
-  return jsonResponse(200, jsonText(json::object{
-                               {"deleted", id}, {"deleted_jobs", deleted}, {"kept_jobs", kept}}));
+  return jsonResponse(
+      200, jsonText(json::object{{"deleted", id}, {"deleted_jobs", deleted}, {"kept_jobs", kept}}));
 }
 
 HttpResponse Api::getStudy(const std::string& id) const {
@@ -450,12 +446,12 @@ HttpResponse Api::getStudy(const std::string& id) const {
     countJson[s] = counts[s];
   }
   return jsonResponse(200, jsonText(json::object{{"id", study->id},
-                                                        {"name", study->name},
-                                                        {"created_at", study->createdAt},
-                                                        {"state", summaryState(counts)},
-                                                        {"counts", countJson},
-                                                        {"spec", parseStored(study->spec)},
-                                                        {"jobs", jobs}}));
+                                                 {"name", study->name},
+                                                 {"created_at", study->createdAt},
+                                                 {"state", summaryState(counts)},
+                                                 {"counts", countJson},
+                                                 {"spec", parseStored(study->spec)},
+                                                 {"jobs", jobs}}));
 }
 
 std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
@@ -468,7 +464,8 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
     json::value sweep = parseStored(member.sweep);
     json::object params = sweep.is_object() ? sweep.get_object() : json::object{};
     // a speed-accuracy study's probe job measures the settings; it is not a sample
-    if (const auto* series = params.if_contains("series"); series && *series == kProbeSeries) continue;
+    if (const auto* series = params.if_contains("series"); series && *series == kProbeSeries)
+      continue;
     params.erase("seed");
     for (const auto& [k, v] : params) groupBy.insert(std::string(k));
     const std::string key = schema::canonicalText(params);
@@ -486,8 +483,8 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
     json::object stats;
     for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
     try {
-      g.samples.push_back(schema::statisticsFromJson(
-          json::object{{"packing", parseStored(result->packing)}, {"statistics", std::move(stats)}}));
+      g.samples.push_back(schema::statisticsFromJson(json::object{
+          {"packing", parseStored(result->packing)}, {"statistics", std::move(stats)}}));
     } catch (const std::invalid_argument& e) {
       logLine("study " + id + ": the results of job " + job->id + " are not readable: " + e.what());
     }
@@ -517,12 +514,9 @@ HttpResponse Api::studyResults(const std::string& id) const {
   }
   json::array groupByJson;
   for (const auto& k : groupBy) groupByJson.emplace_back(k);
-  json::object body{{"study", study->id},
-                    {"name", study->name},
-                    {"kind", studyKind(*study)},
-                    {"group_by", groupByJson},
-                    {"aggregated_over", "seed"},
-                    {"groups", out}};
+  json::object body{{"study", study->id},        {"name", study->name},
+                    {"kind", studyKind(*study)}, {"group_by", groupByJson},
+                    {"aggregated_over", "seed"}, {"groups", out}};
   if (studyKind(*study) == kStudyKindSpeedAccuracy) {
     body["speed_accuracy"] = speedAccuracyJson(speedAccuracyRuns(m_store, id));
     const auto map = storedStabilityMap(m_store, id);  // null until the probe job succeeded
@@ -556,7 +550,8 @@ HttpResponse Api::studyPlot(const std::string& id, const std::string& name) cons
   const auto study = m_store.study(id);
   if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
   if (studyKind(*study) == kStudyKindSpeedAccuracy &&
-      std::find(kSpeedAccuracyPlots.begin(), kSpeedAccuracyPlots.end(), name) != kSpeedAccuracyPlots.end()) {
+      std::find(kSpeedAccuracyPlots.begin(), kSpeedAccuracyPlots.end(), name) !=
+          kSpeedAccuracyPlots.end()) {
     return speedAccuracyPlot(*study, name);
   }
   if (std::find(kStudyPlots.begin(), kStudyPlots.end(), name) == kStudyPlots.end()) {
@@ -566,7 +561,8 @@ HttpResponse Api::studyPlot(const std::string& id, const std::string& name) cons
   std::vector<StudyGroup> groups = studyGroups(id, groupBy);
   // one curve per value of the swept parameter: its value when the study sweeps one number,
   // else the group's index (e.g. law = hooke | hertz)
-  const std::string parameter = groupBy.size() == 1 ? *groupBy.begin() : (groupBy.empty() ? "study" : "group");
+  const std::string parameter =
+      groupBy.size() == 1 ? *groupBy.begin() : (groupBy.empty() ? "study" : "group");
   std::vector<std::pair<double, std::vector<schema::Statistics>>> curves;
   for (std::size_t g = 0; g < groups.size(); ++g) {
     std::vector<schema::Statistics>& samples = groups[g].samples;
@@ -595,19 +591,22 @@ HttpResponse Api::studyPlot(const std::string& id, const std::string& name) cons
   return response;
 }
 
-HttpResponse Api::speedAccuracyPlot(const schema::StudyRecord& study, const std::string& name) const {
+HttpResponse Api::speedAccuracyPlot(const schema::StudyRecord& study,
+                                    const std::string& name) const {
   std::string svg;
   if (name == "stability") {
     // drawn by the probe job and stored with its result
     const auto probe = probeJobOf(m_store, study.id);
     const auto stored = probe ? m_store.plot(*probe, "stability") : std::nullopt;
-    if (!stored) return errorResponse(409, "not_ready", "study " + study.id + " has no stability map yet");
+    if (!stored)
+      return errorResponse(409, "not_ready", "study " + study.id + " has no stability map yet");
     svg = *stored;
   } else {
     const auto runs = speedAccuracyRuns(m_store, study.id);
     const bool any = std::any_of(runs.begin(), runs.end(),
                                  [](const auto& r) { return std::isfinite(r.wallSeconds); });
-    if (!any) return errorResponse(409, "not_ready", "study " + study.id + " has no succeeded job yet");
+    if (!any)
+      return errorResponse(409, "not_ready", "study " + study.id + " has no succeeded job yet");
     try {
       svg = analysis::renderSpeedAccuracyChart(runs, "speed against accuracy: " + study.name);
     } catch (const std::exception& e) {
@@ -676,11 +675,11 @@ HttpResponse Api::jobResults(const std::string& id) const {
   const auto job = m_store.job(id);
   if (!job) return jobNotFound(id);
   if (job->state != JobState::Succeeded) {
-    json::object body{{"error", json::object{{"code", "not_ready"},
-                                             {"message", "job " + id + " is " +
-                                                             schema::jobStateName(job->state) +
-                                                             ", results exist once it succeeds"}}},
-                      {"state", schema::jobStateName(job->state)}};
+    json::object body{
+        {"error", json::object{{"code", "not_ready"},
+                               {"message", "job " + id + " is " + schema::jobStateName(job->state) +
+                                               ", results exist once it succeeds"}}},
+        {"state", schema::jobStateName(job->state)}};
     if (!job->error.empty()) body["job_error"] = parseStored(job->error);
     return jsonResponse(409, jsonText(body));
   }
@@ -689,17 +688,16 @@ HttpResponse Api::jobResults(const std::string& id) const {
   json::object stats;
   for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
   return jsonResponse(200, jsonText(json::object{{"job", id},
-                                                        {"state", result->state},
-                                                        {"params", parseStored(result->params)},
-                                                        {"packing", parseStored(result->packing)},
-                                                        {"run", parseStored(result->run)},
-                                                        {"statistics", stats}}));
+                                                 {"state", result->state},
+                                                 {"params", parseStored(result->params)},
+                                                 {"packing", parseStored(result->packing)},
+                                                 {"run", parseStored(result->run)},
+                                                 {"statistics", stats}}));
 }
 
 std::optional<HttpResponse> Api::checkTableRequest(const HttpRequest& request,
                                                    const std::string& id, bool particles,
-                                                   TableFormat& format,
-                                                   JobRecord& job) const {
+                                                   TableFormat& format, JobRecord& job) const {
   if (auto bad = rejectUnknownParameters(request, {"format"})) return bad;
   if (auto bad = parseFormat(request, particles, format)) return bad;
   auto found = m_store.job(id);
@@ -735,7 +733,8 @@ Api::LammpsFrame Api::lammpsFrame(const JobRecord& job, bool countContacts) cons
   frame.box = schema::lammpsBox(cell, cell.baseZ, top);
   if (const auto result = m_store.result(job.id)) {
     const json::value run = parseStored(result->run);
-    if (const json::value* steps = run.is_object() ? run.as_object().if_contains("steps") : nullptr) {
+    if (const json::value* steps =
+            run.is_object() ? run.as_object().if_contains("steps") : nullptr) {
       if (steps->is_int64()) frame.step = steps->as_int64();
     }
   }
@@ -753,17 +752,17 @@ HttpResponse Api::jobContacts(const HttpRequest& request, const std::string& id)
     schema::appendLammpsDumpHeader(header, frame.box, frame.step, true, frame.contacts);
     std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
     response.contentType = "text/plain";
-    response.stream = sequence({textPart(std::move(header)),
-                                rowsPart<schema::ContactCursor, Contact>(
-                                    cursor, schema::appendLammpsDumpContact)});
+    response.stream =
+        sequence({textPart(std::move(header)), rowsPart<schema::ContactCursor, Contact>(
+                                                   cursor, schema::appendLammpsDumpContact)});
     return response;
   }
   const bool csv = format == TableFormat::Csv;
   std::shared_ptr<schema::ContactCursor> cursor = m_store.contacts(id);
   response.contentType = csv ? "text/csv" : "application/json";
   response.stream = tableProducer<schema::ContactCursor, Contact>(
-      cursor, csv, schema::contactCsvHeader(),
-      "{\"job\":\"" + id + "\",\"contacts\":[", appendContact);
+      cursor, csv, schema::contactCsvHeader(), "{\"job\":\"" + id + "\",\"contacts\":[",
+      appendContact);
   return response;
 }
 
@@ -789,8 +788,8 @@ HttpResponse Api::jobParticles(const HttpRequest& request, const std::string& id
       std::string between;
       schema::appendLammpsDataVelocitiesHeader(between);
       parts.push_back(textPart(std::move(between)));
-      parts.push_back(rowsPart<schema::ParticleCursor, Particle>(
-          m_store.particles(id), schema::appendLammpsDataVelocity));
+      parts.push_back(rowsPart<schema::ParticleCursor, Particle>(m_store.particles(id),
+                                                                 schema::appendLammpsDataVelocity));
     }
     response.contentType = "text/plain";
     response.stream = sequence(std::move(parts));
@@ -800,8 +799,8 @@ HttpResponse Api::jobParticles(const HttpRequest& request, const std::string& id
   std::shared_ptr<schema::ParticleCursor> cursor = m_store.particles(id);
   response.contentType = csv ? "text/csv" : "application/json";
   response.stream = tableProducer<schema::ParticleCursor, Particle>(
-      cursor, csv, schema::particleCsvHeader(),
-      "{\"job\":\"" + id + "\",\"particles\":[", appendParticle);
+      cursor, csv, schema::particleCsvHeader(), "{\"job\":\"" + id + "\",\"particles\":[",
+      appendParticle);
   return response;
 }
 
@@ -813,7 +812,8 @@ HttpResponse Api::jobPlot(const std::string& id, const std::string& name) const 
                      });
   const auto svg = valid ? m_store.plot(id, name) : std::nullopt;
   if (!svg) {
-    return errorResponse(404, "not_found", "job " + id + " has no plot " + name.substr(0, kMaxPlotName));
+    return errorResponse(404, "not_found",
+                         "job " + id + " has no plot " + name.substr(0, kMaxPlotName));
   }
   HttpResponse response;
   response.contentType = "image/svg+xml";
@@ -876,12 +876,14 @@ HttpResponse Api::metrics() const {
     text += "granular_jobs{state=\"" + std::string(schema::jobStateName(state)) + "\"} " +
             std::to_string(n) + "\n";
   }
-  text += "# HELP granular_queue_depth Jobs waiting for a worker.\n"
-          "# TYPE granular_queue_depth gauge\ngranular_queue_depth " +
-          std::to_string(counts.at(JobState::Queued)) + "\n";
-  text += "# HELP granular_workers_running Worker processes running now.\n"
-          "# TYPE granular_workers_running gauge\ngranular_workers_running " +
-          std::to_string(m_jobs.runningCount()) + "\n";
+  text +=
+      "# HELP granular_queue_depth Jobs waiting for a worker.\n"
+      "# TYPE granular_queue_depth gauge\ngranular_queue_depth " +
+      std::to_string(counts.at(JobState::Queued)) + "\n";
+  text +=
+      "# HELP granular_workers_running Worker processes running now.\n"
+      "# TYPE granular_workers_running gauge\ngranular_workers_running " +
+      std::to_string(m_jobs.runningCount()) + "\n";
   HttpResponse response;
   response.contentType = "text/plain; version=0.0.4";
   response.body = std::move(text);

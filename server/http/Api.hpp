@@ -2,17 +2,17 @@
 /// granulard's HTTP API as a route table over typed handlers. No sockets here: `handle` is a
 /// function from request to response (plus the route name for metrics).
 
+#include <boost/json.hpp>
 #include <filesystem>
 #include <map>
-#include <set>
-#include <vector>
-#include <boost/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "HttpTypes.hpp"
-#include "common/Metrics.hpp"
 #include "Router.hpp"
+#include "common/Metrics.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/Statistics.hpp"
 #include "granular/schema/Store.hpp"

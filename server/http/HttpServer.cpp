@@ -25,7 +25,6 @@ namespace {
 constexpr auto kWriteTimeout = std::chrono::seconds(60);
 constexpr auto kTuple = asio::experimental::as_tuple(asio::use_awaitable);
 
-
 }  // namespace
 
 bool toRequest(const http::request<http::string_body>& in, HttpRequest& out) {
@@ -93,8 +92,7 @@ struct HttpServer::Impl {
           co_await asio::async_write(stream, http::make_chunk(asio::buffer(piece)), kTuple);
       if (ec) co_return;
     }
-    std::tie(ec, std::ignore) =
-        co_await asio::async_write(stream, http::make_chunk_last(), kTuple);
+    std::tie(ec, std::ignore) = co_await asio::async_write(stream, http::make_chunk_last(), kTuple);
   }
 
   asio::awaitable<void> session(tcp::socket socket) {
@@ -141,8 +139,7 @@ struct HttpServer::Impl {
         }
         const bool keepAlive = message.keep_alive();
         co_await send(stream, response, message.version(), keepAlive, ec);
-        metrics.recordRequest(request.method.empty() ? "?" : request.method, route,
-                              response.status,
+        metrics.recordRequest(request.method.empty() ? "?" : request.method, route, response.status,
                               std::chrono::duration<double>(Clock::now() - start).count());
         if (ec || !keepAlive) break;
       }

@@ -15,10 +15,10 @@ namespace granular::server {
 
 /// Limits and threads of the server.
 struct HttpServerConfig {
-  std::size_t maxBodyBytes = 1 << 20;    ///< larger request bodies get 413
-  std::size_t maxHeaderBytes = 16 << 10; ///< larger request headers get 431
-  double idleTimeoutSeconds = 60.0;      ///< a keep-alive connection idle this long is closed
-  int threads = 4;                       ///< threads running the I/O context
+  std::size_t maxBodyBytes = 1 << 20;     ///< larger request bodies get 413
+  std::size_t maxHeaderBytes = 16 << 10;  ///< larger request headers get 431
+  double idleTimeoutSeconds = 60.0;       ///< a keep-alive connection idle this long is closed
+  int threads = 4;                        ///< threads running the I/O context
 };
 
 /// Serves Api over HTTP until a termination signal.

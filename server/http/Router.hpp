@@ -31,8 +31,8 @@ class Router {
 
  private:
   struct Segment {
-    std::string literal;   ///< text to match, or the suffix after a capture
-    std::string capture;   ///< parameter name; empty for a literal segment
+    std::string literal;  ///< text to match, or the suffix after a capture
+    std::string capture;  ///< parameter name; empty for a literal segment
   };
   struct Route {
     std::string method;

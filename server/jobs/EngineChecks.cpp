@@ -52,11 +52,12 @@ json::value requestJson(const std::vector<EngineJobCheck>& jobs,
   if (collisionTimes) {
     json::array factors;
     for (double f : collisionTimes->knFactors) factors.push_back(schema::exactNumber(f));
-    request["collision_times"] = json::object{{"law", schema::contactLawName(collisionTimes->law)},
-                                              {"kn", schema::exactNumber(collisionTimes->kn)},
-                                              {"kt", schema::exactNumber(collisionTimes->kt)},
-                                              {"gamma_n", schema::exactNumber(collisionTimes->gammaN)},
-                                              {"kn_factors", factors}};
+    request["collision_times"] =
+        json::object{{"law", schema::contactLawName(collisionTimes->law)},
+                     {"kn", schema::exactNumber(collisionTimes->kn)},
+                     {"kt", schema::exactNumber(collisionTimes->kt)},
+                     {"gamma_n", schema::exactNumber(collisionTimes->gammaN)},
+                     {"kn_factors", factors}};
   }
   return request;
 }

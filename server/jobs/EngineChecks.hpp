@@ -19,9 +19,9 @@ inline constexpr double kEngineCheckTimeoutSeconds = 60.0;
 
 /// One job spec to check.
 struct EngineJobCheck {
-  std::string params;             ///< the job spec as JSON text
-  bool allowUnstableDt = false;   ///< accept dt at or above the critical time step
-  bool lammps = false;            ///< also refuse a LAMMPS job whose scene LAMMPS cannot model
+  std::string params;            ///< the job spec as JSON text
+  bool allowUnstableDt = false;  ///< accept dt at or above the critical time step
+  bool lammps = false;           ///< also refuse a LAMMPS job whose scene LAMMPS cannot model
 };
 
 /// The contact model whose collision times are wanted (exact values are passed on).

@@ -11,9 +11,9 @@
 #include <chrono>
 #include <fstream>
 
+#include "ResultIngestor.hpp"
 #include "common/Log.hpp"
 #include "granular/schema/JobSpecJson.hpp"
-#include "ResultIngestor.hpp"
 
 namespace granular::server {
 
@@ -79,8 +79,7 @@ JobManager::JobManager(schema::Store& store, Executor& executor, Metrics& metric
   slot->jobRoot = m_config.dataDir / "jobs";
   slot->maxConcurrent = m_config.maxConcurrent;
   m_slots.push_back(std::move(slot));
-  m_defaultExecutor =
-      m_config.defaultExecutor.empty() ? executor.name() : m_config.defaultExecutor;
+  m_defaultExecutor = m_config.defaultExecutor.empty() ? executor.name() : m_config.defaultExecutor;
 }
 
 JobManager::~JobManager() { shutdown(); }
@@ -112,9 +111,14 @@ LaunchSpec JobManager::launchSpec(const JobRecord& job, const ExecutorSlot& slot
   launch.jobId = job.id;
   launch.jobDirectory = dir;
   launch.program = m_config.worker;
-  launch.arguments = {"run", (dir / "spec.json").string(), "--out", dir.string(),
-                      "--checkpoint-every", schema::formatNumber(m_config.checkpointEverySeconds)};
-  if (isProbeJob(job)) launch.arguments = {"probe", (dir / "spec.json").string(), "--out", dir.string()};
+  launch.arguments = {"run",
+                      (dir / "spec.json").string(),
+                      "--out",
+                      dir.string(),
+                      "--checkpoint-every",
+                      schema::formatNumber(m_config.checkpointEverySeconds)};
+  if (isProbeJob(job))
+    launch.arguments = {"probe", (dir / "spec.json").string(), "--out", dir.string()};
   if (job.analysis != "{}") {
     launch.arguments.push_back("--analysis");
     launch.arguments.push_back((dir / "analysis.json").string());
@@ -195,8 +199,8 @@ void JobManager::pollLoop() {
         logLine(slot->executor->name() + " poll: " + e.what());
       }
     }
-    next = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                              std::chrono::duration<double>(interval));
+    next = Clock::now() +
+           std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(interval));
   }
 }
 
@@ -353,9 +357,8 @@ void JobManager::prepareAndStartJob(Active& active, const JobRecord& job, const 
   // a local worker of a previous daemon may still hold the lock; a Slurm job's worker is
   // not ours to kill (the batch script's flock refuses a second worker instead)
   if (!executor.survivesDaemon() && !waitForLock(dir / "lock")) {
-    m_store.markFailed(job.id,
-                       errorJson("worker_stuck", "a previous worker of this job does not exit"),
-                       false);
+    m_store.markFailed(
+        job.id, errorJson("worker_stuck", "a previous worker of this job does not exit"), false);
   } else if (fs::exists(dir / "result.json")) {
     ingest(job, dir);  // the worker finished while no daemon was watching
   } else {
@@ -395,11 +398,11 @@ void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchS
     } else if (!active.cancelled) {
       const std::string what = message.empty() ? ec.message() : message;
       logLine("job " + job.id + ": could not start on " + executor.name() + ": " + what);
-      m_store.markFailed(job.id,
-                         errorJson("worker_start_failed",
-                                   "could not start " + m_config.worker.string() + " on " +
-                                       executor.name() + ": " + what),
-                         false);
+      m_store.markFailed(
+          job.id,
+          errorJson("worker_start_failed", "could not start " + m_config.worker.string() + " on " +
+                                               executor.name() + ": " + what),
+          false);
     }
     return;
   }
@@ -416,10 +419,10 @@ void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchS
     execution->cancel();  // cancelled between scheduling and start
   }
   const auto slurmJobId = execution->slurmJobId();
-  logLine("job " + job.id + " started on " + executor.name() +
-          (execution->pid() > 0 ? ", worker pid " + std::to_string(execution->pid())
-                                : std::string()) +
-          (slurmJobId ? ", Slurm job " + std::to_string(*slurmJobId) : std::string()));
+  logLine(
+      "job " + job.id + " started on " + executor.name() +
+      (execution->pid() > 0 ? ", worker pid " + std::to_string(execution->pid()) : std::string()) +
+      (slurmJobId ? ", Slurm job " + std::to_string(*slurmJobId) : std::string()));
   follow(active, job, dir, *execution);
 }
 
@@ -505,15 +508,13 @@ void JobManager::finishRun(Active& active, const JobRecord& job, const fs::path&
     } else if (status.code == 0) {
       handleCrash(job, "exited 0 without writing result.json", dir);
     } else {
-      m_store.markFailed(job.id,
-                         errorJson("run_failed", fileTail(dir / "worker.log", kErrorTailBytes)),
-                         false);
+      m_store.markFailed(
+          job.id, errorJson("run_failed", fileTail(dir / "worker.log", kErrorTailBytes)), false);
     }
     return;
   }
   if (status.exited && status.code == 2) {
-    m_store.markFailed(job.id,
-                       errorJson("bad_spec", fileTail(dir / "worker.log", kErrorTailBytes)),
+    m_store.markFailed(job.id, errorJson("bad_spec", fileTail(dir / "worker.log", kErrorTailBytes)),
                        false);
     return;
   }
@@ -535,9 +536,8 @@ void JobManager::handleCrash(const JobRecord& job, const std::string& reason, co
   const auto current = m_store.job(job.id);
   const int attempts = (current ? current->attempts : job.attempts) + 1;
   if (attempts >= m_config.maxAttempts) {
-    const std::string message = "the worker " + reason + " on attempt " +
-                                std::to_string(attempts) + " of " +
-                                std::to_string(m_config.maxAttempts) + "; giving up";
+    const std::string message = "the worker " + reason + " on attempt " + std::to_string(attempts) +
+                                " of " + std::to_string(m_config.maxAttempts) + "; giving up";
     logLine("job " + job.id + ": " + message);
     m_store.markFailed(job.id,
                        errorJson("worker_crashed", message,
@@ -613,8 +613,8 @@ void JobManager::shutdown() {
   if (m_poller.joinable()) m_poller.join();
   {
     std::unique_lock lock(m_mutex);
-    const bool allDone = m_changed.wait_for(
-        lock, std::chrono::duration<double>(m_config.shutdownGraceSeconds), [&] {
+    const bool allDone =
+        m_changed.wait_for(lock, std::chrono::duration<double>(m_config.shutdownGraceSeconds), [&] {
           for (auto& [id, active] : m_active) {
             if (!active->finished) return false;
           }

@@ -14,23 +14,23 @@
 #include <thread>
 #include <vector>
 
+#include "common/Metrics.hpp"
 #include "executors/Executor.hpp"
 #include "granular/schema/Store.hpp"
-#include "common/Metrics.hpp"
 
 namespace granular::server {
 
 /// Settings of the job manager.
 struct JobManagerConfig {
-  std::filesystem::path dataDir;            ///< jobs live in dataDir/jobs/<id>/
-  std::filesystem::path worker;             ///< the granular-worker executable
-  int maxConcurrent = 1;                    ///< worker processes at once (--jobs)
-  int maxAttempts = 3;                      ///< worker starts before a crashing job fails
-  double checkpointEverySeconds = 5.0;      ///< passed to the worker
-  double progressWriteSeconds = 0.5;        ///< least interval between progress writes
-  double shutdownGraceSeconds = 30.0;       ///< SIGTERMed workers get this long to checkpoint
-  double orphanWaitSeconds = 20.0;          ///< a previous daemon's worker gets this to exit
-  bool keepBulkFiles = false;               ///< keep the CSVs and checkpoint after ingest
+  std::filesystem::path dataDir;        ///< jobs live in dataDir/jobs/<id>/
+  std::filesystem::path worker;         ///< the granular-worker executable
+  int maxConcurrent = 1;                ///< worker processes at once (--jobs)
+  int maxAttempts = 3;                  ///< worker starts before a crashing job fails
+  double checkpointEverySeconds = 5.0;  ///< passed to the worker
+  double progressWriteSeconds = 0.5;    ///< least interval between progress writes
+  double shutdownGraceSeconds = 30.0;   ///< SIGTERMed workers get this long to checkpoint
+  double orphanWaitSeconds = 20.0;      ///< a previous daemon's worker gets this to exit
+  bool keepBulkFiles = false;           ///< keep the CSVs and checkpoint after ingest
   /// The executor of jobs whose study names none; empty: the constructor's executor.
   std::string defaultExecutor;
 };

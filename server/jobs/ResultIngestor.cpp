@@ -74,7 +74,8 @@ IngestOutcome ingestJobDirectory(schema::Store& store, const std::string& jobId,
   const auto start = std::chrono::steady_clock::now();
   try {
     const fs::path resultPath = dir / "result.json";
-    if (fs::file_size(resultPath) > kMaxResultBytes) throw std::runtime_error("result.json too large");
+    if (fs::file_size(resultPath) > kMaxResultBytes)
+      throw std::runtime_error("result.json too large");
     boost::system::error_code ec;
     const json::value text = json::parse(readFile(resultPath), ec);
     if (ec) throw std::runtime_error("result.json is not a JSON object");
@@ -114,8 +115,7 @@ IngestOutcome ingestJobDirectory(schema::Store& store, const std::string& jobId,
     out.ok = false;
     out.error = e.what();
   }
-  out.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

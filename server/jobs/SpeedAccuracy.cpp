@@ -57,7 +57,8 @@ std::string seriesOf(const schema::StudyMember& member) {
 }
 
 /// One stored statistic of a succeeded job, parsed; null if absent.
-json::value storedStatistic(schema::Store& store, const std::string& jobId, const std::string& name) {
+json::value storedStatistic(schema::Store& store, const std::string& jobId,
+                            const std::string& name) {
   const auto job = store.job(jobId);
   if (!job || job->state != schema::JobState::Succeeded) return nullptr;
   const auto result = store.result(jobId);
@@ -78,15 +79,18 @@ struct ProbedRestitution {
 ProbedRestitution probedRestitution(const json::value& block, const std::string& jobId) {
   ProbedRestitution out;
   const json::value* jobs = block.is_object() ? block.get_object().if_contains("jobs") : nullptr;
-  const json::value* entry = jobs && jobs->is_object() ? jobs->get_object().if_contains(jobId) : nullptr;
+  const json::value* entry =
+      jobs && jobs->is_object() ? jobs->get_object().if_contains(jobId) : nullptr;
   if (entry == nullptr || !entry->is_object()) return out;
   const json::object& e = entry->get_object();
   try {
     if (const json::value* r = e.if_contains("restitution")) {
       out.restitution = schema::exactNumberFrom(*r, "restitution");
     }
-    if (const json::value* p = e.if_contains("phases"); p && p->is_array() && std::isfinite(out.restitution)) {
-      for (const auto& v : p->get_array()) out.phases.push_back(schema::exactNumberFrom(v, "phases[]"));
+    if (const json::value* p = e.if_contains("phases");
+        p && p->is_array() && std::isfinite(out.restitution)) {
+      for (const auto& v : p->get_array())
+        out.phases.push_back(schema::exactNumberFrom(v, "phases[]"));
     }
   } catch (const std::invalid_argument&) {
     return {};
@@ -121,12 +125,14 @@ void markParetoFront(std::vector<schema::SpeedAccuracyRun>& runs) {
     for (auto& r : runs) {
       if (r.series == "reference" || r.series == "seed") continue;
       const auto e = r.errors.find(q);
-      if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds)) continue;
+      if (e == r.errors.end() || !std::isfinite(e->second) || !std::isfinite(r.wallSeconds))
+        continue;
       bool dominated = false;
       for (const auto& s : runs) {
         if (&s == &r || s.series == "reference" || s.series == "seed") continue;
         const auto f = s.errors.find(q);
-        if (f == s.errors.end() || !std::isfinite(f->second) || !std::isfinite(s.wallSeconds)) continue;
+        if (f == s.errors.end() || !std::isfinite(f->second) || !std::isfinite(s.wallSeconds))
+          continue;
         if (s.wallSeconds <= r.wallSeconds && f->second <= e->second &&
             (s.wallSeconds < r.wallSeconds || f->second < e->second)) {
           dominated = true;
@@ -144,7 +150,8 @@ std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
   std::vector<json::value> pfns;
   std::vector<std::vector<double>> phases;  // restitution per contact phase
   const std::optional<std::string> probe = probeJobOf(store, studyId);
-  const json::value probed = probe ? storedStatistic(store, *probe, "restitution") : json::value(nullptr);
+  const json::value probed =
+      probe ? storedStatistic(store, *probe, "restitution") : json::value(nullptr);
   for (const auto& member : store.studyMembers(studyId)) {
     if (seriesOf(member) == kProbeSeries) continue;
     const auto job = store.job(member.jobId);
@@ -155,7 +162,8 @@ std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
     r.state = schema::jobStateName(job->state);
     if (sweep.is_object()) {
       const auto& o = sweep.get_object();
-      if (const auto* s = o.if_contains("series"); s && s->is_string()) r.series = std::string(s->get_string());
+      if (const auto* s = o.if_contains("series"); s && s->is_string())
+        r.series = std::string(s->get_string());
       r.stepsPerCollision = numberAt(sweep, {"steps_per_collision"});
       r.knFactor = o.contains("kn_factor") ? numberAt(sweep, {"kn_factor"}) : 1.0;
       r.dt = numberAt(sweep, {"dt"});
@@ -195,7 +203,8 @@ std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     const auto &x = runs[a], &y = runs[b];
-    if (seriesOrder(x.series) != seriesOrder(y.series)) return seriesOrder(x.series) < seriesOrder(y.series);
+    if (seriesOrder(x.series) != seriesOrder(y.series))
+      return seriesOrder(x.series) < seriesOrder(y.series);
     if (x.series == "kn") return x.knFactor < y.knFactor;
     return x.stepsPerCollision < y.stepsPerCollision;
   });
@@ -230,10 +239,11 @@ std::vector<schema::SpeedAccuracyRun> speedAccuracyRuns(schema::Store& store,
                           ? std::abs(v->second - w->second) / std::abs(w->second)
                           : kNaN;
       }
-      r.errors["pfn_ks"] = r.state == "succeeded" && ref->state == "succeeded"
-                               ? ksDistance(numbersAt(sortedPfn[k], "pfn", "f"), numbersAt(sortedPfn[k], "pfn", "p"),
-                                            numbersAt(refPfn, "pfn", "f"), numbersAt(refPfn, "pfn", "p"))
-                               : kNaN;
+      r.errors["pfn_ks"] =
+          r.state == "succeeded" && ref->state == "succeeded"
+              ? ksDistance(numbersAt(sortedPfn[k], "pfn", "f"), numbersAt(sortedPfn[k], "pfn", "p"),
+                           numbersAt(refPfn, "pfn", "f"), numbersAt(refPfn, "pfn", "p"))
+              : kNaN;
     }
   }
   markParetoFront(sorted);
@@ -275,11 +285,12 @@ json::value speedAccuracyJson(const std::vector<schema::SpeedAccuracyRun>& runs)
     if (!r.diagnostic.empty()) row["diagnostic"] = r.diagnostic;
     out.push_back(std::move(row));
   }
-  return json::object{{"quantities", quantities},
-                      {"reference", reference.empty() ? json::value(nullptr) : json::value(reference)},
-                      {"restitution_probe_speed", kRestitutionProbeSpeed},
-                      {"noise_floor", noiseFloor},
-                      {"runs", out}};
+  return json::object{
+      {"quantities", quantities},
+      {"reference", reference.empty() ? json::value(nullptr) : json::value(reference)},
+      {"restitution_probe_speed", kRestitutionProbeSpeed},
+      {"noise_floor", noiseFloor},
+      {"runs", out}};
 }
 
 std::optional<std::string> probeJobOf(schema::Store& store, const std::string& studyId) {

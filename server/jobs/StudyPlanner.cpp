@@ -1,7 +1,7 @@
 #include "StudyPlanner.hpp"
 
-#include <boost/json.hpp>
 #include <algorithm>
+#include <boost/json.hpp>
 #include <cmath>
 
 #include "Sha256.hpp"
@@ -29,10 +29,9 @@ const json::object& requireObject(const json::value& v, const std::string& field
 /// The top-level key of a dotted field path.
 std::string topKey(const std::string& field) { return field.substr(0, field.find('.')); }
 
-
 /// A number array of a speed_accuracy key, each value checked by `ok`.
-std::vector<double> numberList(const json::object& block, const char* key, std::vector<double> fallback,
-                               bool (*ok)(double), const char* rule) {
+std::vector<double> numberList(const json::object& block, const char* key,
+                               std::vector<double> fallback, bool (*ok)(double), const char* rule) {
   const json::value* v = block.if_contains(key);
   const std::string field = std::string("speed_accuracy.") + key;
   if (v == nullptr) return fallback;
@@ -70,8 +69,7 @@ std::string executorRequestFromJson(const json::value& value,
       throw ConfigError(field, field + " = \"" + kind + "\" must be \"local\" or \"slurm\"");
     }
     if (std::find(names.begin(), names.end(), kind) == names.end()) {
-      throw ConfigError(field, field + " = \"" + kind +
-                                   "\": this daemon has no " + kind +
+      throw ConfigError(field, field + " = \"" + kind + "\": this daemon has no " + kind +
                                    " executor (see granulard --slurm-* options)");
     }
   };
@@ -103,8 +101,9 @@ std::string executorRequestFromJson(const json::value& value,
     if (kind != "slurm") throw ConfigError(field, field + " applies to kind \"slurm\" only");
     if (key == "partition") {
       if (!v.is_string() || !isValidSlurmPartition(std::string(v.get_string()))) {
-        throw ConfigError(field, field + " must be a Slurm partition name (letters, digits, "
-                                         "'_', '-', '.'; several separated by commas)");
+        throw ConfigError(field, field +
+                                     " must be a Slurm partition name (letters, digits, "
+                                     "'_', '-', '.'; several separated by commas)");
       }
       request[key] = v;
     } else if (key == "time_limit") {
@@ -115,8 +114,9 @@ std::string executorRequestFromJson(const json::value& value,
         text = std::string(v.get_string());
       }
       if (text.empty() || !isValidSlurmTimeLimit(text)) {
-        throw ConfigError(field, field + " must be minutes (a positive integer) or a Slurm time "
-                                         "(\"MM:SS\", \"HH:MM:SS\", \"D-HH\", \"D-HH:MM:SS\")");
+        throw ConfigError(field, field +
+                                     " must be minutes (a positive integer) or a Slurm time "
+                                     "(\"MM:SS\", \"HH:MM:SS\", \"D-HH\", \"D-HH:MM:SS\")");
       }
       request[key] = text;
     } else {
@@ -135,15 +135,18 @@ SpeedAccuracyOptions speedAccuracyOptionsFromJson(const json::value* value) {
   if (value == nullptr) return o;
   const json::object& block = value->get_object();
   for (const auto& [key, v] : block) {
-    if (key != "steps_per_collision" && key != "kn_factors" && key != "reference_steps_per_collision" &&
-        key != "seed_run") {
-      throw ConfigError("speed_accuracy." + std::string(key), "unknown field speed_accuracy." + std::string(key));
+    if (key != "steps_per_collision" && key != "kn_factors" &&
+        key != "reference_steps_per_collision" && key != "seed_run") {
+      throw ConfigError("speed_accuracy." + std::string(key),
+                        "unknown field speed_accuracy." + std::string(key));
     }
   }
-  o.stepsPerCollision = numberList(block, "steps_per_collision", o.stepsPerCollision,
-                                   [](double x) { return x >= 0.5 && x <= 10000.0; }, "in [0.5, 10000]");
-  o.knFactors = numberList(block, "kn_factors", o.knFactors,
-                           [](double x) { return x >= 1e-3 && x < 1.0; }, "in [0.001, 1)");
+  o.stepsPerCollision = numberList(
+      block, "steps_per_collision", o.stepsPerCollision,
+      [](double x) { return x >= 0.5 && x <= 10000.0; }, "in [0.5, 10000]");
+  o.knFactors = numberList(
+      block, "kn_factors", o.knFactors, [](double x) { return x >= 1e-3 && x < 1.0; },
+      "in [0.001, 1)");
   if (const json::value* r = block.if_contains("reference_steps_per_collision")) {
     if (!r->is_number() || !(r->to_number<double>() > 0.0) || r->to_number<double>() > 20000.0) {
       throw ConfigError("speed_accuracy.reference_steps_per_collision",
@@ -152,7 +155,8 @@ SpeedAccuracyOptions speedAccuracyOptionsFromJson(const json::value* value) {
     o.referenceStepsPerCollision = r->to_number<double>();
   }
   if (const json::value* r = block.if_contains("seed_run")) {
-    if (!r->is_bool()) throw ConfigError("speed_accuracy.seed_run", "speed_accuracy.seed_run must be true or false");
+    if (!r->is_bool())
+      throw ConfigError("speed_accuracy.seed_run", "speed_accuracy.seed_run must be true or false");
     o.seedRun = r->get_bool();
   }
   if (!(o.referenceStepsPerCollision > o.stepsPerCollision.back())) {
@@ -214,9 +218,9 @@ std::vector<SpeedAccuracySetting> speedAccuracySettings(const json::object& base
   const double baseStepsPerCollision = tCol / baseJob.dt;
 
   std::vector<SpeedAccuracySetting> settings;
-  settings.push_back({settingFields(base, baseJob, tCol / o.referenceStepsPerCollision, 1.0),
-                      {{"series", "reference"},
-                       {"steps_per_collision", o.referenceStepsPerCollision}}});
+  settings.push_back(
+      {settingFields(base, baseJob, tCol / o.referenceStepsPerCollision, 1.0),
+       {{"series", "reference"}, {"steps_per_collision", o.referenceStepsPerCollision}}});
   for (auto it = o.stepsPerCollision.rbegin(); it != o.stepsPerCollision.rend(); ++it) {
     settings.push_back({settingFields(base, baseJob, tCol / *it, 1.0),
                         {{"series", "dt"}, {"steps_per_collision", *it}}});
@@ -235,9 +239,9 @@ std::vector<SpeedAccuracySetting> speedAccuracySettings(const json::object& base
   for (auto it = o.knFactors.rbegin(); it != o.knFactors.rend(); ++it) {
     const std::size_t k = static_cast<std::size_t>(it - o.knFactors.rbegin());
     const double dt = engine.softenedCollisionTimes.at(k) / baseStepsPerCollision;
-    settings.push_back({settingFields(base, baseJob, dt, *it),
-                        {{"series", "kn"}, {"kn_factor", *it},
-                         {"steps_per_collision", baseStepsPerCollision}}});
+    settings.push_back(
+        {settingFields(base, baseJob, dt, *it),
+         {{"series", "kn"}, {"kn_factor", *it}, {"steps_per_collision", baseStepsPerCollision}}});
   }
 
   return settings;
@@ -301,7 +305,8 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
 
   StudyPlan plan;
   const std::string canonicalAnalysis = schema::canonicalText(analysis);
-  std::string identity = "granular-study\n" + name + "\n" + canonicalAnalysis + "\nspeed-accuracy\n";
+  std::string identity =
+      "granular-study\n" + name + "\n" + canonicalAnalysis + "\nspeed-accuracy\n";
   std::vector<EngineJobCheck> checks;
   for (SpeedAccuracySetting& setting : settings) {
     schema::JobSpec job;
@@ -504,13 +509,15 @@ StudyPlan planStudyText(const std::string& body, const PlannerConfig& config) {
     const std::size_t at = std::min(consumed, body.size());
     const auto line = 1 + std::count(body.begin(), body.begin() + static_cast<long>(at), '\n');
     const auto lastNewline = body.rfind('\n', at == 0 ? 0 : at - 1);
-    const std::size_t column = lastNewline == std::string::npos || at == 0 ? at + 1 : at - lastNewline;
+    const std::size_t column =
+        lastNewline == std::string::npos || at == 0 ? at + 1 : at - lastNewline;
     throw JsonSyntaxError("the body is not valid JSON (error near line " + std::to_string(line) +
-                              ", column " + std::to_string(column) + ")");
+                          ", column " + std::to_string(column) + ")");
   }
   if (consumed < body.size()) {
-    const bool trailingSpace = std::all_of(body.begin() + static_cast<long>(consumed), body.end(),
-                                           [](char c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t'; });
+    const bool trailingSpace =
+        std::all_of(body.begin() + static_cast<long>(consumed), body.end(),
+                    [](char c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t'; });
     if (!trailingSpace) throw JsonSyntaxError("the body holds more than one JSON value");
   }
   return planStudy(parser.release(), config);

@@ -70,7 +70,8 @@ double exactMember(const json::object& o, const char* key, const std::string& wh
 /// The engine's verdict on one job spec: null, or {"field", "message"} of its ConfigError.
 json::value checkJob(const json::object& entry) {
   try {
-    const schema::JobSpec job = schema::jobSpecFromJsonText(stringMember(entry, "params", "jobs[]."));
+    const schema::JobSpec job =
+        schema::jobSpecFromJsonText(stringMember(entry, "params", "jobs[]."));
     engine::SceneSpec scene = engine::sceneSpecFromJob(job);
     scene.allowUnstableTimeStep = boolMember(entry, "allow_unstable_dt");
     engine::validateScene(scene);
@@ -94,7 +95,8 @@ json::object collisionTimes(const json::object& request) {
   model.kt = exactMember(request, "kt", where);
   model.gammaN = exactMember(request, "gamma_n", where);
   json::array soft;
-  if (const json::value* factors = request.if_contains("kn_factors"); factors && factors->is_array()) {
+  if (const json::value* factors = request.if_contains("kn_factors");
+      factors && factors->is_array()) {
     for (const json::value& f : factors->get_array()) {
       const double factor = schema::exactNumberFrom(f, where + "kn_factors[]");
       engine::SceneSpec s = model;
@@ -152,8 +154,8 @@ json::object restitutionBlock(const json::array& jobs, double speed) {
     double restitution = std::numeric_limits<double>::quiet_NaN();
     json::array phases;
     try {
-      const engine::SceneSpec scene =
-          engine::sceneSpecFromJob(schema::jobSpecFromJsonText(stringMember(e, "params", "jobs[].")));
+      const engine::SceneSpec scene = engine::sceneSpecFromJob(
+          schema::jobSpecFromJsonText(stringMember(e, "params", "jobs[].")));
       const engine::RestitutionProbe p = engine::restitution(scene, speed);
       restitution = p.restitution;
       if (std::isfinite(p.restitution)) {
@@ -197,7 +199,8 @@ int runProbeCommand(const std::string& specPath, const std::string& outDir) {
     const schema::StabilityMap map = engine::stabilityMap(options);
     writeFileAtomically((fs::path(outDir) / "plots" / "stability.svg").string(),
                         analysis::renderStabilityMap(map));
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     json::object result{
         {"state", "succeeded"},
         {"params", spec},

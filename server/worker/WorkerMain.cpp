@@ -1,6 +1,6 @@
 // granular-worker: runs one job.
-//   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS] [--lammps]
-//   granular-worker probe SPEC.json --out DIR   (a speed-accuracy study's probe job)
+//   granular-worker run SPEC.json --out DIR [--analysis FILE] [--checkpoint-every SECONDS]
+//   [--lammps] granular-worker probe SPEC.json --out DIR   (a speed-accuracy study's probe job)
 //   granular-worker check REQUEST.json          (the engine's checks at a study's submission)
 // writes DIR/result.json, DIR/particles.csv, DIR/contacts.csv, DIR/plots/ (with --lammps also
 // DIR/packing.data, DIR/particles.dump, DIR/contacts.dump).
@@ -57,9 +57,7 @@ constexpr int kExitFailed = 1;
 constexpr int kExitBadSpec = 2;
 constexpr int kExitInterrupted = 3;
 
-void emit(const json::object& event) {
-  std::cout << json::serialize(event) << '\n' << std::flush;
-}
+void emit(const json::object& event) { std::cout << json::serialize(event) << '\n' << std::flush; }
 
 /// Least interval between two writes of status.json while the run progresses [s].
 constexpr double kStatusEverySeconds = 2.0;
@@ -77,10 +75,13 @@ void writeStatus(const std::string& outDir, const std::string& state, std::int64
       {"state", state},
       {"step", step},
       {"steps_max", stepsMax},
-      {"fraction", stepsMax > 0 ? std::min(1.0, static_cast<double>(step) / static_cast<double>(stepsMax)) : 0.0},
+      {"fraction", stepsMax > 0
+                       ? std::min(1.0, static_cast<double>(step) / static_cast<double>(stepsMax))
+                       : 0.0},
       {"host", host},
       {"pid", static_cast<std::int64_t>(::getpid())},
-      {"updated_at", std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count()}};
+      {"updated_at",
+       std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count()}};
   if (exitCode) status["exit_code"] = *exitCode;
   try {
     std::error_code ec;
@@ -191,7 +192,8 @@ constexpr const char* kTableFiles[] = {"particles.csv", "contacts.csv", "packing
 /// --lammps: the packing as LAMMPS and OVITO read it (the lines the HTTP API serves for
 /// ?format=lammps|lammps-data): a data file whose box reaches the highest particle top, and one
 /// dump frame each of the particles and the contacts at the run's last step.
-void writeLammpsFiles(const schema::Packing& packing, std::int64_t step, const std::string& outDir) {
+void writeLammpsFiles(const schema::Packing& packing, std::int64_t step,
+                      const std::string& outDir) {
   std::ostringstream data, atoms, contacts;
   engine::writeLammpsData(packing, data, packing.cell.baseZ, schema::lammpsTop(packing));
   engine::writeLammpsAtomsDump(packing, step, atoms);
@@ -236,8 +238,9 @@ void emitProgress(const engine::Progress& p) {
         {"time", p.time},
         {"ke", p.kineticPerParticle},
         {"particle_steps_per_s", p.particleStepsPerSecond},
-        {"fraction", std::min(1.0, static_cast<double>(p.step) /
-                                       static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
+        {"fraction",
+         std::min(1.0, static_cast<double>(p.step) /
+                           static_cast<double>(std::max<std::int64_t>(p.stepsMax, 1)))}});
 }
 
 /// One job run in its directory: pour and settle on either engine, then the results.
@@ -251,7 +254,8 @@ class JobRunner {
         m_checkpointSeconds(checkpointSeconds),
         m_lammpsFiles(lammpsFiles),
         m_progressEvery(std::max<std::int64_t>(
-            100, std::min<std::int64_t>(10000, 2'000'000 / std::max<std::int64_t>(m_in.job.n, 1)))) {}
+            100,
+            std::min<std::int64_t>(10000, 2'000'000 / std::max<std::int64_t>(m_in.job.n, 1)))) {}
 
   /// Runs the job; returns the worker's exit code.
   int run() {
@@ -285,7 +289,10 @@ class JobRunner {
   /// The same pour on LAMMPS (MPI ranks = threads) in DIR/lammps; no checkpoint.
   int runLammps() {
     const std::int64_t steps = stepsMax();
-    emit({{"event", "started"}, {"step", 0}, {"steps_max", steps}, {"particles", m_in.job.n},
+    emit({{"event", "started"},
+          {"step", 0},
+          {"steps_max", steps},
+          {"particles", m_in.job.n},
           {"engine", "lammps"}});
     lammps::LammpsCallbacks callbacks;
     callbacks.progressEvery = m_progressEvery;
@@ -327,7 +334,9 @@ class JobRunner {
   int runGranular() {
     std::optional<engine::Simulation> sim;
     sim.emplace(startSimulation());
-    emit({{"event", "started"}, {"step", sim->stepCount()}, {"steps_max", stepsMax()},
+    emit({{"event", "started"},
+          {"step", sim->stepCount()},
+          {"steps_max", stepsMax()},
           {"particles", m_in.job.n}});
     g_lastStep = sim->stepCount();
     g_stepsMax = stepsMax();
@@ -451,16 +460,19 @@ int main(int argc, char** argv) {
   double checkpointSeconds = 30.0;
   bool lammpsFiles = false;
   CLI::App* run = app.add_subcommand("run", "pour, settle and analyse one job")->fallthrough();
-  run->add_option("spec", spec, "job spec JSON (a study's base block with sweep values)")->required();
+  run->add_option("spec", spec, "job spec JSON (a study's base block with sweep values)")
+      ->required();
   run->add_option("--out", out, "job directory (results, checkpoint)")->required();
   run->add_option("--analysis", analysisFile, "analysis options JSON (a study's analysis block)");
-  run->add_option("--checkpoint-every", checkpointSeconds, "seconds between checkpoints (0: only on signal)")
+  run->add_option("--checkpoint-every", checkpointSeconds,
+                  "seconds between checkpoints (0: only on signal)")
       ->check(CLI::NonNegativeNumber);
   run->add_flag("--lammps", lammpsFiles,
                 "also write the packing for LAMMPS and OVITO: packing.data (read_data, atom_style "
                 "sphere), particles.dump (dump custom) and contacts.dump (dump local)");
-  run->footer("Example: granular-worker run spec.json --out jobs/1\n"
-              "Exit codes: 0 done, 1 run failed, 2 bad spec, 3 interrupted (checkpoint written)");
+  run->footer(
+      "Example: granular-worker run spec.json --out jobs/1\n"
+      "Exit codes: 0 done, 1 run failed, 2 bad spec, 3 interrupted (checkpoint written)");
   std::string request;
   CLI::App* check = app.add_subcommand("check", "validate job specs and measure collision times");
   check->add_option("request", request, "check request JSON (see EngineCommands.hpp)")->required();
@@ -474,8 +486,9 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitBadSpec;
   }
   if (check->parsed()) return server::runCheckCommand(request);
-  const int code = probe->parsed() ? server::runProbeCommand(spec, out)
-                                   : runJob(spec, out, analysisFile, checkpointSeconds, lammpsFiles);
+  const int code = probe->parsed()
+                       ? server::runProbeCommand(spec, out)
+                       : runJob(spec, out, analysisFile, checkpointSeconds, lammpsFiles);
   const char* state = code == 0                  ? "succeeded"
                       : code == kExitFailed      ? "failed"
                       : code == kExitBadSpec     ? "bad_spec"

@@ -29,15 +29,18 @@ engine::Simulation crystal(int cellsPerSide, schema::ContactLaw law, double mu, 
   spec.lx = spec.ly = spec.lz = cellsPerSide * a;
   engine::Random rng(5);
   std::vector<engine::ParticleState> ps;
-  const double basis[4][3] = {{0.25, 0.25, 0.25}, {0.75, 0.75, 0.25}, {0.75, 0.25, 0.75}, {0.25, 0.75, 0.75}};
+  const double basis[4][3] = {
+      {0.25, 0.25, 0.25}, {0.75, 0.75, 0.25}, {0.75, 0.25, 0.75}, {0.25, 0.75, 0.75}};
   for (int x = 0; x < cellsPerSide; ++x)
     for (int y = 0; y < cellsPerSide; ++y)
       for (int z = 0; z < cellsPerSide; ++z)
         for (const auto& b : basis) {
           engine::ParticleState p;
-          p.position = {(x + b[0]) * a + rng.uniform(-1e-4, 1e-4), (y + b[1]) * a + rng.uniform(-1e-4, 1e-4),
+          p.position = {(x + b[0]) * a + rng.uniform(-1e-4, 1e-4),
+                        (y + b[1]) * a + rng.uniform(-1e-4, 1e-4),
                         (z + b[2]) * a + rng.uniform(-1e-4, 1e-4)};
-          p.velocity = {rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01)};
+          p.velocity = {rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01),
+                        rng.uniform(-0.01, 0.01)};
           ps.push_back(p);
         }
   return engine::Simulation(spec, ps);
@@ -45,12 +48,13 @@ engine::Simulation crystal(int cellsPerSide, schema::ContactLaw law, double mu, 
 
 void setCounters(benchmark::State& state, std::size_t particles) {
   state.counters["particles"] = static_cast<double>(particles);
-  state.counters["particle_steps_per_s"] =
-      benchmark::Counter(static_cast<double>(particles), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["particle_steps_per_s"] = benchmark::Counter(
+      static_cast<double>(particles), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void neighbourBuild(benchmark::State& state) {
-  engine::Simulation sim = crystal(static_cast<int>(state.range(0)), schema::ContactLaw::Hooke, 0.5, 1);
+  engine::Simulation sim =
+      crystal(static_cast<int>(state.range(0)), schema::ContactLaw::Hooke, 0.5, 1);
   for (auto _ : state) sim.rebuildNeighbours();
   setCounters(state, sim.mobileCount());
 }
@@ -63,8 +67,14 @@ void forceKernel(benchmark::State& state) {
   for (auto _ : state) sim.evaluateForces();
   setCounters(state, sim.mobileCount());
 }
-BENCHMARK(forceKernel<schema::ContactLaw::Hooke>)->Args({13, 0})->Args({13, 5})->Unit(benchmark::kMicrosecond);
-BENCHMARK(forceKernel<schema::ContactLaw::Hertz>)->Args({13, 0})->Args({13, 5})->Unit(benchmark::kMicrosecond);
+BENCHMARK(forceKernel<schema::ContactLaw::Hooke>)
+    ->Args({13, 0})
+    ->Args({13, 5})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(forceKernel<schema::ContactLaw::Hertz>)
+    ->Args({13, 0})
+    ->Args({13, 5})
+    ->Unit(benchmark::kMicrosecond);
 
 void wholeStep(benchmark::State& state) {
   engine::Simulation sim = crystal(static_cast<int>(state.range(0)), schema::ContactLaw::Hooke, 0.5,
@@ -75,8 +85,14 @@ void wholeStep(benchmark::State& state) {
   state.counters["list_builds"] = static_cast<double>(sim.metrics().neighbourBuilds - buildsBefore);
 }
 BENCHMARK(wholeStep)
-    ->Args({8, 1})->Args({13, 1})->Args({20, 1})->Args({32, 1})
-    ->Args({8, 2})->Args({13, 2})->Args({20, 2})->Args({32, 2})
+    ->Args({8, 1})
+    ->Args({13, 1})
+    ->Args({20, 1})
+    ->Args({32, 1})
+    ->Args({8, 2})
+    ->Args({13, 2})
+    ->Args({20, 2})
+    ->Args({32, 2})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -3,7 +3,8 @@
 //   granular-scene-bench pour --n N --box L --mu MU --out FILE.data [--seed S] [--threads T]
 //       pours on a rough L x L base until settled (default criteria) and writes a LAMMPS
 //       data file (type 1 mobile, type 2 frozen)
-//   granular-scene-bench run FILE.data --box L --mu MU --steps K [--threads T] [--law hooke|hertz] [--fused 0|1] [--hash]
+//   granular-scene-bench run FILE.data --box L --mu MU --steps K [--threads T] [--law hooke|hertz]
+//   [--fused 0|1] [--hash]
 //       reads the data file, runs K steps, prints one JSON line with particle_steps_per_s
 //   granular-scene-bench simplifications FILE.data --box L --steps K [--threads T] [--repeat R]
 //       the same state under each model simplification: Hertz or Hooke, with
@@ -70,7 +71,8 @@ int main(int argc, char** argv) {
   run->add_option("--fused", fused, "1: fused steps (the default), 0: pass by pass");
   run->add_flag("--hash", wantHash, "print a hash of the final state (state_hash)");
   int repeat = 3;
-  auto* simplify = app.add_subcommand("simplifications", "time each model simplification on a data file");
+  auto* simplify =
+      app.add_subcommand("simplifications", "time each model simplification on a data file");
   simplify->add_option("data", data, "LAMMPS data file")->required();
   simplify->add_option("--box", box, "base side L [d]");
   simplify->add_option("--steps", steps, "steps to time per variant");
@@ -91,8 +93,8 @@ int main(int argc, char** argv) {
       bool tangentialDamping;
     };
     // the full model of each law first, then what each simplification drops
-    const Variant variants[] = {{"hertz", 0.5, true},  {"hertz", 0.5, false}, {"hertz", 0.0, false},
-                                {"hooke", 0.5, true},  {"hooke", 0.5, false}, {"hooke", 0.0, false}};
+    const Variant variants[] = {{"hertz", 0.5, true}, {"hertz", 0.5, false}, {"hertz", 0.0, false},
+                                {"hooke", 0.5, true}, {"hooke", 0.5, false}, {"hooke", 0.0, false}};
     std::vector<std::vector<double>> speeds(std::size(variants));
     std::vector<std::string> kernels(std::size(variants));
     for (int r = 0; r < repeat; ++r) {
@@ -105,8 +107,10 @@ int main(int argc, char** argv) {
                      (m.tangentialDamping ? "/tangential-damping" : "");
         const auto t0 = std::chrono::steady_clock::now();
         sim.step(steps);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        speeds[v].push_back(static_cast<double>(sim.mobileCount()) * static_cast<double>(steps) / seconds);
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        speeds[v].push_back(static_cast<double>(sim.mobileCount()) * static_cast<double>(steps) /
+                            seconds);
       }
     }
     auto median = [](std::vector<double> x) {
@@ -115,10 +119,11 @@ int main(int argc, char** argv) {
     };
     for (std::size_t v = 0; v < std::size(variants); ++v) {
       const double full = median(speeds[v < 3 ? 0 : 3]);
-      std::printf("{\"kernel\":\"%s\",\"threads\":%d,\"steps\":%lld,\"particle_steps_per_s\":%.6g,"
-                  "\"speedup_over_full_model\":%.4f}\n",
-                  kernels[v].c_str(), threads, static_cast<long long>(steps), median(speeds[v]),
-                  median(speeds[v]) / full);
+      std::printf(
+          "{\"kernel\":\"%s\",\"threads\":%d,\"steps\":%lld,\"particle_steps_per_s\":%.6g,"
+          "\"speedup_over_full_model\":%.4f}\n",
+          kernels[v].c_str(), threads, static_cast<long long>(steps), median(speeds[v]),
+          median(speeds[v]) / full);
     }
     return 0;
   }
@@ -153,7 +158,8 @@ int main(int argc, char** argv) {
   engine::Simulation sim(spec, state.mobile, state.frozen);
   const auto t0 = std::chrono::steady_clock::now();
   sim.step(steps);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // --hash: FNV-1a over the bits of every particle's position, velocity and spin (equal
   // hashes: the same final state to the last bit, to compare engine variants); off by default
   // (the packing it reads holds the contacts too, which would count in a memory measurement)
@@ -170,11 +176,13 @@ int main(int argc, char** argv) {
       }
     }
   }
-  std::printf("{\"particles\":%zu,\"steps\":%lld,\"threads\":%d,\"wall_s\":%.6f,"
-              "\"particle_steps_per_s\":%.6g,\"neighbour_builds\":%lld,\"fused_steps\":%lld,\"state_hash\":\"%016llx\"}\n",
-              sim.mobileCount(), static_cast<long long>(steps), threads, seconds,
-              static_cast<double>(sim.mobileCount()) * static_cast<double>(steps) / seconds,
-              static_cast<long long>(sim.metrics().neighbourBuilds),
-              static_cast<long long>(sim.metrics().fusedSteps), static_cast<unsigned long long>(hash));
+  std::printf(
+      "{\"particles\":%zu,\"steps\":%lld,\"threads\":%d,\"wall_s\":%.6f,"
+      "\"particle_steps_per_s\":%.6g,\"neighbour_builds\":%lld,\"fused_steps\":%lld,\"state_hash\":"
+      "\"%016llx\"}\n",
+      sim.mobileCount(), static_cast<long long>(steps), threads, seconds,
+      static_cast<double>(sim.mobileCount()) * static_cast<double>(steps) / seconds,
+      static_cast<long long>(sim.metrics().neighbourBuilds),
+      static_cast<long long>(sim.metrics().fusedSteps), static_cast<unsigned long long>(hash));
   return 0;
 }

@@ -65,7 +65,6 @@ struct Daemon {
   }
 };
 
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

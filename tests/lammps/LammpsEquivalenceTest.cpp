@@ -38,8 +38,8 @@ struct Case {
 std::string caseName(const Case& c) {
   // gtest names: letters, digits and underscores only
   std::ostringstream s;
-  s << (c.law == schema::ContactLaw::Hooke ? "hooke" : "hertz") << "_mu" << (c.mu > 0 ? "05" : "0") << "_"
-    << (c.scene == schema::SceneKind::PeriodicRough ? "rough" : "flat");
+  s << (c.law == schema::ContactLaw::Hooke ? "hooke" : "hertz") << "_mu" << (c.mu > 0 ? "05" : "0")
+    << "_" << (c.scene == schema::SceneKind::PeriodicRough ? "rough" : "flat");
   return s.str();
 }
 
@@ -73,12 +73,14 @@ std::string lammpsInput(const SceneSpec& s, bool hasFrozen) {
   std::ostringstream in;
   in << "units lj\natom_style sphere\nboundary p p f\ncomm_modify vel yes\n"
      << "read_data state.data\n"
-     << "group mobile type 1\n" << (hasFrozen ? "group frozen type 2\n" : "")
+     << "group mobile type 1\n"
+     << (hasFrozen ? "group frozen type 2\n" : "")
      // the physics mapping of the LAMMPS backend (backends/lammps): what this test checks
-     << lammps::lammpsModelCommands(s, hasFrozen, false)
-     << "dump atoms all custom " << comparisonSteps() << " atoms.dump id fx fy fz\n"
+     << lammps::lammpsModelCommands(s, hasFrozen, false) << "dump atoms all custom "
+     << comparisonSteps() << " atoms.dump id fx fy fz\n"
      << "dump_modify atoms format float %.17g sort id\n"
-     << "run " << comparisonSteps() << "\n"
+     << "run " << comparisonSteps()
+     << "\n"
      // per-contact forces: after `run 0` re-communicates the ghost atoms' velocities (at the
      // end of a step LAMMPS ghosts still carry the half-step velocities) and re-evaluates
      // the pairs without advancing the springs, as granular's packing() does
@@ -129,7 +131,8 @@ TEST_P(LammpsEquivalence, SameContactsAndForcesAfter1000Steps) {
   if (!haveLammps()) GTEST_SKIP() << "lmp not installed";
   const Case c = GetParam();
   const SceneSpec spec = specOf(c);
-  const fs::path dir = fs::temp_directory_path() / ("granular-lammps-" + caseName(c) + "-" + std::to_string(::getpid()));
+  const fs::path dir = fs::temp_directory_path() /
+                       ("granular-lammps-" + caseName(c) + "-" + std::to_string(::getpid()));
   fs::create_directories(dir);
 
   // a pile that has come nearly to rest (mean KE < 1e-7 m g d, or 40 tau): a still-moving
@@ -149,7 +152,8 @@ TEST_P(LammpsEquivalence, SameContactsAndForcesAfter1000Steps) {
     std::ofstream input(dir / "in.lmp");
     input << lammpsInput(spec, pour.frozenCount() > 0);
   }
-  const std::string cmd = "cd '" + dir.string() + "' && lmp -in in.lmp -log log.lammps -screen none";
+  const std::string cmd =
+      "cd '" + dir.string() + "' && lmp -in in.lmp -log log.lammps -screen none";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "LAMMPS failed; see " << dir / "log.lammps";
 
   // granular from the same data file
@@ -172,7 +176,8 @@ TEST_P(LammpsEquivalence, SameContactsAndForcesAfter1000Steps) {
     if (fn == 0.0) continue;  // a neighbour that is not touching
     auto a = static_cast<std::int64_t>(row[0]) - 1, b = static_cast<std::int64_t>(row[1]) - 1;
     schema::Vec3 ft{row[3], row[4], row[5]};  // on atom a
-    if (static_cast<std::size_t>(a) >= sim.mobileCount() || (b < a && static_cast<std::size_t>(b) < sim.mobileCount())) {
+    if (static_cast<std::size_t>(a) >= sim.mobileCount() ||
+        (b < a && static_cast<std::size_t>(b) < sim.mobileCount())) {
       std::swap(a, b);
       ft = {-ft[0], -ft[1], -ft[2]};
     }
@@ -200,8 +205,9 @@ TEST_P(LammpsEquivalence, SameContactsAndForcesAfter1000Steps) {
     const double scale = std::max({std::fabs(row[3]), std::hypot(row[1], row[2], row[3]), 1.0});
     worstF = std::max(worstF, std::hypot(f.x - row[1], f.y - row[2], f.z - row[3]) / scale);
   }
-  std::printf("%s: %d pair contacts compared; worst relative |F_n| %.2e, F_t %.2e, total force %.2e\n",
-              caseName(c).c_str(), compared, worstN, worstT, worstF);
+  std::printf(
+      "%s: %d pair contacts compared; worst relative |F_n| %.2e, F_t %.2e, total force %.2e\n",
+      caseName(c).c_str(), compared, worstN, worstT, worstF);
   EXPECT_GT(compared, 50);
   EXPECT_LT(worstF, 1e-6);
   fs::remove_all(dir);
@@ -216,10 +222,10 @@ std::vector<Case> cases() {
   return out;
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Scenes, LammpsEquivalence,
-    ::testing::ValuesIn(cases()),
-    [](const ::testing::TestParamInfo<Case>& param) { return caseName(param.param); });
+INSTANTIATE_TEST_SUITE_P(Scenes, LammpsEquivalence, ::testing::ValuesIn(cases()),
+                         [](const ::testing::TestParamInfo<Case>& param) {
+                           return caseName(param.param);
+                         });
 
 }  // namespace
 }  // namespace granular::test

@@ -21,9 +21,10 @@ TEST(Collision, HookeRestitutionAndDurationMatchTheDampedOscillator) {
   for (double speed : {0.1, 1.0, 5.0}) {
     const Collision c = headOn(spec, speed);
     RecordProperty("duration_v" + std::to_string(speed), std::to_string(c.duration));
-    std::printf("hooke v=%.2f: t_col %.6e (analytic %.6e, %+.3f%%), e %.6f (analytic %.6f, %+.3f%%)\n",
-                speed, c.duration, tCol, 100 * (c.duration / tCol - 1), c.restitution, restitution,
-                100 * (c.restitution / restitution - 1));
+    std::printf(
+        "hooke v=%.2f: t_col %.6e (analytic %.6e, %+.3f%%), e %.6f (analytic %.6f, %+.3f%%)\n",
+        speed, c.duration, tCol, 100 * (c.duration / tCol - 1), c.restitution, restitution,
+        100 * (c.restitution / restitution - 1));
     EXPECT_NEAR(c.duration / tCol, 1.0, 0.01) << "speed " << speed;
     EXPECT_NEAR(c.restitution / restitution, 1.0, 0.005) << "speed " << speed;
   }
@@ -68,8 +69,8 @@ TEST(Collision, DampedHertzDurationExponentIsReported) {
   spec.dt = 1e-5;
   const Collision slow = headOn(spec, 0.1), fast = headOn(spec, 10.0);
   const double slope = std::log(fast.duration / slow.duration) / std::log(100.0);
-  std::printf("damped hertz: exponent %.4f, e(0.1) = %.4f, e(10) = %.4f\n", slope,
-              slow.restitution, fast.restitution);
+  std::printf("damped hertz: exponent %.4f, e(0.1) = %.4f, e(10) = %.4f\n", slope, slow.restitution,
+              fast.restitution);
   EXPECT_NEAR(slope, -0.2, 0.03);
   EXPECT_LT(slow.restitution, 1.0);
 }

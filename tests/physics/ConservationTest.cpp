@@ -43,7 +43,8 @@ Simulation denseCluster(bool fcc, int threads, double spacing, double speed, dou
     p.position = {site.x * cellLength + rng.uniform(-jitter, jitter),
                   site.y * cellLength + rng.uniform(-jitter, jitter),
                   site.z * cellLength + rng.uniform(-jitter, jitter)};
-    p.velocity = {speed * rng.uniform(-1, 1), speed * rng.uniform(-1, 1), speed * rng.uniform(-1, 1)};
+    p.velocity = {speed * rng.uniform(-1, 1), speed * rng.uniform(-1, 1),
+                  speed * rng.uniform(-1, 1)};
     mean.x += p.velocity.x;
     mean.y += p.velocity.y;
     mean.z += p.velocity.z;
@@ -68,46 +69,48 @@ TEST(Conservation, EnergyDoesNotDriftAndMomentumIsConserved) {
   // a dense gas whose contacts open and close; at a contact's onset velocity Verlet makes an
   // O(dt^3) error, so the gas needs a finer dt for the same bound
   const Case cases[] = {{"compressed fcc cluster", true, 0.995, 0.01, 1e-4},
-                          {"colliding gas", false, 1.02, 1.0, 1e-5}};
+                        {"colliding gas", false, 1.02, 1.0, 1e-5}};
   for (const Case& cs : cases)
-  for (int threads : {1, 2}) {
-    Simulation sim = denseCluster(cs.fcc, threads, cs.spacing, cs.speed, cs.dt);
-    const V3 p0 = sim.momentum();
-    const double e0 = sim.kineticEnergy() + sim.potentialEnergy();
-    const int steps = 100'000, window = 2000, sample = 10;
-    // drift: mean energy over the first and the last window (averages out the bounded
-    // O((omega dt)^2) oscillation of the energy inside each contact)
-    double first = 0.0, last = 0.0, maxDeviation = 0.0;
-    int nFirst = 0, nLast = 0;
-    double momentumScale = 0.0;
-    for (int k = 1; k <= steps; k += sample) {
-      sim.step(sample);
-      const double e = sim.kineticEnergy() + sim.potentialEnergy();
-      maxDeviation = std::max(maxDeviation, std::fabs(e - e0) / e0);
-      if (k <= window) {
-        first += e;
-        ++nFirst;
+    for (int threads : {1, 2}) {
+      Simulation sim = denseCluster(cs.fcc, threads, cs.spacing, cs.speed, cs.dt);
+      const V3 p0 = sim.momentum();
+      const double e0 = sim.kineticEnergy() + sim.potentialEnergy();
+      const int steps = 100'000, window = 2000, sample = 10;
+      // drift: mean energy over the first and the last window (averages out the bounded
+      // O((omega dt)^2) oscillation of the energy inside each contact)
+      double first = 0.0, last = 0.0, maxDeviation = 0.0;
+      int nFirst = 0, nLast = 0;
+      double momentumScale = 0.0;
+      for (int k = 1; k <= steps; k += sample) {
+        sim.step(sample);
+        const double e = sim.kineticEnergy() + sim.potentialEnergy();
+        maxDeviation = std::max(maxDeviation, std::fabs(e - e0) / e0);
+        if (k <= window) {
+          first += e;
+          ++nFirst;
+        }
+        if (k > steps - window) {
+          last += e;
+          ++nLast;
+        }
       }
-      if (k > steps - window) {
-        last += e;
-        ++nLast;
+      first /= nFirst;
+      last /= nLast;
+      const double drift = std::fabs(last - first) / e0;
+      const V3 p1 = sim.momentum();
+      for (std::size_t i = 0; i < sim.mobileCount(); ++i) {
+        const V3 v = sim.velocity(static_cast<std::int64_t>(i));
+        momentumScale += std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
       }
+      const double dp = std::sqrt((p1.x - p0.x) * (p1.x - p0.x) + (p1.y - p0.y) * (p1.y - p0.y) +
+                                  (p1.z - p0.z) * (p1.z - p0.z));
+      std::printf(
+          "%s, dt %.0e, threads %d: energy drift %.3e (largest excursion %.3e), |dP| %.3e of "
+          "sum|p| %.3e\n",
+          cs.name, cs.dt, threads, drift, maxDeviation, dp, momentumScale);
+      EXPECT_LT(drift, 1e-6);
+      EXPECT_LT(dp, 1e-12 * momentumScale * 1e3);  // round-off: 1e-9 of the momentum scale
     }
-    first /= nFirst;
-    last /= nLast;
-    const double drift = std::fabs(last - first) / e0;
-    const V3 p1 = sim.momentum();
-    for (std::size_t i = 0; i < sim.mobileCount(); ++i) {
-      const V3 v = sim.velocity(static_cast<std::int64_t>(i));
-      momentumScale += std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
-    }
-    const double dp = std::sqrt((p1.x - p0.x) * (p1.x - p0.x) + (p1.y - p0.y) * (p1.y - p0.y) +
-                                (p1.z - p0.z) * (p1.z - p0.z));
-    std::printf("%s, dt %.0e, threads %d: energy drift %.3e (largest excursion %.3e), |dP| %.3e of sum|p| %.3e\n",
-                cs.name, cs.dt, threads, drift, maxDeviation, dp, momentumScale);
-    EXPECT_LT(drift, 1e-6);
-    EXPECT_LT(dp, 1e-12 * momentumScale * 1e3);  // round-off: 1e-9 of the momentum scale
-  }
 }
 
 }  // namespace

@@ -30,8 +30,8 @@ TEST(Friction, SlidingSphereEndsRollingAtFiveSevenths) {
       v += sim.velocity(0).x / samples;
       rolling += 0.5 * sim.spin(0).y / samples;  // rolling without slip: v = R omega_y
     }
-    std::printf("mu %.1f: v/v0 = %.5f (5/7 = %.5f), R w / v = %.5f, max |Ft|/(mu|Fn|) = %.12f\n", mu,
-                v / v0, 5.0 / 7.0, rolling / v, sim.maxCoulombRatio());
+    std::printf("mu %.1f: v/v0 = %.5f (5/7 = %.5f), R w / v = %.5f, max |Ft|/(mu|Fn|) = %.12f\n",
+                mu, v / v0, 5.0 / 7.0, rolling / v, sim.maxCoulombRatio());
     EXPECT_NEAR(v / v0 / (5.0 / 7.0), 1.0, 0.01);
     EXPECT_NEAR(rolling / v, 1.0, 0.01);
     EXPECT_LE(sim.maxCoulombRatio(), 1.0 + 1e-12);

@@ -48,8 +48,11 @@ TEST(Model, ReportsTheKernelAndBoundariesThatRan) {
         const schema::Packing p = sim.packing();
         ASSERT_GT(p.contacts.size(), 30u) << where;
         double tangential = 0.0, spin = 0.0;
-        for (const auto& c : p.contacts) tangential = std::max(tangential, std::hypot(c.tangentialForce[0], c.tangentialForce[1], c.tangentialForce[2]));
-        for (const auto& q : p.particles) spin = std::max(spin, std::hypot(q.spin[0], q.spin[1], q.spin[2]));
+        for (const auto& c : p.contacts)
+          tangential = std::max(tangential, std::hypot(c.tangentialForce[0], c.tangentialForce[1],
+                                                       c.tangentialForce[2]));
+        for (const auto& q : p.particles)
+          spin = std::max(spin, std::hypot(q.spin[0], q.spin[1], q.spin[2]));
         if (mu == 0.0) {
           EXPECT_EQ(tangential, 0.0) << where;
           EXPECT_EQ(spin, 0.0) << where;

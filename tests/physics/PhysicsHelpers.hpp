@@ -27,7 +27,8 @@ inline SceneSpec freeSpace(schema::ContactLaw law = schema::ContactLaw::Hooke, d
 }
 
 inline double distance(const V3& a, const V3& b) {
-  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
+  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
+                   (a.z - b.z) * (a.z - b.z));
 }
 
 /// Result of a head-on collision of two equal spheres.

@@ -39,9 +39,11 @@ PourResult pour(double mu, double maxTime, double keRatio = engine::SettleSpec{}
   r.z = stats.packing.zMean;
   r.steps = sim.stepCount();
   r.rate = sim.metrics().particleStepsPerSecond;
-  std::printf("mu %.1f, ke_ratio %.0e: phi_bulk %.4f, z_mean %.3f, %lld steps (%s), %.3g particle-steps/s on %d threads\n",
-              mu, keRatio, r.phi, r.z, static_cast<long long>(r.steps), engine::runEndName(r.end), r.rate,
-              spec.threads);
+  std::printf(
+      "mu %.1f, ke_ratio %.0e: phi_bulk %.4f, z_mean %.3f, %lld steps (%s), %.3g particle-steps/s "
+      "on %d threads\n",
+      mu, keRatio, r.phi, r.z, static_cast<long long>(r.steps), engine::runEndName(r.end), r.rate,
+      spec.threads);
   return r;
 }
 
@@ -59,8 +61,8 @@ TEST(PourValidation, FrictionalPileMatchesTheKnownPackingFractionAndCoordination
 }
 
 TEST(PourValidation, FrictionlessPileIsDenserAndNearlyIsostatic) {
-  // frictionless piles creep for a long time; 200 tau (the default time limit) covers the 1-2.5e6 steps
-  // that the same model needs in LAMMPS
+  // frictionless piles creep for a long time; 200 tau (the default time limit) covers the 1-2.5e6
+  // steps that the same model needs in LAMMPS
   const PourResult r = pour(0.0, 200.0);
   EXPECT_GE(r.phi, 0.625);
   EXPECT_LE(r.phi, 0.645);

@@ -25,7 +25,8 @@ SceneSpec smallRough(double mu, int threads = 1) {
 }
 
 bool samePacking(const schema::Packing& a, const schema::Packing& b) {
-  if (a.particles.size() != b.particles.size() || a.contacts.size() != b.contacts.size()) return false;
+  if (a.particles.size() != b.particles.size() || a.contacts.size() != b.contacts.size())
+    return false;
   for (std::size_t k = 0; k < a.particles.size(); ++k) {
     const auto &p = a.particles[k], &q = b.particles[k];
     if (std::memcmp(&p.position, &q.position, sizeof p.position) != 0 ||
@@ -35,7 +36,8 @@ bool samePacking(const schema::Packing& a, const schema::Packing& b) {
   }
   for (std::size_t k = 0; k < a.contacts.size(); ++k) {
     const auto &c = a.contacts[k], &d = b.contacts[k];
-    if (c.i != d.i || c.j != d.j || std::memcmp(&c.normalForce, &d.normalForce, sizeof c.normalForce) != 0 ||
+    if (c.i != d.i || c.j != d.j ||
+        std::memcmp(&c.normalForce, &d.normalForce, sizeof c.normalForce) != 0 ||
         std::memcmp(&c.tangentialForce, &d.tangentialForce, sizeof c.tangentialForce) != 0 ||
         std::memcmp(&c.point, &d.point, sizeof c.point) != 0)
       return false;
@@ -52,11 +54,13 @@ TEST(Scenes, FrozenBaseNeverMovesAndNobodyReachesThePlaneBelowIt) {
   for (std::size_t k = sim.mobileCount(); k < before.particles.size(); ++k) {
     ASSERT_TRUE(after.particles[k].frozen);
     EXPECT_EQ(std::memcmp(&before.particles[k].position, &after.particles[k].position,
-                          sizeof(schema::Vec3)), 0);
+                          sizeof(schema::Vec3)),
+              0);
   }
   int pf = 0;
   for (const schema::Contact& c : after.contacts) {
-    EXPECT_NE(c.kind, schema::ContactKind::ParticleWall) << "a particle fell through the rough base";
+    EXPECT_NE(c.kind, schema::ContactKind::ParticleWall)
+        << "a particle fell through the rough base";
     if (c.kind == schema::ContactKind::ParticleFrozen) ++pf;
   }
   EXPECT_GT(pf, 10);
@@ -137,7 +141,8 @@ TEST(Determinism, ThreadCountAndFusedStepsDoNotChangeTheResult) {
 }
 
 TEST(Checkpoint, RestoredRunEndsBitwiseIdentical) {
-  const auto dir = std::filesystem::temp_directory_path() / ("granular-ckpt-" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("granular-ckpt-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   for (double mu : {0.0, 0.5}) {
     for (int threads : {1, 2}) {
@@ -162,7 +167,11 @@ TEST(Stability, UnstableTimeStepIsRefusedNamingTheLimit) {
   SceneSpec spec = smallRough(0.5);
   const double dtc = engine::criticalTimeStep(spec);
   std::printf("critical dt (hooke, defaults): %.4e\n", dtc);
-  EXPECT_NEAR(dtc, 2.0 / std::sqrt(2.0 * spec.kn) * (std::sqrt(1 + std::pow(50 / (2 * std::sqrt(4e5)), 2)) - 50 / (2 * std::sqrt(4e5))), 1e-9);
+  EXPECT_NEAR(
+      dtc,
+      2.0 / std::sqrt(2.0 * spec.kn) *
+          (std::sqrt(1 + std::pow(50 / (2 * std::sqrt(4e5)), 2)) - 50 / (2 * std::sqrt(4e5))),
+      1e-9);
   spec.dt = 1.01 * dtc;
   try {
     Simulation::pour(spec);

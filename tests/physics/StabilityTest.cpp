@@ -32,11 +32,13 @@ TEST(StabilityMap, HookeBoundariesAreWithinTenPercentOfTheAnalyticLimit) {
     const bool hooke = law.law == schema::ContactLaw::Hooke;
     std::printf("%s: dt unit 2/omega = %.4e tau (overlap %.3g d, impact speed %.3g d/tau)\n",
                 hooke ? "hooke" : "hertz", law.dtUnit, law.referenceOverlap, law.impactSpeed);
-    std::printf("  gamma_n dt | e err 1%%  e err 10%% | energy grows  blow-up  refused | analytic\n");
+    std::printf(
+        "  gamma_n dt | e err 1%%  e err 10%% | energy grows  blow-up  refused | analytic\n");
     for (const schema::StabilityBoundaries& b : law.boundaries) {
       std::printf("  %9.3f | %8.4f %9.4f | %12.4f %8.4f %8.4f | %8.4f\n", b.gammaDt, b.restitution1,
                   b.restitution10, b.energyGrows, b.blowUp, b.refused, b.analytic);
-      ASSERT_TRUE(std::isfinite(b.energyGrows) && std::isfinite(b.blowUp) && std::isfinite(b.refused));
+      ASSERT_TRUE(std::isfinite(b.energyGrows) && std::isfinite(b.blowUp) &&
+                  std::isfinite(b.refused));
       // the run never blows up before its energy grows; accuracy goes long before stability
       EXPECT_LE(b.energyGrows, b.blowUp * (1 + 1e-3));
       if (b.gammaDt == 0.0) {
@@ -75,7 +77,8 @@ TEST(StabilityGuards, ValidationRefusesJustAboveTheCriticalStepAndRunsJustBelow)
     spec.dt = 1.01 * dtc;
     try {
       engine::validateScene(spec);
-      ADD_FAILURE() << "dt = 1.01 dt_c accepted (mu " << spec.mu << ", gamma_n " << spec.gammaN << ")";
+      ADD_FAILURE() << "dt = 1.01 dt_c accepted (mu " << spec.mu << ", gamma_n " << spec.gammaN
+                    << ")";
     } catch (const schema::ConfigError& e) {
       EXPECT_EQ(e.field(), "dt");
       EXPECT_NE(std::string(e.what()).find("critical time step"), std::string::npos) << e.what();

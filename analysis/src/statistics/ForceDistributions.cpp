@@ -67,10 +67,10 @@ std::optional<schema::ForceDistribution> PfnStatistic::compute(const PackingCont
 }
 
 void PfnStatistic::plot(const Result& d, const PlotContext& context, std::vector<Picture>& out) {
-  out.push_back({kName, plotDistribution(d,
-                                         "normal force f#dn#u = " + normalisationLabel(context) +
-                                             " (depth-normalised)",
-                                         "P(f#dn#u), bulk, all contacts")});
+  out.push_back(
+      {kName, plotDistribution(
+                  d, "normal force f#dn#u = " + normalisationLabel(context) + " (depth-normalised)",
+                  "P(f#dn#u), bulk, all contacts")});
 }
 
 std::optional<schema::ForceDistribution> PfnPartialStatistic::compute(
@@ -83,11 +83,10 @@ std::optional<schema::ForceDistribution> PfnPartialStatistic::compute(
 
 void PfnPartialStatistic::plot(const Result& d, const PlotContext& context,
                                std::vector<Picture>& out) {
-  out.push_back({kName, plotDistribution(
-                            d,
-                            "normal force f#dn#u = " + normalisationLabel(context) +
-                                " (depth-normalised)",
-                            "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised")});
+  out.push_back(
+      {kName, plotDistribution(
+                  d, "normal force f#dn#u = " + normalisationLabel(context) + " (depth-normalised)",
+                  "P(f#dn#u), bulk, partial set F#dn#u #(2267) mg renormalised")});
 }
 
 std::optional<schema::ForceDistribution> PftStatistic::compute(const PackingContext& c) const {
@@ -102,8 +101,7 @@ void PftStatistic::plot(const Result& d, const PlotContext& context, std::vector
                                          "P(f#dt#u), bulk")});
 }
 
-std::optional<schema::ForceDistribution> PfnBaseStatistic::compute(
-    const PackingContext& c) const {
+std::optional<schema::ForceDistribution> PfnBaseStatistic::compute(const PackingContext& c) const {
   const NormalisedForces base = normalisedForces(c.packing, c.config, c.region, ContactSet::Base);
   if (base.fn.empty()) return std::nullopt;
   return distribution(base.fn, base.meanFn, base.normalisation, m_histogram);
@@ -114,8 +112,7 @@ void PfnBaseStatistic::plot(const Result& d, const PlotContext&, std::vector<Pic
                                          "P(f#dn#u), base")});
 }
 
-std::optional<schema::ForceDistribution> PfnWallStatistic::compute(
-    const PackingContext& c) const {
+std::optional<schema::ForceDistribution> PfnWallStatistic::compute(const PackingContext& c) const {
   if (c.packing.cell.scene != schema::SceneKind::Cylinder) return std::nullopt;
   const NormalisedForces wall =
       normalisedForces(c.packing, c.config, c.region, ContactSet::CylinderWall);

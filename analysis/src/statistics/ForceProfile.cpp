@@ -38,8 +38,8 @@ std::optional<schema::ForceProfile> ForceProfileStatistic::compute(
     ++out.counts[s];
   }
   for (std::size_t s = 0; s < slabs; ++s) {
-    out.z.push_back(context.region.zBase + (static_cast<double>(*lo + static_cast<long>(s)) + 0.5) *
-                                               m_slabWidth);
+    out.z.push_back(context.region.zBase +
+                    (static_cast<double>(*lo + static_cast<long>(s)) + 0.5) * m_slabWidth);
     out.fMean.push_back(out.counts[s] ? sum[s] / static_cast<double>(out.counts[s])
                                       : schema::kNotANumber);
   }
@@ -74,8 +74,8 @@ void ForceProfileStatistic::plot(const Result& profile, const PlotContext&,
   fig->col0(kBlue);
   if (!y.empty()) fig->errx(static_cast<PLINT>(y.size()), left.data(), right.data(), y.data());
   legend(fig,
-         {LegendEntry{"slabs of " + format("%.3g", profile.slabWidth) + " d, <F#dn#u> = " +
-                          format("%.3g", profile.meanForce) + " mg",
+         {LegendEntry{"slabs of " + format("%.3g", profile.slabWidth) +
+                          " d, <F#dn#u> = " + format("%.3g", profile.meanForce) + " mg",
                       kBlue, true, 1, 2.0}},
          PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE);
   out.push_back({kName, fig.svg()});

@@ -137,8 +137,7 @@ schema::PackingScalars packingScalars(const PackingContext& context) {
   return scalars;
 }
 
-PackingScalarsStatistic::PackingScalarsStatistic(const AnalysisConfig& config)
-    : Statistic(config) {
+PackingScalarsStatistic::PackingScalarsStatistic(const AnalysisConfig& config) : Statistic(config) {
   if (config.rattlerMinContacts < 0)
     rejectConfig("rattlerMinContacts", config.rattlerMinContacts, ">= 0");
   if (!(config.coulombTolerance > 0.0 && config.coulombTolerance <= 1.0))

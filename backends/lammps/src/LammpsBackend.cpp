@@ -84,7 +84,8 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
   checkLammpsCanModel(spec);
   const fs::path dir(directory);
   fs::create_directories(dir);
-  for (const char* stale : {DeckFiles::kLog, DeckFiles::kFinal, DeckFiles::kPairs, DeckFiles::kWalls}) {
+  for (const char* stale :
+       {DeckFiles::kLog, DeckFiles::kFinal, DeckFiles::kPairs, DeckFiles::kWalls}) {
     fs::remove(dir / stale);
   }
   LammpsRun result;
@@ -95,9 +96,9 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
       launchCommand(launch, spec.threads, DeckFiles::kDeck, DeckFiles::kLog);
   for (const std::string& program : {command.front(), launch.lmp}) {
     if (findExecutable(program).empty()) {
-      throw LammpsError("lammps_missing",
-                        "cannot find '" + program + "' (set GRANULAR_LMP, GRANULAR_MPIRUN or "
-                        "GRANULAR_SRUN to the program, or put it on PATH)");
+      throw LammpsError("lammps_missing", "cannot find '" + program +
+                                              "' (set GRANULAR_LMP, GRANULAR_MPIRUN or "
+                                              "GRANULAR_SRUN to the program, or put it on PATH)");
     }
   }
   for (const std::string& word : command) {
@@ -143,7 +144,8 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
   auto poll = [&] {
     log.readNew([&](const std::string& line) {
       if (version.empty() && line.rfind("LAMMPS (", 0) == 0) {
-        version = line.substr(8, line.rfind(')') == std::string::npos ? std::string::npos : line.rfind(')') - 8);
+        version = line.substr(
+            8, line.rfind(')') == std::string::npos ? std::string::npos : line.rfind(')') - 8);
       } else if (line.rfind("GRANULAR_PROGRESS", 0) == 0 && callbacks.progress) {
         const auto f = fieldsOf(line);
         engine::Progress progress;
@@ -183,13 +185,14 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
   }
   if (!failure.empty()) {
     const std::int64_t step = failure.count("step") ? std::stoll(failure["step"]) : -1;
-    std::string what = failure["code"] == "overlap"
-                           ? "overlap " + failure["overlap"] + " d exceeds the bound " + failure["bound"] +
-                                 " d by step " + std::to_string(step) +
-                                 " (LAMMPS): the springs are too soft for the load or dt is too large"
-                           : "kinetic energy " + failure["ke"] + " m g d at step " + std::to_string(step) +
-                                 " exceeds twice the initial total energy (bound " + failure["bound"] +
-                                 ", LAMMPS): the integration is unstable";
+    std::string what =
+        failure["code"] == "overlap"
+            ? "overlap " + failure["overlap"] + " d exceeds the bound " + failure["bound"] +
+                  " d by step " + std::to_string(step) +
+                  " (LAMMPS): the springs are too soft for the load or dt is too large"
+            : "kinetic energy " + failure["ke"] + " m g d at step " + std::to_string(step) +
+                  " exceeds twice the initial total energy (bound " + failure["bound"] +
+                  ", LAMMPS): the integration is unstable";
     throw engine::SimulationError(step, -1, what);
   }
   if (outcome.exitCode != 0) {
@@ -213,15 +216,16 @@ LammpsRun runLammpsPour(const engine::SceneSpec& spec, const std::string& direct
     throw LammpsError("lammps_output", e.what());
   }
   if (result.packing.mobileCount() != options.mobileCount) {
-    throw LammpsError("lammps_output", "LAMMPS returned " + std::to_string(result.packing.mobileCount()) +
-                                           " mobile particles, expected " +
-                                           std::to_string(options.mobileCount));
+    throw LammpsError("lammps_output",
+                      "LAMMPS returned " + std::to_string(result.packing.mobileCount()) +
+                          " mobile particles, expected " + std::to_string(options.mobileCount));
   }
   // the packing is in memory (and goes to particles.csv / contacts.csv): the large state and
   // contact files go, the deck and the log stay (GRANULAR_LAMMPS_KEEP=1 keeps everything)
   const char* keep = std::getenv("GRANULAR_LAMMPS_KEEP");
   if (keep == nullptr || std::string(keep) != "1") {
-    for (const char* bulky : {DeckFiles::kInitial, DeckFiles::kFinal, DeckFiles::kPairs, DeckFiles::kWalls}) {
+    for (const char* bulky :
+         {DeckFiles::kInitial, DeckFiles::kFinal, DeckFiles::kPairs, DeckFiles::kWalls}) {
       std::error_code ignored;
       fs::remove(dir / bulky, ignored);
     }

@@ -19,7 +19,8 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
   deck.checkEvery = std::gcd(keEvery, rule.windowSteps);
   deck.stepsMax = static_cast<std::int64_t>(std::ceil(rule.maxTime / s.dt - 1e-9));
   const std::int64_t progressEvery =
-      (std::max<std::int64_t>(o.progressEvery, 1) + deck.checkEvery - 1) / deck.checkEvery * deck.checkEvery;
+      (std::max<std::int64_t>(o.progressEvery, 1) + deck.checkEvery - 1) / deck.checkEvery *
+      deck.checkEvery;
   const bool cylinder = s.scene == schema::SceneKind::Cylinder;
   const std::string radius = schema::formatNumber(kParticleRadius);
   const std::string wallRadius = schema::formatNumber(0.5 * s.cylinderDiameter);
@@ -32,7 +33,8 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "boundary " << (cylinder ? "f f f" : "p p f") << "\nprocessors * * 1\n"
      << "comm_modify vel yes\n"
      << "read_data " << DeckFiles::kInitial << '\n'
-     << "group mobile type 1\n" << (o.hasFrozen ? "group frozen type 2\n" : "")
+     << "group mobile type 1\n"
+     << (o.hasFrozen ? "group frozen type 2\n" : "")
      << lammpsModelCommands(s, o.hasFrozen, true)
      // what the checks read; each is in the thermo line, so it is current after every run
      << "compute ket mobile ke\ncompute ker mobile erotate/sphere\n"
@@ -67,8 +69,8 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "variable stepsmax equal " << deck.stepsMax << '\n'
      << "label granular_loop\n"
      << "variable left equal $(v_stepsmax-step)\n"
-     << "variable chunk equal $((v_left<" << deck.checkEvery << ")*v_left+(v_left>="
-     << deck.checkEvery << ")*" << deck.checkEvery << ")\n"
+     << "variable chunk equal $((v_left<" << deck.checkEvery
+     << ")*v_left+(v_left>=" << deck.checkEvery << ")*" << deck.checkEvery << ")\n"
      << "run ${chunk} pre ${pre} post no\n"
      << "variable pre string no\n"
      // guards: NaN or kinetic energy above the bound; overlap above the bound
@@ -77,7 +79,8 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "'\" \"jump SELF granular_failed\"\n"
      << "if \"$(v_overlap) > " << n(s.overlapBound) << "\" then "
      << "\"print 'GRANULAR_FAIL code=overlap step=$(step) overlap=$(v_overlap) bound="
-     << n(s.overlapBound) << "'\" \"jump SELF granular_failed\"\n"
+     << n(s.overlapBound)
+     << "'\" \"jump SELF granular_failed\"\n"
      // kinetic criterion, sampled every keEvery steps
      << "if \"$(step%" << keEvery << ") != 0\" then \"jump SELF granular_after_kinetic\"\n"
      << "variable isbelow equal $(v_keper<" << n(rule.keRatio) << ")\n"
@@ -91,7 +94,8 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "thermo_style custom step v_keper v_overlap v_dmaxnow c_csum c_cid\n"
      << "run 0 post no\n"
      << "if \"${hasref} == 1 && ${dmaxnow} < " << n(rule.maxDisplacement)
-     << " && $(c_csum) == ${refn} && $(c_cid) == ${refid} && ${wmax} < " << n(rule.structuralKeRatio)
+     << " && $(c_csum) == ${refn} && $(c_cid) == ${refid} && ${wmax} < "
+     << n(rule.structuralKeRatio)
      << " && $(c_csum) > 0\" then \"variable criterion string structural\"\n"
      << "variable refn equal $(c_csum:%.17g)\nvariable refid equal $(c_cid:%.17g)\n"
      << "uncompute dmax${wid}\nuncompute disp${wid}\nvariable wid equal $(v_wid+1)\n"

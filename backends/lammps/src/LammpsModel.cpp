@@ -78,8 +78,8 @@ std::string lammpsModelCommands(const engine::SceneSpec& s, bool hasFrozen, bool
   });
   auto coefficients = [&](double factor) {
     return schema::formatNumber(factor * s.kn) + ' ' + schema::formatNumber(factor * s.kt) + ' ' +
-           schema::formatNumber(factor * s.gammaN) + ' ' + schema::formatNumber(factor * s.gammaT) + ' ' +
-           schema::formatNumber(s.mu) + " 1";
+           schema::formatNumber(factor * s.gammaN) + ' ' + schema::formatNumber(factor * s.gammaT) +
+           ' ' + schema::formatNumber(s.mu) + " 1";
   };
   const char* contacts = wallContacts ? " contacts" : "";
   std::ostringstream in;
@@ -88,9 +88,8 @@ std::string lammpsModelCommands(const engine::SceneSpec& s, bool hasFrozen, bool
      << "pair_style gran/" << style << ' ' << coefficients(pair) << "\npair_coeff * *\n"
      << "fix integrate mobile nve/sphere\n"
      << "fix weight mobile gravity " << schema::formatNumber(s.gravity) << " vector 0 0 -1\n"
-     << (hasFrozen ? "fix base frozen freeze\n" : "")
-     << "fix floor all wall/gran " << style << ' ' << coefficients(wall) << " zplane 0.0 NULL"
-     << contacts << '\n';
+     << (hasFrozen ? "fix base frozen freeze\n" : "") << "fix floor all wall/gran " << style << ' '
+     << coefficients(wall) << " zplane 0.0 NULL" << contacts << '\n';
   if (s.scene == schema::SceneKind::Cylinder) {
     in << "fix side all wall/gran " << style << ' ' << coefficients(wall) << " zcylinder "
        << schema::formatNumber(0.5 * s.cylinderDiameter) << contacts << '\n';

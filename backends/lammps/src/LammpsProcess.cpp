@@ -97,7 +97,8 @@ ProcessOutcome runProcess(const std::vector<std::string>& argv, const std::strin
   posix_spawn_file_actions_init(&actions);
   posix_spawnattr_init(&attr);
   posix_spawn_file_actions_addchdir_np(&actions, directory.c_str());
-  posix_spawn_file_actions_addopen(&actions, 1, outputFile.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 1, outputFile.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
   posix_spawnattr_setpgroup(&attr, 0);
@@ -142,7 +143,8 @@ ProcessOutcome runProcess(const std::vector<std::string>& argv, const std::strin
   // ranks left behind by a launcher that died
   if (outcome.cancelled || outcome.exitCode != 0) ::kill(-pid, SIGKILL);
   if (poll) poll();
-  outcome.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  outcome.wallSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return outcome;
 }
 

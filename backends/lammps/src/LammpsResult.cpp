@@ -101,7 +101,8 @@ schema::Packing readLammpsPacking(const engine::SceneSpec& spec, const std::stri
   // across processor boundaries
   std::set<std::pair<std::int64_t, std::int64_t>> seen;
   for (const auto& row : lastFrame(dir / DeckFiles::kPairs, 7)) {
-    std::int64_t a = static_cast<std::int64_t>(row[0]) - 1, b = static_cast<std::int64_t>(row[1]) - 1;
+    std::int64_t a = static_cast<std::int64_t>(row[0]) - 1,
+                 b = static_cast<std::int64_t>(row[1]) - 1;
     if (a < 0 || b < 0 || a >= count || b >= count || a == b) {
       throw std::runtime_error("pairs.dump: atom id out of range");
     }

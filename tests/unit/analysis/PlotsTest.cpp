@@ -156,7 +156,8 @@ TEST(Plots, InMemoryChartsAreTheBytesOfTheFiles) {
     runs[k].state = std::isfinite(wall[k]) ? "succeeded" : "failed";
     runs[k].wallSeconds = wall[k];
     for (const auto& q : schema::speedAccuracyQuantities()) {
-      runs[k].errors[q] = k == 0 ? 0.0 : 0.01 * static_cast<double>(k) + 1e-3 * static_cast<double>(q.size());
+      runs[k].errors[q] =
+          k == 0 ? 0.0 : 0.01 * static_cast<double>(k) + 1e-3 * static_cast<double>(q.size());
       runs[k].pareto[q] = k == 1;
     }
   }

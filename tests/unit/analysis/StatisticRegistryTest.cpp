@@ -25,9 +25,8 @@ TEST(StatisticRegistry, ListsEveryStatisticOnceWithBothHalves) {
     EXPECT_EQ(std::string(entries[k]->name), json[k]->name);
     EXPECT_EQ(findStatistic(entries[k]->name), entries[k]);
   }
-  for (const char* name : {"pfn", "pfn_partial", "pft", "pfn_base", "pfn_wall",
-                           "force_correlation", "contact_rdf", "contact_angles", "networks",
-                           "phi_profile"})
+  for (const char* name : {"pfn", "pfn_partial", "pft", "pfn_base", "pfn_wall", "force_correlation",
+                           "contact_rdf", "contact_angles", "networks", "phi_profile"})
     EXPECT_TRUE(names.count(name)) << name;
   EXPECT_EQ(findStatistic("nonsense"), nullptr);
 }
@@ -51,7 +50,11 @@ const std::map<std::string, BadConfig>& badConfigs() {
       {"contact_rdf", {[](AnalysisConfig& c) { c.rBinWidth = 9.0; }, "rBinWidth", "9"}},
       {"contact_angles",
        {[](AnalysisConfig& c) { c.angleBinWidthDeg = 7.0; }, "angleBinWidthDeg", "7"}},
-      {"networks", {[](AnalysisConfig& c) { c.fcutGrid = {0.0, -0.25}; }, "fcutGrid[]", "-0.25"}},
+      {"networks",
+       {[](AnalysisConfig& c) {
+          c.fcutGrid = {0.0, -0.25};
+        },
+        "fcutGrid[]", "-0.25"}},
       {"phi_profile",
        {[](AnalysisConfig& c) { c.profileBinWidth = -0.2; }, "profileBinWidth", "-0.2"}},
       {"force_profile", {[](AnalysisConfig& c) { c.slabWidth = -1.5; }, "slabWidth", "-1.5"}},

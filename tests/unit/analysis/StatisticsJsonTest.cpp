@@ -171,10 +171,11 @@ TEST(StatisticsJson, SeedAggregateAsServed) {
   b.add("c", SampleField::numbers({3.0, 6.0}));
   b.add("x", SampleField::count(3));
   // keys in the first sample's order; stderr = sd / sqrt(n): sqrt(2) / sqrt(2) = 1
-  EXPECT_EQ(json::serialize(schema::toJson(aggregateFields({&a, &b}))),
-            R"({"x":{"mean":2E0,"stderr":1E0,"n":2},"c":{"mean":[2E0,4E0],"stderr":[1E0,2E0],"n":2},)"
-            R"("s":"same","b":{"mean":5E-1,"stderr":5E-1,"n":2},)"
-            R"("gap":[{"mean":2E0,"stderr":1E0,"n":2},null],"short":null,"differ":null})");
+  EXPECT_EQ(
+      json::serialize(schema::toJson(aggregateFields({&a, &b}))),
+      R"({"x":{"mean":2E0,"stderr":1E0,"n":2},"c":{"mean":[2E0,4E0],"stderr":[1E0,2E0],"n":2},)"
+      R"("s":"same","b":{"mean":5E-1,"stderr":5E-1,"n":2},)"
+      R"("gap":[{"mean":2E0,"stderr":1E0,"n":2},null],"short":null,"differ":null})");
   EXPECT_EQ(json::serialize(schema::toJson(aggregateFields({&a}))).substr(0, 36),
             R"({"x":{"mean":1E0,"stderr":null,"n":1)");
   EXPECT_EQ(json::serialize(schema::toJson(aggregateFields({}))), "null");

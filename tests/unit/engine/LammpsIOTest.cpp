@@ -100,7 +100,7 @@ TEST(LammpsIO, DumpFramesDeclareTheBoxCountsAndColumns) {
   EXPECT_EQ(a[6], "0 4.25");
   EXPECT_EQ(std::stod(a[7].substr(2)), top);
   EXPECT_EQ(a[8], "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius");
-  EXPECT_EQ(a[9].substr(0, 4), "1 1 ");  // id + 1, type 1 mobile
+  EXPECT_EQ(a[9].substr(0, 4), "1 1 ");   // id + 1, type 1 mobile
   EXPECT_EQ(a[13].substr(0, 4), "5 2 ");  // type 2 frozen
   std::istringstream row(a[10]);
   double id, type, x, y, z;

@@ -54,7 +54,8 @@ TEST(StepBarrier, SleepingThreadsAreWokenByALateOne) {
   // 2 ms late: far beyond the spin, so the others sleep in the kernel and must be woken
   const auto start = std::chrono::steady_clock::now();
   EXPECT_EQ(staleReads(3, 1000, std::chrono::microseconds(2000)), 0);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_GE(seconds, 0.02);  // ten late arrivals of 2 ms happened
 }
 

@@ -99,7 +99,8 @@ std::uintmax_t ingestInto(const fs::path& root, const char* name, bool withConta
 }  // namespace
 
 int main() {
-  const fs::path root = fs::temp_directory_path() / ("granular-ingest-" + std::to_string(::getpid()));
+  const fs::path root =
+      fs::temp_directory_path() / ("granular-ingest-" + std::to_string(::getpid()));
   fs::remove_all(root);
   fs::create_directories(root);
   double particlesOnly = 0.0;

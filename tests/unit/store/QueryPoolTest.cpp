@@ -77,8 +77,8 @@ TEST(QueryPool, AnswersBusyWhenWorkersAndQueueAreFull) {
   s.store->configureQueries({1, 0});
   QueryLimits slow;
   slow.maxSeconds = 1.0;
-  auto running = std::async(std::launch::async,
-                            [&] { return s.store->readOnlyQuery(kRunaway, slow); });
+  auto running =
+      std::async(std::launch::async, [&] { return s.store->readOnlyQuery(kRunaway, slow); });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto t0 = std::chrono::steady_clock::now();
   const auto busy = s.store->readOnlyQuery("SELECT 1", {});
@@ -100,8 +100,8 @@ TEST(QueryPool, TimeInTheQueueCountsAgainstTheLimit) {
   s.store->configureQueries({1, 1});
   QueryLimits slow;
   slow.maxSeconds = 1.5;
-  auto running = std::async(std::launch::async,
-                            [&] { return s.store->readOnlyQuery(kRunaway, slow); });
+  auto running =
+      std::async(std::launch::async, [&] { return s.store->readOnlyQuery(kRunaway, slow); });
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   QueryLimits quick;
   quick.maxSeconds = 0.3;

@@ -21,8 +21,8 @@
 #include "jobs/JobManager.hpp"
 #include "jobs/ResultIngestor.hpp"
 #include "jobs/Sha256.hpp"
-#include "jobs/StudyPlanner.hpp"
 #include "jobs/SpeedAccuracy.hpp"
+#include "jobs/StudyPlanner.hpp"
 
 namespace fs = std::filesystem;
 namespace json = boost::json;
@@ -54,9 +54,8 @@ std::string errorField(const HttpResponse& r) {
 
 TEST(Router, MatchesCapturesAndSuffixes) {
   Router router;
-  router.add("GET", "/v1/jobs/{id}", [](const HttpRequest&, const PathParams& p) {
-    return ok("job " + p.at("id"));
-  });
+  router.add("GET", "/v1/jobs/{id}",
+             [](const HttpRequest&, const PathParams& p) { return ok("job " + p.at("id")); });
   router.add("GET", "/v1/jobs/{id}/plots/{name}.svg", [](const HttpRequest&, const PathParams& p) {
     return ok(p.at("id") + "/" + p.at("name"));
   });
@@ -100,21 +99,25 @@ TEST(Sha256, IdentityHashesOfExistingSpecsAreUnchanged) {
           "sweep":{"mu":[0.0,0.5],"seed":[1,2]},"analysis":{"fcut":2.0}})",
       config);
   ASSERT_EQ(quickstart.jobs.size(), 4u);
-  EXPECT_EQ(quickstart.jobs[0].hash, "3d89c245a4d08ba780ed661d79149942e555494c001e3e513be2ff6a711d51b3");
-  EXPECT_EQ(quickstart.jobs[3].hash, "844a633a4e7a85540febe405ce3b261409060a9fc8ba640b0997d4413b604443");
+  EXPECT_EQ(quickstart.jobs[0].hash,
+            "3d89c245a4d08ba780ed661d79149942e555494c001e3e513be2ff6a711d51b3");
+  EXPECT_EQ(quickstart.jobs[3].hash,
+            "844a633a4e7a85540febe405ce3b261409060a9fc8ba640b0997d4413b604443");
   EXPECT_EQ(quickstart.study.id, "dd51a515fe2a81ad");
   const auto cylinder = planStudyText(
       R"({"base":{"scene":"cylinder","n":600,"diameter":8,"mu":0.3,"seed":7,
           "settle":{"max_time":12},"engine":"lammps","threads":2}})",
       config);
   ASSERT_EQ(cylinder.jobs.size(), 1u);
-  EXPECT_EQ(cylinder.jobs[0].hash, "cd0b08354eebaed0277ff031af5eb99ad7ff221dd8dc50465d7bf555486db64a");
+  EXPECT_EQ(cylinder.jobs[0].hash,
+            "cd0b08354eebaed0277ff031af5eb99ad7ff221dd8dc50465d7bf555486db64a");
   EXPECT_EQ(cylinder.study.id, "281dc57e1b09475e");
-  EXPECT_EQ(cylinder.jobs[0].params,
-            R"({"diameter":8,"dt":1e-04,"engine":"lammps","fill":0.3,"gamma_n":50,"gamma_t":0,)"
-            R"("kn":2e+05,"kt":57142.85714285714,"law":"hooke","mu":0.3,"n":600,"scene":"cylinder",)"
-            R"("seed":7,"settle":{"hold_steps":1000,"ke_ratio":1e-08,"max_displacement":1e-04,)"
-            R"("max_time":12,"structural_ke_ratio":1e-05,"window_steps":20000},"threads":2})");
+  EXPECT_EQ(
+      cylinder.jobs[0].params,
+      R"({"diameter":8,"dt":1e-04,"engine":"lammps","fill":0.3,"gamma_n":50,"gamma_t":0,)"
+      R"("kn":2e+05,"kt":57142.85714285714,"law":"hooke","mu":0.3,"n":600,"scene":"cylinder",)"
+      R"("seed":7,"settle":{"hold_steps":1000,"ke_ratio":1e-08,"max_displacement":1e-04,)"
+      R"("max_time":12,"structural_ke_ratio":1e-05,"window_steps":20000},"threads":2})");
   EXPECT_EQ(quickstart.jobs[0].analysis, R"({"fcut":2})");
 }
 
@@ -139,7 +142,8 @@ TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
   const auto b = planStudyText(R"({"base":{"mu":6.4E-1,"n":1e2,"box":[6.0,6]}})", config);
   EXPECT_EQ(a.jobs[0].hash, b.jobs[0].hash);
   EXPECT_EQ(a.study.id, b.study.id);
-  const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", PlannerConfig{"v2", 1, {}, GRANULAR_TEST_WORKER});
+  const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})",
+                               PlannerConfig{"v2", 1, {}, GRANULAR_TEST_WORKER});
   EXPECT_NE(a.jobs[0].hash, c.jobs[0].hash);
   const auto d =
       planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]},"analysis":{"fcut":3}})", config);
@@ -174,14 +178,15 @@ TEST(StudyPlanner, ErrorsNameTheField) {
 TEST(StudyPlanner, EngineIsPartOfTheIdentityButItsDefaultIsNot) {
   PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
   const auto plain = planStudyText(R"({"base":{"n":100,"box":[6,6]}})", config);
-  const auto granular = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"granular"}})", config);
+  const auto granular =
+      planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"granular"}})", config);
   const auto lammps = planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"lammps"}})", config);
   EXPECT_EQ(plain.jobs[0].hash, granular.jobs[0].hash);  // jobs made before the field keep theirs
   EXPECT_EQ(plain.jobs[0].params.find("engine"), std::string::npos);
   EXPECT_NE(plain.jobs[0].hash, lammps.jobs[0].hash);
   EXPECT_NE(lammps.jobs[0].params.find(R"("engine":"lammps")"), std::string::npos);
-  const auto sweep =
-      planStudyText(R"({"base":{"n":100,"box":[6,6]},"sweep":{"engine":["granular","lammps"]}})", config);
+  const auto sweep = planStudyText(
+      R"({"base":{"n":100,"box":[6,6]},"sweep":{"engine":["granular","lammps"]}})", config);
   ASSERT_EQ(sweep.jobs.size(), 2u);
   EXPECT_NE(sweep.jobs[0].hash, sweep.jobs[1].hash);
 }
@@ -195,8 +200,12 @@ TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
       config);
   ASSERT_EQ(plan.jobs.size(), 8u);  // 7 settings and the probe job
   // t_col of the defaults (Hooke, k_n = 2e5, gamma_n = 50) is 4.97e-3 tau
-  const auto sweepOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].sweep).as_object(); };
-  const auto paramsOf = [&](std::size_t k) { return boost::json::parse(plan.jobs[k].params).as_object(); };
+  const auto sweepOf = [&](std::size_t k) {
+    return boost::json::parse(plan.jobs[k].sweep).as_object();
+  };
+  const auto paramsOf = [&](std::size_t k) {
+    return boost::json::parse(plan.jobs[k].params).as_object();
+  };
   EXPECT_EQ(sweepOf(0).at("series"), "reference");
   EXPECT_NEAR(paramsOf(0).at("dt").to_number<double>(), 4.97e-3 / 100, 0.01 * 4.97e-5);
   EXPECT_EQ(sweepOf(1).at("series"), "dt");
@@ -210,7 +219,8 @@ TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
   EXPECT_EQ(sweepOf(4).at("series"), "seed");
   EXPECT_EQ(sweepOf(4).at("steps_per_collision").to_number<double>(), 50.0);
   EXPECT_EQ(paramsOf(4).at("seed").to_number<double>(), 2.0);
-  // k_n softened 4x: gamma_n halves (the same restitution), dt doubles (the same steps per collision)
+  // k_n softened 4x: gamma_n halves (the same restitution), dt doubles (the same steps per
+  // collision)
   EXPECT_EQ(sweepOf(5).at("series"), "kn");
   EXPECT_DOUBLE_EQ(paramsOf(5).at("kn").to_number<double>(), 5e4);
   EXPECT_DOUBLE_EQ(paramsOf(5).at("gamma_n").to_number<double>(), 25.0);
@@ -243,15 +253,19 @@ TEST(StudyPlanner, SpeedAccuracyErrorsNameTheField) {
   EXPECT_EQ(fieldOf(R"("kind":"fast")"), "kind");
   EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","sweep":{"mu":[0,1]})"), "sweep");
   EXPECT_EQ(fieldOf(R"("speed_accuracy":{})"), "speed_accuracy");
-  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"kn_factors":[1.5]})"), "speed_accuracy.kn_factors");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"kn_factors":[1.5]})"),
+            "speed_accuracy.kn_factors");
   EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"steps_per_collision":[0.1]})"),
             "speed_accuracy.steps_per_collision");
-  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"reference_steps_per_collision":100})"),
-            "speed_accuracy.reference_steps_per_collision");
-  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"step":[1]})"), "speed_accuracy.step");
+  EXPECT_EQ(
+      fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"reference_steps_per_collision":100})"),
+      "speed_accuracy.reference_steps_per_collision");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"step":[1]})"),
+            "speed_accuracy.step");
   EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"steps_per_collision":[10,10]})"),
             "speed_accuracy.steps_per_collision");
-  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"seed_run":1})"), "speed_accuracy.seed_run");
+  EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy","speed_accuracy":{"seed_run":1})"),
+            "speed_accuracy.seed_run");
   EXPECT_EQ(fieldOf(R"("kind":"speed-accuracy")"), "<none>");
   EXPECT_EQ(fieldOf(R"("kind":"sweep")"), "<none>");
 }
@@ -379,12 +393,15 @@ TEST(SpeedAccuracy, StabilityMapKeepsItsBitsThroughTheStoredSpelling) {
   EXPECT_TRUE(std::isnan(back.laws[0].points[0].restitution));
   EXPECT_EQ(back.laws[0].points[0].diagnostic, p.diagnostic);
   // served: the same JSON whichever spelling it was read from
-  EXPECT_EQ(json::serialize(schema::stabilityMapToJson(back)), json::serialize(schema::stabilityMapToJson(map)));
-  EXPECT_THROW(schema::stabilityMapFromJson(json::parse(R"({"energy_threshold":"x"})")), std::invalid_argument);
+  EXPECT_EQ(json::serialize(schema::stabilityMapToJson(back)),
+            json::serialize(schema::stabilityMapToJson(map)));
+  EXPECT_THROW(schema::stabilityMapFromJson(json::parse(R"({"energy_threshold":"x"})")),
+               std::invalid_argument);
 }
 
 TEST(Api, SpeedAccuracyIsServedFromTheProbeJobsStoredResult) {
-  const fs::path dir = fs::temp_directory_path() / ("granular-api-sa-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("granular-api-sa-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "probe" / "plots");
   {
@@ -403,7 +420,8 @@ TEST(Api, SpeedAccuracyIsServedFromTheProbeJobsStoredResult) {
     HttpRequest post;
     post.method = "POST";
     post.path = "/v1/studies";
-    post.body = R"({"name":"sa","kind":"speed-accuracy","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
+    post.body =
+        R"({"name":"sa","kind":"speed-accuracy","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
                     "speed_accuracy":{"steps_per_collision":[10,50],"kn_factors":[0.25],
                                       "reference_steps_per_collision":100,"seed_run":false}})";
     const auto created = api.handle(post, route);
@@ -420,8 +438,14 @@ TEST(Api, SpeedAccuracyIsServedFromTheProbeJobsStoredResult) {
     // before the probe has run: no map, no pictures, no restitution
     auto results = json::parse(api.handle(get(base + "/results"), route).body);
     EXPECT_TRUE(results.at("stability").is_null());
-    EXPECT_EQ(results.at("speed_accuracy").at("runs").as_array().size(), 4u);  // the probe is no run
-    EXPECT_TRUE(results.at("speed_accuracy").at("runs").as_array()[0].at("values").at("restitution").is_null());
+    EXPECT_EQ(results.at("speed_accuracy").at("runs").as_array().size(),
+              4u);  // the probe is no run
+    EXPECT_TRUE(results.at("speed_accuracy")
+                    .at("runs")
+                    .as_array()[0]
+                    .at("values")
+                    .at("restitution")
+                    .is_null());
     EXPECT_EQ(api.handle(get(base + "/plots/stability.svg"), route).status, 409);
     EXPECT_EQ(api.handle(get(base + "/plots/speed-accuracy.svg"), route).status, 409);
 
@@ -432,15 +456,19 @@ TEST(Api, SpeedAccuracyIsServedFromTheProbeJobsStoredResult) {
     map.laws[0].kn = 2e5;
     map.laws[0].dtUnit = 2.0 / std::sqrt(4e5);
     const double e = 1.0 / 1.1;  // no short decimal spells it
-    json::object restitution{{"speed", "1"},
-                             {"jobs", json::object{{reference, json::object{{"restitution", schema::exactNumber(e)},
-                                                                            {"phases", json::array{schema::exactNumber(e)}}}}}}};
-    json::object result{{"state", "succeeded"},
-                        {"params", json::object{}},
-                        {"packing", json::object{}},
-                        {"run", json::object{{"probe", "speed-accuracy"}}},
-                        {"statistics", json::object{{"restitution", restitution},
-                                                    {"stability_map", schema::stabilityMapToJson(map, schema::NumberSpelling::Exact)}}}};
+    json::object restitution{
+        {"speed", "1"},
+        {"jobs",
+         json::object{{reference, json::object{{"restitution", schema::exactNumber(e)},
+                                               {"phases", json::array{schema::exactNumber(e)}}}}}}};
+    json::object result{
+        {"state", "succeeded"},
+        {"params", json::object{}},
+        {"packing", json::object{}},
+        {"run", json::object{{"probe", "speed-accuracy"}}},
+        {"statistics", json::object{{"restitution", restitution},
+                                    {"stability_map", schema::stabilityMapToJson(
+                                                          map, schema::NumberSpelling::Exact)}}}};
     std::ofstream(dir / "probe" / "result.json") << json::serialize(result);
     std::ofstream(dir / "probe" / "plots" / "stability.svg") << "<svg>the probe's map</svg>";
     ASSERT_TRUE(store.markRunning(probe, "local", std::nullopt));
@@ -453,7 +481,8 @@ TEST(Api, SpeedAccuracyIsServedFromTheProbeJobsStoredResult) {
     EXPECT_EQ(ref.at("series").as_string(), "reference");
     // the probe's bits, served in shortest round-trip form (compared as text: Boost.JSON's
     // parser may round the last bit)
-    EXPECT_NE(text.find("\"restitution\":" + schema::formatNumber(e) + "}"), std::string::npos) << text;
+    EXPECT_NE(text.find("\"restitution\":" + schema::formatNumber(e) + "}"), std::string::npos)
+        << text;
     for (const auto& g : results.at("groups").as_array()) {
       EXPECT_NE(g.at("params").at("series").as_string(), kProbeSeries);
     }
@@ -533,10 +562,10 @@ TEST(StudyPlanner, ExecutorBlockIsValidatedAndKeptOutOfTheJobIdentity) {
   config.engineVersion = "test";
   config.executors = {"local", "slurm"};
   const auto plain = planStudy(json::parse(R"({"base":{"n":100,"box":[6,6]}})"), config);
-  const auto slurm = planStudy(
-      json::parse(R"({"base":{"n":100,"box":[6,6]},"executor":{"kind":"slurm",)"
-                  R"("partition":"debug","time_limit":30,"cpus_per_job":2}})"),
-      config);
+  const auto slurm =
+      planStudy(json::parse(R"({"base":{"n":100,"box":[6,6]},"executor":{"kind":"slurm",)"
+                            R"("partition":"debug","time_limit":30,"cpus_per_job":2}})"),
+                config);
   ASSERT_EQ(slurm.jobs.size(), 1u);
   EXPECT_EQ(slurm.jobs[0].id, plain.jobs[0].id);
   EXPECT_TRUE(plain.jobs[0].executorRequest.empty());
@@ -606,9 +635,10 @@ TEST(JobResult, ResultJsonOfTheGoldenPackingsRoundTripsByteForByte) {
     // (Boost.JSON's default parser may move a double by one ulp, the typed read does the same)
     const std::string stored = json::serialize(parsed);
     const std::string typed = schema::jobResultText(result);
-    EXPECT_TRUE(typed == stored) << job << ": differs from byte "
-                                 << std::mismatch(typed.begin(), typed.end(), stored.begin(),
-                                                  stored.end()).first - typed.begin();
+    EXPECT_TRUE(typed == stored)
+        << job << ": differs from byte "
+        << std::mismatch(typed.begin(), typed.end(), stored.begin(), stored.end()).first -
+               typed.begin();
   }
 }
 
@@ -617,8 +647,11 @@ TEST(JobResult, FailedResultKeepsItsErrorAndReadsAnUnknownStateAsFailed) {
   failed.params = schema::jobSpecFromJson(json::parse(R"({"n":100,"box":[6,6]})"));
   failed.error = {"simulation_error", "overlap 0.06 > 0.05", 1200, 17};
   const std::string text = schema::jobResultText(failed);
-  EXPECT_NE(text.find(R"("error":{"code":"simulation_error","message":"overlap 0.06 > 0.05","step":1200,"particle":17})"),
-            std::string::npos) << text;
+  EXPECT_NE(
+      text.find(
+          R"("error":{"code":"simulation_error","message":"overlap 0.06 > 0.05","step":1200,"particle":17})"),
+      std::string::npos)
+      << text;
   const schema::JobResult back = schema::jobResultFromJson(json::parse(text));
   EXPECT_FALSE(back.succeeded);
   EXPECT_EQ(back.error.step, 1200);
@@ -665,7 +698,8 @@ TEST(JobSpec, ValidateIsTheOneRangeCheck) {
   EXPECT_EQ(fieldOf(R"({"mu":0.5,"kt":0,"n":100,"box":[6,6]})"), "kt: kt must be > 0 when mu > 0");
   EXPECT_EQ(fieldOf(R"({"mu":0,"kt":0,"n":100,"box":[6,6]})"), "accepted");
   EXPECT_EQ(fieldOf(R"({"mu":10.5,"n":100,"box":[6,6]})"), "mu: mu = 10.5 must be in [0, 10]");
-  EXPECT_EQ(fieldOf(R"({"threads":0,"n":100,"box":[6,6]})"), "threads: threads = 0 must be in [1, 256]");
+  EXPECT_EQ(fieldOf(R"({"threads":0,"n":100,"box":[6,6]})"),
+            "threads: threads = 0 must be in [1, 256]");
   EXPECT_EQ(fieldOf(R"({"threads":300,"n":100,"box":[6,6]})"),
             "threads: threads = 300 must be in [1, 256]");
 }

@@ -95,9 +95,9 @@ struct SampleField {
   /// What the field holds.
   enum class Kind { Missing, Number, Text, List, Object };
   Kind kind = Kind::Missing;
-  double value = schema::kNotANumber;                    ///< Number
-  std::string text;                                      ///< Text
-  std::vector<SampleField> items;                        ///< List
+  double value = schema::kNotANumber;                        ///< Number
+  std::string text;                                          ///< Text
+  std::vector<SampleField> items;                            ///< List
   std::vector<std::pair<std::string, SampleField>> members;  ///< Object, in order
 
   /// A number; Missing when v is not finite.
@@ -161,20 +161,23 @@ class Statistic {
 /// sample(const Result&) -> SampleField (its fields as its JSON mapping writes them).
 template <class S>
 StatisticEntry entryOf() {
-  return StatisticEntry{
-      S::kName, S::kTimed, [](const AnalysisConfig& config) { static_cast<void>(S{config}); },
-      [](const PackingContext& context, schema::Statistics& stats) {
-        S::slot(stats) = S{context.config}.compute(context);
-      },
-      [](const PlotContext& context, std::vector<Picture>& pictures) {
-        if (const auto& result = S::slot(context.stats)) S::plot(*result, context, pictures);
-      },
-      [](const schema::Statistics& stats, FlatSample& sample) {
-        if (const auto& result = S::slot(stats)) S::flatten(*result, sample);
-      },
-      [](const schema::Statistics& stats, SampleField& block) {
-        if (const auto& result = S::slot(stats)) block.add(S::kName, S::sample(*result));
-      }};
+  return StatisticEntry{S::kName,
+                        S::kTimed,
+                        [](const AnalysisConfig& config) { static_cast<void>(S{config}); },
+                        [](const PackingContext& context, schema::Statistics& stats) {
+                          S::slot(stats) = S{context.config}.compute(context);
+                        },
+                        [](const PlotContext& context, std::vector<Picture>& pictures) {
+                          if (const auto& result = S::slot(context.stats))
+                            S::plot(*result, context, pictures);
+                        },
+                        [](const schema::Statistics& stats, FlatSample& sample) {
+                          if (const auto& result = S::slot(stats)) S::flatten(*result, sample);
+                        },
+                        [](const schema::Statistics& stats, SampleField& block) {
+                          if (const auto& result = S::slot(stats))
+                            block.add(S::kName, S::sample(*result));
+                        }};
 }
 
 #define GRANULAR_DECLARE_STATISTIC(id) const StatisticEntry& id##Statistic();

@@ -41,7 +41,7 @@ ResolvedId resolveId(Context& ctx, const std::string& id, std::optional<IdKind> 
 
 /// `granctl submit FILE|- [--wait|--watch] [--dry-run]`.
 struct SubmitOptions {
-  std::string file;  ///< "-" for stdin
+  std::string file;     ///< "-" for stdin
   bool wait = false;    ///< watch the study until every job has ended
   bool dryRun = false;  ///< validate and show the plan; store and queue nothing
 };

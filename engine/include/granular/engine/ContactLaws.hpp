@@ -45,13 +45,12 @@ struct SpringDashpotLaw {
     return f * (c.kn * overlap - effectiveMass * c.gammaN * vn);
   }
   /// Tangential spring stiffness f k_t [m g / d].
-  [[gnu::always_inline]] static double tangentialStiffness(const ContactCoefficients& c,
-                                                           double f) {
+  [[gnu::always_inline]] static double tangentialStiffness(const ContactCoefficients& c, double f) {
     return f * c.kt;
   }
   /// Tangential dashpot f m_eff gamma_t [m / tau].
-  [[gnu::always_inline]] static double tangentialDamping(const ContactCoefficients& c,
-                                                         double f, double effectiveMass) {
+  [[gnu::always_inline]] static double tangentialDamping(const ContactCoefficients& c, double f,
+                                                         double effectiveMass) {
     return f * effectiveMass * c.gammaT;
   }
   /// Dashpot over spring, m_eff gamma_t / k_t [tau] (f cancels): the Coulomb cap sets the
@@ -132,8 +131,8 @@ constexpr ContactLawModel contactLawModel(schema::ContactLaw law) {
     case schema::ContactLaw::Hertz:
       return HertzLaw{};
   }
-  throw schema::ConfigError("law", "law = " + std::to_string(static_cast<int>(law)) +
-                                       " is not a contact law");
+  throw schema::ConfigError(
+      "law", "law = " + std::to_string(static_cast<int>(law)) + " is not a contact law");
 }
 #pragma GCC diagnostic pop
 
@@ -153,8 +152,9 @@ static_assert(detail::everyLawMapsToItself(static_cast<ContactLawModel*>(nullptr
 /// Calls visit(Law{}) for every law of ContactLawModel, in its order (tables over all laws).
 template <class Visitor>
 void forEachContactLaw(Visitor&& visit) {
-  [&]<class... Laws>(std::variant<Laws...>*) { (visit(Laws{}), ...); }(
-      static_cast<ContactLawModel*>(nullptr));
+  [&]<class... Laws>(std::variant<Laws...>*) {
+    (visit(Laws{}), ...);
+  }(static_cast<ContactLawModel*>(nullptr));
 }
 
 /// The contact law of one contact, in the fixed order: normal spring + damping -> tangential

@@ -44,7 +44,7 @@ struct SceneSpec {
   double skin = 0.15;          ///< Verlet skin [d]; the list is rebuilt after skin/2 of travel
   double overlapBound = 0.05;  ///< a run stops when any overlap exceeds this [d]
   int checkInterval = 100;     ///< steps between invariant checks (NaN, overlap, energy)
-  int sortEvery = 20;          ///< renumber particles in cell order every this many list builds (0: never)
+  int sortEvery = 20;  ///< renumber particles in cell order every this many list builds (0: never)
   /// A step that does not rebuild the list runs as one sweep (kick + drift just ahead of the
   /// pair rows, the closing kick just behind); false: pass by pass. A speed setting only: the
   /// result is bitwise the same.

@@ -39,8 +39,8 @@ const char* runEndName(RunEnd end);
 /// What a progress callback sees.
 struct Progress {
   std::int64_t step = 0;
-  std::int64_t stepsMax = 0;  ///< steps at the time limit
-  double time = 0.0;           ///< [tau]
+  std::int64_t stepsMax = 0;        ///< steps at the time limit
+  double time = 0.0;                ///< [tau]
   double kineticPerParticle = 0.0;  ///< [m g d]
   double particleStepsPerSecond = 0.0;
   double maxOverlap = 0.0;  ///< largest overlap seen since the last report [d]

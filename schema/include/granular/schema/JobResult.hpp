@@ -15,10 +15,10 @@ namespace granular::schema {
 
 /// How the pour ended, next to the analysis' packing scalars in the "packing" block.
 struct SettleOutcome {
-  bool settled = false;          ///< a settle criterion held before the time limit
-  std::string criterion;         ///< "kinetic" | "structural" | "time_limit" (engine::runEndName)
-  double time = 0.0;             ///< simulated time at the end [tau]
-  std::int64_t frozen = 0;       ///< frozen (rough-base) particles
+  bool settled = false;     ///< a settle criterion held before the time limit
+  std::string criterion;    ///< "kinetic" | "structural" | "time_limit" (engine::runEndName)
+  double time = 0.0;        ///< simulated time at the end [tau]
+  std::int64_t frozen = 0;  ///< frozen (rough-base) particles
 };
 
 /// The "packing" block: the analysis' scalars (the mean and largest overlap of the
@@ -40,8 +40,8 @@ struct RunModel {
   std::vector<std::string> boundaries;
   std::int64_t mobile = 0;
   std::int64_t frozen = 0;
-  double dt = 0.0;                ///< [tau]
-  double criticalTimeStep = 0.0;  ///< [tau]
+  double dt = 0.0;                      ///< [tau]
+  double criticalTimeStep = 0.0;        ///< [tau]
   std::vector<std::string> statistics;  ///< the statistics blocks present in the result
 
   /// "hooke/frictionless", "hertz/friction", "hooke/friction/tangential-damping", ...

@@ -49,21 +49,21 @@ struct SettleSpec {
 /// paper's defaults, so that an explicit value and a default are told apart only here.
 struct JobSpec {
   SceneKind scene = SceneKind::PeriodicRough;
-  std::int64_t n = 2000;                ///< mobile particles
+  std::int64_t n = 2000;                  ///< mobile particles
   std::array<double, 2> box{10.0, 10.0};  ///< [Lx, Ly] of periodic scenes [d]
-  double diameter = 20.0;               ///< cylinder diameter D [d]
+  double diameter = 20.0;                 ///< cylinder diameter D [d]
   ContactLaw law = ContactLaw::Hooke;
-  double mu = 0.5;                      ///< particle-particle (and wall) friction
-  double kn = 2e5;                      ///< [m g / d]
-  double kt = -1.0;                     ///< < 0: 2/7 kn
-  double gammaN = 50.0;                 ///< [sqrt(g/d)]
-  double gammaT = -1.0;                 ///< < 0: 0 (Hooke) or gamma_n (Hertz)
-  double dt = 1e-4;                     ///< [tau]
+  double mu = 0.5;       ///< particle-particle (and wall) friction
+  double kn = 2e5;       ///< [m g / d]
+  double kt = -1.0;      ///< < 0: 2/7 kn
+  double gammaN = 50.0;  ///< [sqrt(g/d)]
+  double gammaT = -1.0;  ///< < 0: 0 (Hooke) or gamma_n (Hertz)
+  double dt = 1e-4;      ///< [tau]
   std::uint64_t seed = 1;
   /// Cores of the job: engine threads for "granular", MPI ranks for "lammps".
   int threads = 1;
   EngineKind engine = EngineKind::Granular;
-  double fill = 0.3;                    ///< initial volume fraction of the dilute column
+  double fill = 0.3;  ///< initial volume fraction of the dilute column
   SettleSpec settle;
 
   /// A copy with every derived default filled in (kt, gamma_t): the canonical parameters.

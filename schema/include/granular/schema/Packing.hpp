@@ -48,7 +48,8 @@ const char* wallKindName(WallKind kind);
 
 /// One contact at the end of the run. Forces are those acting on particle i:
 /// normalForce = f(delta/d) (k_n delta n - m_eff gamma_n v_n), tangentialForce likewise
-/// (the reference paper's contact model), evaluated from the final state without advancing the spring.
+/// (the reference paper's contact model), evaluated from the final state without advancing the
+/// spring.
 struct Contact {
   std::int64_t i = 0;   ///< mobile particle id
   std::int64_t j = -1;  ///< partner id; -1 for a wall contact

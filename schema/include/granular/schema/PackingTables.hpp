@@ -24,8 +24,8 @@ inline constexpr std::array<const char*, 12> kParticleColumns = {
 
 /// The contact table's columns, in order.
 inline constexpr std::array<const char*, 17> kContactColumns = {
-    "i",  "j",  "kind", "fnx", "fny", "fnz",     "ftx", "fty", "ftz",
-    "cx", "cy", "cz",   "overlap", "nx", "ny", "nz",  "wall"};
+    "i",  "j",  "kind", "fnx",     "fny", "fnz", "ftx", "fty", "ftz",
+    "cx", "cy", "cz",   "overlap", "nx",  "ny",  "nz",  "wall"};
 
 /// The CSV header line of the particle table, newline included.
 std::string particleCsvHeader();

@@ -25,9 +25,9 @@ struct StabilityPoint {
   double restitutionError = std::numeric_limits<double>::quiet_NaN();
   /// Sustained contact: peak oscillation energy of the last period over that of the first.
   double energyGrowth = std::numeric_limits<double>::quiet_NaN();
-  bool stopped = false;     ///< a runtime guard stopped the sustained-contact run
+  bool stopped = false;           ///< a runtime guard stopped the sustained-contact run
   bool collisionStopped = false;  ///< a runtime guard stopped one of the binary collisions
-  std::string diagnostic;   ///< the guard's (or the refusal's) message
+  std::string diagnostic;         ///< the guard's (or the refusal's) message
 };
 
 /// Where, along dt for one gamma_n dt, each property first holds (NaN: nowhere in the range).
@@ -45,7 +45,7 @@ struct StabilityBoundaries {
 struct StabilityLaw {
   ContactLaw law = ContactLaw::Hooke;
   double kn = 0.0;
-  double dtUnit = 0.0;          ///< 2/omega [tau]
+  double dtUnit = 0.0;            ///< 2/omega [tau]
   double referenceOverlap = 0.0;  ///< pre-compression of the sustained contact; Hertz's omega [d]
   double impactSpeed = 1.0;       ///< relative speed of this law's binary collisions [d/tau]
   std::vector<StabilityPoint> points;
@@ -54,16 +54,16 @@ struct StabilityLaw {
 
 /// The whole map and how it was measured.
 struct StabilityMap {
-  double energyThreshold = 1.0;   ///< energyGrowth above this counts as growing
-  int periods = 0;                ///< periods of the sustained-contact runs
-  double overlapBound = 0.05;     ///< the runtime overlap guard [d]
+  double energyThreshold = 1.0;  ///< energyGrowth above this counts as growing
+  int periods = 0;               ///< periods of the sustained-contact runs
+  double overlapBound = 0.05;    ///< the runtime overlap guard [d]
   std::vector<StabilityLaw> laws;
 };
 
 /// The quantities of a speed-accuracy run compared against the reference (in this order).
 inline const std::vector<std::string>& speedAccuracyQuantities() {
-  static const std::vector<std::string> q = {"phi_bulk",    "z_mean",      "beta",
-                                             "pfn_ks",      "mean_overlap", "restitution"};
+  static const std::vector<std::string> q = {"phi_bulk", "z_mean",       "beta",
+                                             "pfn_ks",   "mean_overlap", "restitution"};
   return q;
 }
 
@@ -74,8 +74,8 @@ struct SpeedAccuracyRun {
   double stepsPerCollision = 0.0;
   double knFactor = 1.0;
   double dt = 0.0, kn = 0.0, gammaN = 0.0;
-  std::string state;        ///< the job's state
-  std::string diagnostic;   ///< why it failed (refusal or runtime guard), if it did
+  std::string state;       ///< the job's state
+  std::string diagnostic;  ///< why it failed (refusal or runtime guard), if it did
   double wallSeconds = std::numeric_limits<double>::quiet_NaN();
   double particleStepsPerSecond = std::numeric_limits<double>::quiet_NaN();
   std::map<std::string, double> values;  ///< quantity -> value (restitution: binary collision)

@@ -208,13 +208,13 @@ struct AggregatedField {
   /// What the field holds.
   enum class Kind { Null, Scalar, Series, Text, List, Object };
   Kind kind = Kind::Null;
-  std::size_t samples = 0;                ///< Scalar, Series: n
-  double mean = kNotANumber;              ///< Scalar (NaN: not finite)
-  std::optional<double> standardError;    ///< Scalar; absent for n < 2 or a non-finite mean
-  std::vector<double> means;              ///< Series, pointwise (NaN: not finite)
-  std::vector<std::optional<double>> standardErrors;  ///< Series, pointwise
-  std::string text;                       ///< Text
-  std::vector<AggregatedField> items;     ///< List
+  std::size_t samples = 0;              ///< Scalar, Series: n
+  double mean = kNotANumber;            ///< Scalar (NaN: not finite)
+  std::optional<double> standardError;  ///< Scalar; absent for n < 2 or a non-finite mean
+  std::vector<double> means;            ///< Series, pointwise (NaN: not finite)
+  std::vector<std::optional<double>> standardErrors;             ///< Series, pointwise
+  std::string text;                                              ///< Text
+  std::vector<AggregatedField> items;                            ///< List
   std::vector<std::pair<std::string, AggregatedField>> members;  ///< Object, in order
 };
 

@@ -44,25 +44,25 @@ bool isTerminal(JobState state);
 
 /// One row of `jobs`. Times are Unix seconds; unset ones are nullopt.
 struct JobRecord {
-  std::int64_t key = 0;      ///< internal integer key (foreign key of the bulk tables)
-  std::string id;            ///< public id (prefix of the hash)
-  std::string hash;          ///< SHA-256 of canonical params + engine version + analysis
-  std::string params;        ///< canonical JSON of the job's parameters
-  std::string analysis;      ///< canonical JSON of the analysis config ("{}" by default)
+  std::int64_t key = 0;  ///< internal integer key (foreign key of the bulk tables)
+  std::string id;        ///< public id (prefix of the hash)
+  std::string hash;      ///< SHA-256 of canonical params + engine version + analysis
+  std::string params;    ///< canonical JSON of the job's parameters
+  std::string analysis;  ///< canonical JSON of the analysis config ("{}" by default)
   std::string engineVersion;
   std::int64_t seed = 0;
   JobState state = JobState::Queued;
-  int attempts = 0;          ///< worker starts that ended abnormally (crash, signal)
+  int attempts = 0;  ///< worker starts that ended abnormally (crash, signal)
   std::int64_t step = 0;
   std::int64_t stepsMax = 0;
-  double progress = 0.0;     ///< fraction 0..1
+  double progress = 0.0;  ///< fraction 0..1
   std::optional<double> kineticEnergy;
   std::optional<double> particleStepsPerSecond;
   double createdAt = 0.0;
   std::optional<double> startedAt;
   std::optional<double> finishedAt;
-  std::string error;         ///< JSON object, empty when none
-  std::string executor;      ///< the executor that runs (or ran) it: "local", "slurm"
+  std::string error;                      ///< JSON object, empty when none
+  std::string executor;                   ///< the executor that runs (or ran) it: "local", "slurm"
   std::optional<std::int64_t> workerPid;  ///< local workers only
   /// The study's "executor" block as canonical JSON; empty: the daemon's default executor.
   std::string executorRequest;
@@ -129,7 +129,8 @@ struct JobProgress {
   std::optional<double> particleStepsPerSecond;
 };
 
-/// The stored non-bulk parts of a job's result (served with GET /v1/jobs/{id}/results), each a JSON text.
+/// The stored non-bulk parts of a job's result (served with GET /v1/jobs/{id}/results), each a JSON
+/// text.
 struct StoredResult {
   std::string state;
   std::string params;

@@ -17,9 +17,7 @@ class ContactAnglesStatistic : public Statistic<ContactAnglesStatistic, schema::
   /// P(theta); never empty.
   std::optional<Result> compute(const PackingContext& context) const;
   static std::optional<Result>& slot(schema::Statistics& s) { return s.contactAngles; }
-  static const std::optional<Result>& slot(const schema::Statistics& s) {
-    return s.contactAngles;
-  }
+  static const std::optional<Result>& slot(const schema::Statistics& s) { return s.contactAngles; }
   /// contact_angles.svg.
   static void plot(const Result& a, const PlotContext& context, std::vector<Picture>& out);
   /// Curves contact_angles.all and .strong (x "theta_deg").

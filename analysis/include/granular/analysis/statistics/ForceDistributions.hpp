@@ -29,8 +29,7 @@ void flattenDistribution(const std::string& name, const schema::ForceDistributio
 
 /// A P(f) statistic: Which picks the contact set and component (see the classes below).
 template <class Which>
-class ForceDistributionStatistic
-    : public Statistic<Which, schema::ForceDistribution> {
+class ForceDistributionStatistic : public Statistic<Which, schema::ForceDistribution> {
  public:
   static constexpr bool kTimed = true;
   /// Throws StatisticConfigError on a bad histogram parameter.

@@ -1,7 +1,8 @@
 #pragma once
 /// The LAMMPS input deck of a pour: the same scene, physics, settle criteria and guards as
-/// granular's Simulation::run (settle criteria and runtime guards), written as a loop of short `run`s with
-/// the checks between them (LAMMPS `if`/`jump`), then the final state and contact forces.
+/// granular's Simulation::run (settle criteria and runtime guards), written as a loop of short
+/// `run`s with the checks between them (LAMMPS `if`/`jump`), then the final state and contact
+/// forces.
 ///
 /// Files in the run directory: reads `initial.data`; writes `log.lammps` (with the lines
 /// `GRANULAR_PROGRESS step=S ke=K`, `GRANULAR_FAIL code=C step=S ...` and

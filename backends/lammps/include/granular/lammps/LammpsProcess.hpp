@@ -37,8 +37,8 @@ std::string findExecutable(const std::string& program);
 
 /// How a child process ended.
 struct ProcessOutcome {
-  int exitCode = -1;    ///< exit status, or -1 if killed by a signal
-  int signal = 0;       ///< the signal that killed it (0 if it exited)
+  int exitCode = -1;  ///< exit status, or -1 if killed by a signal
+  int signal = 0;     ///< the signal that killed it (0 if it exited)
   bool cancelled = false;
   double wallSeconds = 0.0;
 };
