@@ -1,4 +1,4 @@
-# One helper for warnings, applied per target (CONVENTIONS: not global flags).
+# One helper for warnings, applied per target, not global flags.
 function(granular_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 endfunction()

@@ -1,5 +1,5 @@
 #pragma once
-/// The executor seam (CONVENTIONS "Seams"): one interface to start a worker, follow its
+/// The executor seam: one interface to start a worker, follow its
 /// output, poll, cancel it and adopt it again after a daemon restart; a local-process
 /// implementation (LocalExecutor.cpp) and a Slurm one (SlurmExecutor.hpp).
 

@@ -1,7 +1,7 @@
 /// Ingest benchmark: a 128 000-particle packing with 400 000 contacts, written as
 /// the worker writes it (result.json, particles.csv, contacts.csv) and ingested the way the
 /// daemon does (CSV parse + one transaction). Prints the time and the bytes on disk per contact;
-/// no timed assertion (CONVENTIONS "Tests").
+/// no timed assertion (speed is read from benchmarks, never asserted).
 
 #include <unistd.h>
 

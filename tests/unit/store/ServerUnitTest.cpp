@@ -1,4 +1,4 @@
-/// Router, planner, aggregation and API handlers without sockets (CONVENTIONS "Tests").
+/// Router, planner, aggregation and API handlers without sockets.
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -1,5 +1,5 @@
 #pragma once
-/// The one exception for bad configuration (CONVENTIONS "Errors"): it names the field.
+/// The one exception for bad configuration: it names the field.
 
 #include <stdexcept>
 #include <string>
