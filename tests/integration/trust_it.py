@@ -179,7 +179,8 @@ def test_bearer_case(tmp):
                              ("Bearer s3cret-token", 200), ("bEaReR s3cret-token", 200),
                              ("bearer wrong", 401), ("bearers3cret-token", 401),
                              ("basic s3cret-token", 401), ("bearer", 401)]:
-            status, _, _ = d.request("GET", "/healthz", headers={"authorization": header})
+            # a route behind the token (/healthz is open to liveness probes)
+            status, _, _ = d.request("GET", "/v1/studies", headers={"authorization": header})
             print("authorization: %-24s -> %d" % (header, status))
             check(status == want, "authorization %r: %d, expected %d" % (header, status, want))
     finally:
@@ -195,7 +196,7 @@ def test_daemon_setup(tmp):
     help_text = subprocess.run([granular_it.ARGS.granulard, "--help"], capture_output=True,
                                text=True, timeout=30).stdout
     options = re.findall(r"^\s+(?:-\w,)?--([a-z][a-z0-9-]+)", help_text, re.M)
-    flags = sorted(set(options) - {"help", "config"})
+    flags = sorted(set(options) - {"help", "config", "version"})
     check(len(flags) > 20, "too few flags in --help: %s" % flags)
     undocumented = [f for f in flags if not re.search(r"^#? ?%s = " % re.escape(f), text, re.M)]
     check(not undocumented, "keys missing from %s: %s" % (example, undocumented))
