@@ -805,19 +805,21 @@ TESTS = {"graceful": test_graceful, "lifecycle": test_lifecycle, "kill_restart":
          "speed_accuracy": test_speed_accuracy}
 
 
-def main():
+def run_suite(tests, prefix, argv=None):
+    """Runs the test named on the command line from `tests` in a temporary directory (kept,
+    with the daemon logs' tails printed, when it fails); the exit code."""
     global ARGS
     parser = argparse.ArgumentParser()
-    parser.add_argument("test", choices=sorted(TESTS))
+    parser.add_argument("test", choices=sorted(tests))
     parser.add_argument("--granulard", required=True)
     parser.add_argument("--worker", required=True)
     parser.add_argument("--granctl", help="the granctl binary (tests that also drive the CLI)")
     parser.add_argument("--keep", action="store_true", help="keep the temporary directory")
-    ARGS = parser.parse_args()
-    tmp = tempfile.mkdtemp(prefix="granular-it-%s-" % ARGS.test)
+    ARGS = parser.parse_args(argv)
+    tmp = tempfile.mkdtemp(prefix="%s-%s-" % (prefix, ARGS.test))
     t0 = time.time()
     try:
-        TESTS[ARGS.test](tmp)
+        tests[ARGS.test](tmp)
     except Failure as e:
         print("FAILED: %s" % e)
         for name in sorted(os.listdir(tmp)):
@@ -829,6 +831,10 @@ def main():
     if not ARGS.keep:
         shutil.rmtree(tmp, ignore_errors=True)
     return 0
+
+
+def main():
+    return run_suite(TESTS, "granular-it")
 
 
 if __name__ == "__main__":

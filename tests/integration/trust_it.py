@@ -18,7 +18,6 @@ Each test starts the real daemon on 127.0.0.1:0 with a temporary data directory 
 granular_it.py) and stops it by pid. Standard library only.
 """
 
-import argparse
 import http.client
 import json
 import multiprocessing
@@ -28,14 +27,13 @@ import select
 import shutil
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from urllib.parse import quote
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import granular_it  # noqa: E402
-from granular_it import Daemon, Failure, check  # noqa: E402
+from granular_it import Daemon, check  # noqa: E402
 
 LIMIT = 2.0  # --query-timeout of the query tests [s]
 RUNAWAY = ("WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) "
@@ -244,29 +242,7 @@ TESTS = {"query_guards": test_query_guards, "bearer_case": test_bearer_case,
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("test", choices=sorted(TESTS))
-    parser.add_argument("--granulard", required=True)
-    parser.add_argument("--worker", required=True)
-    parser.add_argument("--keep", action="store_true", help="keep the temporary directory")
-    args = parser.parse_args()
-    args.granctl = None
-    granular_it.ARGS = args
-    tmp = tempfile.mkdtemp(prefix="granular-trust-%s-" % args.test)
-    t0 = time.time()
-    try:
-        TESTS[args.test](tmp)
-    except Failure as e:
-        print("FAILED: %s" % e)
-        for name in sorted(os.listdir(tmp)):
-            if name.endswith(".log"):
-                print("---- %s (tail)\n%s" % (name, open(os.path.join(tmp, name)).read()[-3000:]))
-        print("(data kept in %s)" % tmp)
-        return 1
-    print("PASSED %s in %.1f s" % (args.test, time.time() - t0))
-    if not args.keep:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return 0
+    return granular_it.run_suite(TESTS, "granular-trust")
 
 
 if __name__ == "__main__":
