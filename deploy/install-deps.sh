@@ -19,11 +19,15 @@ packages=(
   python3-venv python3-pip python3-setuptools                   # the Python client package and its test
   util-linux                                                    # `script` for pty tests, flock
   slurm-wlm munge                                               # the Slurm executor's integration test
-  nodejs npm                                                    # the dashboard's three.js (npm ci --prefix server/web)
   chromium chromium-driver python3-selenium                     # the dashboard's browser test
   clang libclang-rt-14-dev                                      # libFuzzer targets (tests/fuzz/run.sh)
   systemd                                                       # systemd-analyze verify of deploy/granulard.service
 )
+# the dashboard's three.js (npm ci --prefix server/web): Debian's node and npm, unless a node
+# with its npm is there already (NodeSource's nodejs ships npm and conflicts with Debian's)
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 if [[ "${GRANULAR_WITH_LAMMPS:-0}" == 1 ]]; then
   packages+=(lammps openmpi-bin)
 fi
