@@ -378,10 +378,15 @@ def test(tmp, cluster):
         print("restarted granulard adopted %d Slurm jobs (job %s by its comment tag alone) and "
               "follows their progress (job %s: step %d -> %d)"
               % (adopted, untracked, running[0], step0, job["progress"]["step"]))
+        unfinished = []
         for i in ids:
             j = d2.json("GET", "/v1/jobs/" + i)
             check(j["slurm_job_id"] == slurm_ids[i], "job %s: Slurm job %s after the restart, %s "
                   "before (submitted twice?)" % (i, j["slurm_job_id"], slurm_ids[i]))
+            if j["state"] != "succeeded":
+                unfinished.append(i)
+        check(unfinished, "every job ended while the second daemon ran: nothing is left to end "
+              "while no daemon runs (make LONG longer)")
     finally:
         check(d2.stop() == 0, "SIGTERM exit code")   # graceful: Slurm jobs are left running
 
@@ -402,9 +407,11 @@ def test(tmp, cluster):
                 status = json.load(f)
             check(status["state"] == "succeeded" and status["exit_code"] == 0,
                   "status.json %s" % status)
+        # the jobs still running when the second daemon stopped (one may have ended between
+        # its last answer and the stop, and was then ingested by it)
         forgotten = log_text(d3).count("no longer known to Slurm")
-        check(forgotten == len(ids), "expected %d jobs resolved from their directories, log says "
-              "%d:\n%s" % (len(ids), forgotten, log_text(d3)))
+        check(1 <= forgotten <= len(unfinished), "expected %d jobs resolved from their "
+              "directories, log says %d:\n%s" % (len(unfinished), forgotten, log_text(d3)))
         check(d3.json("GET", "/v1/studies/" + s["id"])["state"] == "succeeded", "study state")
         print("the next granulard found %d jobs forgotten by Slurm, read their status.json and "
               "ingested them; study succeeded" % forgotten)
