@@ -292,22 +292,40 @@ TEST(SpeedAccuracy, KolmogorovSmirnovAndParetoFront) {
   EXPECT_TRUE(runs[3].pareto.at("phi_bulk"));
 }
 
+/// The API over a store in `dir`, with a job manager that is not started (jobs stay queued)
+/// and the real worker for the planner's engine checks.
+struct ApiRig {
+  explicit ApiRig(const fs::path& dir)
+      : store((dir / "db.sqlite").string()),
+        jobs(store, executor, metrics, jobConfigIn(dir)),
+        api(store, jobs, metrics, apiConfig()) {}
+  static JobManagerConfig jobConfigIn(const fs::path& dir) {
+    JobManagerConfig c;
+    c.dataDir = dir;
+    c.worker = "/nonexistent";
+    return c;
+  }
+  static ApiConfig apiConfig() {
+    ApiConfig c;
+    c.planner.engineVersion = "test";
+    c.planner.worker = GRANULAR_TEST_WORKER;
+    return c;
+  }
+  schema::Store store;
+  Metrics metrics;
+  LocalExecutor executor;
+  JobManager jobs;
+  Api api;
+};
+
 TEST(Api, HandlersWithoutSockets) {
   const fs::path dir = fs::temp_directory_path() / ("granular-api-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   {
-    schema::Store store((dir / "db.sqlite").string());
-    Metrics metrics;
-    LocalExecutor executor;
-    JobManagerConfig jobConfig;
-    jobConfig.dataDir = dir;
-    jobConfig.worker = "/nonexistent";
-    JobManager jobs(store, executor, metrics, jobConfig);  // not started: jobs stay queued
-    ApiConfig config;
-    config.planner.engineVersion = "test";
-    config.planner.worker = GRANULAR_TEST_WORKER;
-    Api api(store, jobs, metrics, config);
+    ApiRig rig(dir);
+    schema::Store& store = rig.store;
+    Api& api = rig.api;
     std::string route;
 
     HttpRequest post;
@@ -405,17 +423,9 @@ TEST(Api, SpeedAccuracyIsServedFromTheProbeJobsStoredResult) {
   fs::remove_all(dir);
   fs::create_directories(dir / "probe" / "plots");
   {
-    schema::Store store((dir / "db.sqlite").string());
-    Metrics metrics;
-    LocalExecutor executor;
-    JobManagerConfig jobConfig;
-    jobConfig.dataDir = dir;
-    jobConfig.worker = "/nonexistent";
-    JobManager jobs(store, executor, metrics, jobConfig);  // not started: jobs stay queued
-    ApiConfig config;
-    config.planner.engineVersion = "test";
-    config.planner.worker = GRANULAR_TEST_WORKER;
-    Api api(store, jobs, metrics, config);
+    ApiRig rig(dir);
+    schema::Store& store = rig.store;
+    Api& api = rig.api;
     std::string route;
     HttpRequest post;
     post.method = "POST";
