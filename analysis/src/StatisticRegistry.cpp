@@ -3,10 +3,8 @@
 namespace granular::analysis {
 
 const std::vector<const StatisticEntry*>& statisticEntries() {
-#define GRANULAR_STATISTIC_ENTRY(id) &id##Statistic(),
   static const std::vector<const StatisticEntry*> entries = {
-      GRANULAR_STATISTICS(GRANULAR_STATISTIC_ENTRY)};
-#undef GRANULAR_STATISTIC_ENTRY
+      GRANULAR_STATISTICS(GRANULAR_STATISTIC_ADDRESS, Statistic)};
   return entries;
 }
 

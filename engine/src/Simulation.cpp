@@ -18,21 +18,14 @@
 namespace granular::engine {
 
 const char* runEndName(RunEnd end) {
-  switch (end) {
-    case RunEnd::Running:
-      return "running";
-    case RunEnd::SettledKinetic:
-      return "kinetic";
-    case RunEnd::SettledStructural:
-      return "structural";
-    case RunEnd::TimeLimit:
-      return "time_limit";
-    case RunEnd::Cancelled:
-      return "cancelled";
-    case RunEnd::StepLimit:
-      return "step_limit";
-  }
-  return "?";
+  // indexed by the enumerator's value, in declaration order
+  static constexpr const char* kNames[] = {"running",    "kinetic",   "structural",
+                                           "time_limit", "cancelled", "step_limit"};
+  static_assert(
+      sizeof(kNames) / sizeof(kNames[0]) == static_cast<std::size_t>(RunEnd::StepLimit) + 1,
+      "one name per RunEnd");
+  const auto k = static_cast<std::size_t>(end);
+  return k < sizeof(kNames) / sizeof(kNames[0]) ? kNames[k] : "?";
 }
 
 void Simulation::State::setupGeometry() {

@@ -444,10 +444,8 @@ const StatisticJsonEntry& phiProfileJson() {
 // ---- the registry and the whole blocks ------------------------------------------------------
 
 const std::vector<const StatisticJsonEntry*>& statisticJsonEntries() {
-#define GRANULAR_STATISTIC_JSON_ENTRY(id) &id##Json(),
   static const std::vector<const StatisticJsonEntry*> entries = {
-      GRANULAR_STATISTICS(GRANULAR_STATISTIC_JSON_ENTRY)};
-#undef GRANULAR_STATISTIC_JSON_ENTRY
+      GRANULAR_STATISTICS(GRANULAR_STATISTIC_ADDRESS, Json)};
   return entries;
 }
 

@@ -17,6 +17,7 @@
 #include "granular/analysis/AnalysisConfig.hpp"
 #include "granular/analysis/PairStatistics.hpp"
 #include "granular/analysis/Plots.hpp"
+#include "granular/schema/ConfigError.hpp"
 #include "granular/schema/Packing.hpp"
 #include "granular/schema/StatisticList.hpp"
 #include "granular/schema/Statistics.hpp"
@@ -25,15 +26,11 @@ namespace granular::analysis {
 
 /// A bad statistic parameter: field() names it, what() says "AnalysisConfig: rMax = -1 must be
 /// > 0" (the value and the rule).
-class StatisticConfigError : public std::invalid_argument {
+class StatisticConfigError : public schema::LabelledError<std::invalid_argument> {
  public:
-  StatisticConfigError(std::string field, const std::string& message)
-      : std::invalid_argument(message), m_field(std::move(field)) {}
+  using LabelledError::LabelledError;
   /// The AnalysisConfig member at fault.
-  const std::string& field() const noexcept { return m_field; }
-
- private:
-  std::string m_field;
+  const std::string& field() const noexcept { return label(); }
 };
 
 /// Throws StatisticConfigError "AnalysisConfig: FIELD = VALUE must be RULE".
@@ -180,8 +177,8 @@ StatisticEntry entryOf() {
                         }};
 }
 
-#define GRANULAR_DECLARE_STATISTIC(id) const StatisticEntry& id##Statistic();
-GRANULAR_STATISTICS(GRANULAR_DECLARE_STATISTIC)
+#define GRANULAR_DECLARE_STATISTIC(id, half) const StatisticEntry& id##half();
+GRANULAR_STATISTICS(GRANULAR_DECLARE_STATISTIC, Statistic)
 #undef GRANULAR_DECLARE_STATISTIC
 
 /// Every registered statistic, in the order of schema/StatisticList.hpp.

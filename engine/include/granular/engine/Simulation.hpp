@@ -32,6 +32,7 @@ struct ParticleState {
 };
 
 /// Why a run ended.
+/// (A new way to end goes before StepLimit, which stays last, and gets its name in runEndName.)
 enum class RunEnd { Running, SettledKinetic, SettledStructural, TimeLimit, Cancelled, StepLimit };
 /// "kinetic", "structural", "time_limit", "cancelled", "step_limit", "running".
 const char* runEndName(RunEnd end);

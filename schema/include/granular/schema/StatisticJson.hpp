@@ -20,8 +20,8 @@ struct StatisticJsonEntry {
   void (*read)(const boost::json::object& block, Statistics& stats);
 };
 
-#define GRANULAR_DECLARE_STATISTIC_JSON(id) const StatisticJsonEntry& id##Json();
-GRANULAR_STATISTICS(GRANULAR_DECLARE_STATISTIC_JSON)
+#define GRANULAR_DECLARE_STATISTIC_JSON(id, half) const StatisticJsonEntry& id##half();
+GRANULAR_STATISTICS(GRANULAR_DECLARE_STATISTIC_JSON, Json)
 #undef GRANULAR_DECLARE_STATISTIC_JSON
 
 /// Every registered statistic's JSON mapping, in the order of StatisticList.hpp.

@@ -12,6 +12,7 @@
 
 #include "granular/engine/Simulation.hpp"
 #include "granular/lammps/LammpsProcess.hpp"
+#include "granular/schema/ConfigError.hpp"
 #include "granular/schema/Packing.hpp"
 
 namespace granular::lammps {
@@ -19,14 +20,11 @@ namespace granular::lammps {
 /// A LAMMPS run that could not give a packing: the program is missing, LAMMPS stopped with an
 /// error or died, or its output is unreadable. `code()` is "lammps_missing", "lammps_error" or
 /// "lammps_output". (A guard that fires inside LAMMPS is an engine::SimulationError.)
-class LammpsError : public std::runtime_error {
+class LammpsError : public schema::LabelledError<std::runtime_error> {
  public:
-  LammpsError(std::string code, const std::string& what)
-      : std::runtime_error(what), m_code(std::move(code)) {}
-  const std::string& code() const noexcept { return m_code; }
-
- private:
-  std::string m_code;
+  using LabelledError::LabelledError;
+  /// "lammps_missing", "lammps_error" or "lammps_output".
+  const std::string& code() const noexcept { return label(); }
 };
 
 /// Callbacks of a LAMMPS run; each may be empty. `progress` gets one report per progress line
