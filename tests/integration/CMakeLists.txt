@@ -42,3 +42,10 @@ add_test(NAME integration.systemd_unit
           $<TARGET_FILE:granulard> $<TARGET_FILE:granular-worker>)
 set_tests_properties(integration.systemd_unit PROPERTIES LABELS integration TIMEOUT 60
                      SKIP_RETURN_CODE 77)
+
+# A random-kill soak: 8 SIGKILLs of the daemon and of workers over a small study; every job
+# succeeds once and serves the tables of an undisturbed run, byte for byte (soak_it.py).
+add_test(NAME integration.soak
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/soak_it.py soak
+          --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
+set_tests_properties(integration.soak PROPERTIES LABELS integration TIMEOUT 600)
