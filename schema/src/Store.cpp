@@ -291,6 +291,18 @@ std::vector<StudyMember> Store::studyMembers(const std::string& studyId) {
   return out;
 }
 
+std::string Store::studyFingerprint(const std::string& studyId) {
+  auto lease = m_impl->reader();
+  auto s = lease.db().prepare(
+      "SELECT s.key, (SELECT group_concat(x, ',') FROM (SELECT j.id || ':' || j.state || ':' || "
+      "j.attempts || ':' || ifnull(r.ingested_at, '') AS x FROM study_jobs sj "
+      "JOIN jobs j ON j.key = sj.job LEFT JOIN results r ON r.job = j.key "
+      "WHERE sj.study = s.key ORDER BY sj.position)) FROM studies s WHERE s.id = ?");
+  s->bind(1, studyId);
+  if (!s->step()) return "";
+  return std::to_string(s->columnInt(0)) + "|" + s->columnText(1);
+}
+
 std::vector<std::string> Store::studiesOfJob(const std::string& jobId) {
   auto lease = m_impl->reader();
   auto s = lease.db().prepare(

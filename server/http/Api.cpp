@@ -494,7 +494,27 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
   return out;
 }
 
+template <class Make>
+HttpResponse Api::cachedForStudy(const std::string& id, const std::string& key, Make make) const {
+  const std::string fingerprint = m_store.studyFingerprint(id);
+  if (fingerprint.empty()) return make();  // no such study: make() says so
+  if (auto hit = m_studyCache.find(key, fingerprint)) return std::move(*hit);
+  HttpResponse response = make();
+  // only what the stored data made: a 409 "not ready" goes once a job succeeds, which changes
+  // the fingerprint anyway, but a 500 may be transient
+  if (response.status == 200) m_studyCache.put(key, fingerprint, response);
+  return response;
+}
+
 HttpResponse Api::studyResults(const std::string& id) const {
+  return cachedForStudy(id, "results " + id, [&] { return makeStudyResults(id); });
+}
+
+HttpResponse Api::studyPlot(const std::string& id, const std::string& name) const {
+  return cachedForStudy(id, "plot " + id + " " + name, [&] { return makeStudyPlot(id, name); });
+}
+
+HttpResponse Api::makeStudyResults(const std::string& id) const {
   const auto study = m_store.study(id);
   if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
   std::set<std::string> groupBy;
@@ -546,7 +566,7 @@ HttpResponse Api::studyPlotList(const std::string& id) const {
   return jsonResponse(200, jsonText(json::object{{"study", id}, {"plots", names}}));
 }
 
-HttpResponse Api::studyPlot(const std::string& id, const std::string& name) const {
+HttpResponse Api::makeStudyPlot(const std::string& id, const std::string& name) const {
   const auto study = m_store.study(id);
   if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
   if (studyKind(*study) == kStudyKindSpeedAccuracy &&

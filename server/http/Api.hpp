@@ -12,6 +12,7 @@
 
 #include "HttpTypes.hpp"
 #include "Router.hpp"
+#include "StudyCache.hpp"
 #include "common/Metrics.hpp"
 #include "granular/schema/LammpsFormat.hpp"
 #include "granular/schema/Statistics.hpp"
@@ -60,7 +61,9 @@ class Api {
   /// GET /v1/jobs/{id}/log: the worker's log (stderr) of a local job, as text/plain.
   HttpResponse jobLog(const std::string& id) const;
   HttpResponse getStudy(const std::string& id) const;
+  /// The study's results and plots, served from m_studyCache while its jobs are unchanged.
   HttpResponse studyResults(const std::string& id) const;
+  HttpResponse makeStudyResults(const std::string& id) const;
   HttpResponse listJobs(const HttpRequest& request) const;
   HttpResponse getJob(const std::string& id) const;
   HttpResponse cancelJob(const std::string& id) const;
@@ -80,6 +83,10 @@ class Api {
   /// the aggregate over seeds (pfn_small_force: P(f_n) at small f across the swept parameter).
   HttpResponse studyPlotList(const std::string& id) const;
   HttpResponse studyPlot(const std::string& id, const std::string& name) const;
+  HttpResponse makeStudyPlot(const std::string& id, const std::string& name) const;
+  /// make() under key, or the response it made before at the study's current fingerprint.
+  template <class Make>
+  HttpResponse cachedForStudy(const std::string& id, const std::string& key, Make make) const;
   /// A speed-accuracy study's "stability" (the probe job's stored picture) or "speed-accuracy"
   /// (drawn in memory from the stored runs); 409 until there is something to draw.
   HttpResponse speedAccuracyPlot(const schema::StudyRecord& study, const std::string& name) const;
@@ -119,6 +126,7 @@ class Api {
   Metrics& m_metrics;
   ApiConfig m_config;
   Router m_router;
+  mutable StudyCache m_studyCache;
 };
 
 /// Compares two strings in time that depends only on their lengths, not their contents.

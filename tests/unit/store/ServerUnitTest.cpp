@@ -18,6 +18,7 @@
 #include "granular/schema/SpeedAccuracyJson.hpp"
 #include "http/Api.hpp"
 #include "http/Router.hpp"
+#include "http/StudyCache.hpp"
 #include "jobs/JobManager.hpp"
 #include "jobs/ResultIngestor.hpp"
 #include "jobs/Sha256.hpp"
@@ -379,6 +380,62 @@ TEST(Api, HandlersWithoutSockets) {
     EXPECT_EQ(api.handle(request, route).status, 401);
     request.authorization = "Bearer secret";
     EXPECT_EQ(api.handle(request, route).status, 200);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(StudyCache, KeyedOnTheFingerprintAndBounded) {
+  StudyCache cache(2);
+  HttpResponse a;
+  a.body = "a";
+  cache.put("results s", "f1", a);
+  ASSERT_TRUE(cache.find("results s", "f1"));
+  EXPECT_EQ(cache.find("results s", "f1")->body, "a");
+  EXPECT_FALSE(cache.find("results s", "f2"));  // the study's jobs changed
+  cache.put("plot s x", "f1", a);
+  cache.find("results s", "f1");  // now the most recently used
+  cache.put("plot s y", "f1", a);
+  EXPECT_EQ(cache.size(), 2u);
+  EXPECT_TRUE(cache.find("results s", "f1"));
+  EXPECT_FALSE(cache.find("plot s x", "f1"));  // the least recently used went
+  HttpResponse streamed;
+  streamed.stream = [](std::string&) { return false; };
+  cache.put("streamed", "f1", streamed);
+  EXPECT_FALSE(cache.find("streamed", "f1"));
+}
+
+TEST(Api, StudyResultsFollowTheirJobsThroughTheCache) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("granular-api-cache-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    ApiRig rig(dir);
+    std::string route;
+    HttpRequest post;
+    post.method = "POST";
+    post.path = "/v1/studies";
+    post.body = R"({"base":{"n":100,"box":[6,6]},"sweep":{"seed":[1,2]}})";
+    const auto created = json::parse(rig.api.handle(post, route).body);
+    const std::string study(created.at("id").as_string());
+    const std::string job(created.at("jobs").as_array()[0].at("id").as_string());
+    const auto counts = [&] {
+      const auto r = rig.api.handle(get("/v1/studies/" + study + "/results"), route);
+      EXPECT_EQ(r.status, 200) << r.body;
+      return jsonText(json::parse(r.body).at("groups").as_array()[0].at("counts"));
+    };
+    const std::string before = counts();
+    EXPECT_EQ(counts(), before);  // served again from the cache
+    EXPECT_NE(before.find("\"queued\":2"), std::string::npos) << before;
+    const std::string fingerprint = rig.store.studyFingerprint(study);
+    HttpRequest cancel;
+    cancel.method = "POST";
+    cancel.path = "/v1/jobs/" + job + "/cancel";
+    ASSERT_EQ(rig.api.handle(cancel, route).status, 202);
+    EXPECT_NE(rig.store.studyFingerprint(study), fingerprint);
+    const std::string after = counts();
+    EXPECT_NE(after.find("\"cancelled\":1"), std::string::npos) << after;
+    EXPECT_EQ(rig.store.studyFingerprint("0000000000000000"), "");
   }
   fs::remove_all(dir);
 }

@@ -253,6 +253,10 @@ class Store {
   std::vector<StudyRecord> studies(int limit);
   std::vector<StudyMember> studyMembers(const std::string& studyId);
   /// Ids of the studies a job belongs to.
+  /// A text that changes whenever the study's membership, one of its jobs' states or one of
+  /// its results changes (re-ingested included); "" when there is no such study. What the
+  /// caches of a study's aggregated results and plots are keyed on.
+  std::string studyFingerprint(const std::string& studyId);
   std::vector<std::string> studiesOfJob(const std::string& jobId);
   /// Deletes a study and, in the same transaction, those of its jobs that no other study uses
   /// (with their results, tables and plots). Returns the ids of the deleted jobs, or nullopt
