@@ -17,7 +17,17 @@ add_library(granular_server STATIC
   common/Log.cpp
   executors/LocalExecutor.cpp
   executors/Command.cpp
-  executors/SlurmExecutor.cpp)
+  executors/SlurmExecutor.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/http/OpenApiDocument.cpp)
+# the API's OpenAPI document, embedded as bytes; rebuilt whenever openapi.json changes
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/http/OpenApiDocument.cpp
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${CMAKE_CURRENT_SOURCE_DIR}/http/openapi.json
+          -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/http/OpenApiDocument.cpp
+          -DNAMESPACE=granular::server -DFUNCTION=openApiDocument
+          -DHEADER=http/OpenApiDocument.hpp -P ${PROJECT_SOURCE_DIR}/cmake/EmbedText.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/openapi.json ${PROJECT_SOURCE_DIR}/cmake/EmbedText.cmake
+  COMMENT "Embedding server/http/openapi.json" VERBATIM)
 target_include_directories(granular_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granular_server PUBLIC granular_store granular_schema_json granular_analysis
                       Boost::json Boost::url)

@@ -14,6 +14,7 @@
 #include <set>
 
 #include "JobFiles.hpp"
+#include "OpenApiDocument.hpp"
 #include "StaticFiles.hpp"
 #include "common/Log.hpp"
 #include "granular/analysis/Aggregate.hpp"
@@ -286,6 +287,8 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
   r.add("GET", "/web/{name}",
         [this](const R&, const P& p) { return serveStaticFile(m_config.webRoot, p.at("name")); });
   r.add("GET", "/v1/query", [this](const R& q, const P&) { return query(q); });
+  r.add("GET", "/v1/openapi.json",
+        [](const R&, const P&) { return jsonResponse(200, std::string(openApiDocument())); });
   r.add("GET", "/healthz", [this](const R&, const P&) { return health(); });
   r.add("GET", "/metrics", [this](const R&, const P&) { return this->metrics(); });
 }

@@ -49,6 +49,9 @@ class Api {
   /// Authenticates, routes and handles one request; never throws (internal errors become 500).
   HttpResponse handle(const HttpRequest& request, std::string& route) const;
 
+  /// The routes this API serves (method and pattern), in the router's order.
+  std::vector<RouteName> routes() const { return m_router.routes(); }
+
  private:
   HttpResponse postStudy(const HttpRequest& request) const;
   /// POST /v1/studies[?dry_run=1]: plans and validates the whole spec (the analysis block

@@ -35,6 +35,13 @@ void Router::add(std::string method, std::string pattern, Handler handler) {
   m_routes.push_back(std::move(route));
 }
 
+std::vector<RouteName> Router::routes() const {
+  std::vector<RouteName> out;
+  out.reserve(m_routes.size());
+  for (const Route& route : m_routes) out.push_back({route.method, route.pattern});
+  return out;
+}
+
 bool Router::match(const Route& route, const std::vector<std::string>& parts, PathParams& out) {
   if (route.segments.size() != parts.size()) return false;
   PathParams captured;

@@ -17,6 +17,12 @@ using PathParams = std::map<std::string, std::string>;
 /// A handler takes the request and its path parameters and returns the response.
 using Handler = std::function<HttpResponse(const HttpRequest&, const PathParams&)>;
 
+/// One row of the route table as written: its method and pattern ("GET", "/v1/jobs/{id}").
+struct RouteName {
+  std::string method;
+  std::string pattern;
+};
+
 /// The route table. Patterns are '/'-separated; a segment `{id}` captures a whole segment,
 /// `{name}.svg` captures what precedes a literal suffix.
 class Router {
@@ -28,6 +34,10 @@ class Router {
   /// path with another method. `routeOut`, if given, receives the matched pattern (for metrics;
   /// "unmatched" otherwise).
   HttpResponse route(const HttpRequest& request, std::string* routeOut = nullptr) const;
+
+  /// The rows of the table in the order they were added (the OpenAPI document is checked
+  /// against them).
+  std::vector<RouteName> routes() const;
 
  private:
   struct Segment {

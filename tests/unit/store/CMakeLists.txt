@@ -5,7 +5,7 @@ granular_warnings(granular_store_tests)
 gtest_discover_tests(granular_store_tests PROPERTIES LABELS unit)
 
 # Router, planner, aggregation and handlers of granulard, without sockets.
-add_executable(granular_server_unit_tests ServerUnitTest.cpp)
+add_executable(granular_server_unit_tests ServerUnitTest.cpp OpenApiTest.cpp)
 target_link_libraries(granular_server_unit_tests PRIVATE granular_server GTest::gtest_main)
 # the planner asks the real worker for the engine's checks
 target_compile_definitions(granular_server_unit_tests PRIVATE
