@@ -16,6 +16,7 @@ packages=(
   libplplot-dev                                                 # SVG charts (svg device ships in libplplot17)
   libomp-dev                                                    # OpenMP runtime headers
   python3 python3-numpy                                         # example script, test helpers
+  python3-jsonschema                                            # integration responses against the OpenAPI document
   python3-venv python3-pip python3-setuptools                   # the Python client package and its test
   util-linux                                                    # `script` for pty tests, flock
   slurm-wlm munge                                               # the Slurm executor's integration test

@@ -1,5 +1,6 @@
 # Integration tests: the real granulard and granular-worker, driven over HTTP on a free
-# loopback port with a temporary data dir (tests/integration/granular_it.py, stdlib Python).
+# loopback port with a temporary data dir (tests/integration/granular_it.py, stdlib Python and
+# python3-jsonschema: every response is checked against server/http/openapi.json).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 set(GRANULAR_IT_TESTS lifecycle graceful kill_restart crash_cancel bad_requests load query auth)
 foreach(test IN LISTS GRANULAR_IT_TESTS)
@@ -8,6 +9,12 @@ foreach(test IN LISTS GRANULAR_IT_TESTS)
             --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
   set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 900)
 endforeach()
+
+# Every error code of the OpenAPI document, provoked over HTTP (openapi_it.py)
+add_test(NAME integration.openapi
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/openapi_it.py errors
+          --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
+set_tests_properties(integration.openapi PROPERTIES LABELS integration TIMEOUT 300)
 
 # The Slurm executor on a real single-node Slurm cluster that the test brings up and stops
 # itself (munged, slurmctld, slurmd under a temporary directory); skipped (exit 77) only where

@@ -2,7 +2,10 @@
 """Integration tests of granulard.
 
 Each test starts the real daemon on 127.0.0.1:0 with a temporary data directory, reads its
-`listening on HOST:PORT` line, drives it over HTTP and stops it by pid. Standard library only.
+`listening on HOST:PORT` line, drives it over HTTP and stops it by pid. Every response that
+`Daemon.request` receives is checked against the OpenAPI document (openapi_check.py): a status,
+media type or JSON body the document does not describe fails the test. Standard library and
+python3-jsonschema.
 
     granular_it.py TEST --granulard PATH --worker PATH
 
@@ -26,6 +29,9 @@ import tempfile
 import threading
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import openapi_check  # noqa: E402
+
 ARGS = None
 
 # A small job: a few seconds of physics for ~150 particles (fractions of a second of CPU).
@@ -47,12 +53,13 @@ def check(condition, message):
 class Daemon:
     """The real granulard, started on a free loopback port."""
 
-    def __init__(self, data_dir, *extra):
+    def __init__(self, data_dir, *extra, worker=None):
+        """Started with `--worker` WORKER (default: the one on the command line) and `extra`."""
         self.data_dir = data_dir
         self.log_path = os.path.join(os.path.dirname(data_dir), "granulard-%d.log" % time.time_ns())
         self.log = open(self.log_path, "w")
         cmd = [ARGS.granulard, "--listen", "127.0.0.1:0", "--data-dir", data_dir,
-               "--worker", ARGS.worker, "--checkpoint-every", "1", *extra]
+               "--worker", worker or ARGS.worker, "--checkpoint-every", "1", *extra]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=self.log, text=True)
         ready, _, _ = select.select([self.proc.stdout], [], [], 30)
         check(ready, "granulard printed nothing within 30 s")
@@ -69,9 +76,12 @@ class Daemon:
             conn.request(method, path, body=body, headers=headers or {})
             resp = conn.getresponse()
             data = resp.read()
-            return resp.status, dict(resp.getheaders()), data
+            headers = dict(resp.getheaders())
         finally:
             conn.close()
+        problems = openapi_check.check_response(method, path, resp.status, headers, data)
+        check(not problems, "the response is not the documented one:\n  " + "\n  ".join(problems))
+        return resp.status, headers, data
 
     def json(self, method, path, body=None, expect=200, headers=None):
         status, _, data = self.request(method, path, body, headers)
