@@ -167,6 +167,8 @@ Store::Store(const std::string& path, std::size_t readers) : m_impl(std::make_un
     }
   }
   w.exec("PRAGMA synchronous = NORMAL");
+  // after a checkpoint the log file shrinks back to at most this size
+  w.exec("PRAGMA journal_size_limit = 67108864");
   const std::string cache = "PRAGMA cache_size = -" + std::to_string(kWriterCacheKiB);
   w.exec(cache.c_str());
   applyMigrations(w, latestVersion());
@@ -182,6 +184,13 @@ int Store::latestVersion() { return static_cast<int>(detail::migrations().size()
 void Store::migrateTo(const std::string& path, int version) {
   Database db(path, kWriteFlags, kBusyTimeoutMs);
   applyMigrations(db, version);
+}
+
+bool Store::checkpointWal() {
+  std::lock_guard lock(m_impl->writeMutex);
+  auto s = m_impl->writer->prepare("PRAGMA wal_checkpoint(TRUNCATE)");
+  // one row: busy (1 when a reader blocked it), frames in the log, frames checkpointed
+  return s->step() && s->columnInt(0) == 0;
 }
 
 int Store::schemaVersion() {

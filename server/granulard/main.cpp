@@ -8,7 +8,11 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <condition_variable>
 #include <cstring>
+#include <mutex>
+#include <stop_token>
 
 #include <cstdio>
 #include <cstdlib>
@@ -43,6 +47,25 @@ namespace {
 
 /// Exit code when another granulard holds the data directory's lock (EX_TEMPFAIL).
 constexpr int kExitDataDirLocked = 75;
+
+/// Every `period`, folds the store's write-ahead log back into the database and truncates it,
+/// until the returned thread is stopped (on destruction).
+std::jthread startWalCheckpoints(granular::schema::Store& store, std::chrono::seconds period) {
+  return std::jthread([&store, period](std::stop_token stop) {
+    std::mutex mutex;
+    std::condition_variable_any wake;
+    std::unique_lock lock(mutex);
+    while (!stop.stop_requested()) {
+      wake.wait_for(lock, stop, period, [] { return false; });
+      if (stop.stop_requested()) break;
+      try {
+        if (!store.checkpointWal()) logLine("note: a reader kept part of the WAL; next time");
+      } catch (const std::exception& e) {
+        logLine(std::string("WAL checkpoint failed: ") + e.what());
+      }
+    }
+  });
+}
 
 /// True when `program` is an executable path, or a name found in PATH.
 bool findExecutable(const std::string& program) {
@@ -211,6 +234,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     jobs.start();
+    const std::jthread checkpoints = startWalCheckpoints(store, std::chrono::seconds(60));
     std::printf("listening on %s\n", bound.c_str());
     std::fflush(stdout);
     const int signalNumber = server.run();

@@ -296,3 +296,17 @@ TEST(StoreQuery, RefusesWritesAndStopsRunaways) {
   EXPECT_EQ(runaway.errorCode, "query_timeout");
   EXPECT_TRUE(store.readOnlyQuery("SELECT COUNT(*) FROM jobs", {}).ok());
 }
+
+TEST(StoreWal, CheckpointTruncatesTheLog) {
+  TempDir dir;
+  Store store(dir.file("db.sqlite"));
+  std::vector<NewJob> jobs;
+  for (int k = 0; k < 200; ++k) jobs.push_back(makeJob("j" + std::to_string(k), k));
+  store.insertStudy(makeStudy("wal"), jobs);
+  const fs::path wal = dir.file("db.sqlite-wal");
+  ASSERT_TRUE(fs::exists(wal));
+  EXPECT_GT(fs::file_size(wal), 0u);
+  EXPECT_TRUE(store.checkpointWal());
+  EXPECT_EQ(fs::file_size(wal), 0u);
+  EXPECT_EQ(store.jobs({}).size(), 200u);  // nothing lost in the fold
+}

@@ -244,6 +244,11 @@ class Store {
   /// PRAGMA user_version of the open database.
   int schemaVersion();
 
+  /// Folds the write-ahead log back into the database and truncates it
+  /// (PRAGMA wal_checkpoint(TRUNCATE)); true when every frame was checkpointed, false when a
+  /// reader kept some (they go at a later checkpoint). The daemon calls it periodically.
+  bool checkpointWal();
+
   // ---- studies
   /// Inserts the study (unless one with this id exists) and its jobs (reusing existing ones
   /// with the same hash), all in one transaction.
