@@ -7,6 +7,7 @@
 #include <charconv>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <unistd.h>
@@ -429,14 +430,28 @@ HttpResponse Api::deleteStudy(const std::string& id) const {
       200, jsonText(json::object{{"deleted", id}, {"deleted_jobs", deleted}, {"kept_jobs", kept}}));
 }
 
+std::map<std::string, schema::JobRecord> Api::jobsOfStudy(const std::string& id) const {
+  schema::JobFilter filter;
+  filter.studyId = id;
+  filter.limit = std::numeric_limits<int>::max();
+  std::map<std::string, schema::JobRecord> out;
+  for (auto& job : m_store.jobs(filter)) {
+    std::string key = job.id;
+    out.emplace(std::move(key), std::move(job));
+  }
+  return out;
+}
+
 HttpResponse Api::getStudy(const std::string& id) const {
   const auto study = m_store.study(id);
   if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
   json::array jobs;
   std::map<std::string, int> counts;
+  const auto records = jobsOfStudy(id);
   for (const auto& member : m_store.studyMembers(id)) {
-    const auto job = m_store.job(member.jobId);
-    if (!job) continue;
+    const auto it = records.find(member.jobId);
+    if (it == records.end()) continue;
+    const schema::JobRecord* job = &it->second;
     const std::string state = schema::jobStateName(job->state);
     ++counts[state];
     jobs.push_back(json::object{{"id", job->id},
@@ -461,9 +476,11 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
                                               std::set<std::string>& groupBy) const {
   std::vector<std::string> order;
   std::map<std::string, StudyGroup> groups;
+  const auto records = jobsOfStudy(id);
   for (const auto& member : m_store.studyMembers(id)) {
-    const auto job = m_store.job(member.jobId);
-    if (!job) continue;
+    const auto it = records.find(member.jobId);
+    if (it == records.end()) continue;
+    const schema::JobRecord* job = &it->second;
     json::value sweep = parseStored(member.sweep);
     json::object params = sweep.is_object() ? sweep.get_object() : json::object{};
     // a speed-accuracy study's probe job measures the settings; it is not a sample

@@ -65,6 +65,8 @@ class Api {
   HttpResponse jobLog(const std::string& id) const;
   HttpResponse getStudy(const std::string& id) const;
   /// The study's results and plots, served from m_studyCache while its jobs are unchanged.
+  /// Every job of the study by id, in one query.
+  std::map<std::string, schema::JobRecord> jobsOfStudy(const std::string& id) const;
   HttpResponse studyResults(const std::string& id) const;
   HttpResponse makeStudyResults(const std::string& id) const;
   HttpResponse listJobs(const HttpRequest& request) const;
