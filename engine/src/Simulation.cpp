@@ -186,15 +186,22 @@ double Simulation::State::kineticEnergy() const {
   return e;
 }
 
+bool Simulation::State::hasLanded() const {
+  if (settle.rattler.size() < nMobile || nMobile == 0) return false;
+  const auto rattlers = static_cast<std::size_t>(
+      std::count(settle.rattler.begin(), settle.rattler.begin() + nMobile, char{1}));
+  return static_cast<double>(rattlers) <= 0.2 * static_cast<double>(nMobile) && rattlers < nMobile;
+}
+
 double Simulation::State::settleKineticEnergy() const {
-  const bool known = settle.rattler.size() >= nMobile;
+  const bool landed = hasLanded();
   double all = 0.0, loadBearing = 0.0;
   std::size_t rattlers = 0;
   for (std::size_t i = 0; i < nMobile; ++i) {
     double e = 0.5 * mass[i] * dot(vel[i], vel[i]);
     if (invInertia[i] > 0.0) e += 0.5 / invInertia[i] * dot(spin[i], spin[i]);
     all += e;
-    if (known && settle.rattler[i]) {
+    if (landed && settle.rattler[i]) {
       ++rattlers;
     } else {
       loadBearing += e;
@@ -203,12 +210,9 @@ double Simulation::State::settleKineticEnergy() const {
   const double n = static_cast<double>(std::max<std::size_t>(nMobile, 1));
   const double weight = spec.gravity > 0.0 ? spec.gravity : 1.0;  // m g d with m = d = 1
   all /= n * weight;
-  // leave the rattlers out only once the whole pile is nearly still and they are few (a
-  // falling column is all "rattlers", and must not be declared settled by its bottom layer)
-  if (rattlers == 0 || all >= spec.settle.structuralKeRatio ||
-      static_cast<double>(rattlers) > 0.2 * n || rattlers == nMobile) {
-    return all;
-  }
+  // leave the rattlers out only once the whole pile is nearly still and has landed (a falling
+  // column is all "rattlers", and must not be declared settled by its bottom layer)
+  if (rattlers == 0 || all >= spec.settle.structuralKeRatio) return all;
   return loadBearing / ((n - static_cast<double>(rattlers)) * weight);
 }
 
@@ -327,7 +331,7 @@ void Simulation::State::updateSettle() {
   if (step % keEvery == 0) {
     const double ke = settleKineticEnergy();
     settle.windowMaxKe = std::max(settle.windowMaxKe, ke);
-    if (ke < rule.keRatio) {
+    if (ke < rule.keRatio && hasLanded()) {
       if (settle.keBelowSince < 0) settle.keBelowSince = step;
       if (step - settle.keBelowSince >= rule.holdSteps) {
         end = RunEnd::SettledKinetic;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <numbers>
 
 #include "PhysicsHelpers.hpp"
 #include "granular/engine/Errors.hpp"
@@ -182,6 +183,49 @@ TEST(Stability, UnstableTimeStepIsRefusedNamingTheLimit) {
   }
   spec.dt = 0.99 * dtc;
   EXPECT_NO_THROW(Simulation::pour(spec));
+}
+
+TEST(Stability, AbsurdlySmallTimeStepsAreRefusedNamingTheLimit) {
+  SceneSpec spec = smallRough(0.5);
+  const double collision = std::numbers::pi / std::sqrt(spec.kn / 0.5);  // Hooke, m_eff = 1/2
+  for (double dt : {1e-7, 1e-300}) {
+    spec.dt = dt;
+    try {
+      engine::validateScene(spec);
+      FAIL() << "dt = " << dt << " was accepted";
+    } catch (const schema::ConfigError& e) {
+      EXPECT_EQ(e.field(), "dt");
+      const std::string what = e.what();
+      EXPECT_NE(what.find("of the binary collision time"), std::string::npos) << what;
+      EXPECT_NE(what.find("choose dt >= "), std::string::npos) << what;
+    }
+  }
+  spec.dt = 1.001 * collision / 1000.0;
+  EXPECT_NO_THROW(engine::validateScene(spec));
+  spec.settle.maxTime = 1e6;
+  spec.kn = 1e9;  // a stiff law: 1e6 tau at 1/1000 of its collision is over 1e12 steps
+  spec.dt = std::numbers::pi / std::sqrt(spec.kn / 0.5) / 999.0;
+  try {
+    engine::validateScene(spec);
+    FAIL() << "a run of " << spec.settle.maxTime / spec.dt << " steps was accepted";
+  } catch (const schema::ConfigError& e) {
+    EXPECT_EQ(e.field(), "settle.max_time");
+  }
+}
+
+TEST(Settling, AColumnStillFallingIsNeverSettledByTheKineticCriterion) {
+  // the finest step allowed: the particles, released at rest, have barely moved by the end,
+  // and their kinetic energy (at most (g t)^2 / 2) stays below ke_ratio the whole run
+  SceneSpec spec = smallRough(0.5);
+  spec.dt = 1.001 * std::numbers::pi / std::sqrt(spec.kn / 0.5) / 1000.0;
+  spec.settle.maxTime = 0.05;
+  spec.settle.holdSteps = 200;
+  spec.settle.windowSteps = 500;
+  spec.settle.keRatio = 1e-2;  // above what the falling column reaches by 0.05 tau
+  Simulation sim = Simulation::pour(spec);
+  const engine::RunEnd end = sim.run();
+  EXPECT_EQ(end, engine::RunEnd::TimeLimit) << engine::runEndName(end);
+  EXPECT_NE(end, engine::RunEnd::SettledKinetic);
 }
 
 TEST(Stability, BlowUpStopsTheRunWithADiagnostic) {

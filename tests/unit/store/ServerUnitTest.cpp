@@ -325,7 +325,6 @@ TEST(Api, HandlersWithoutSockets) {
   fs::create_directories(dir);
   {
     ApiRig rig(dir);
-    schema::Store& store = rig.store;
     Api& api = rig.api;
     std::string route;
 
@@ -355,6 +354,13 @@ TEST(Api, HandlersWithoutSockets) {
     const auto bad = api.handle(post, route);
     EXPECT_EQ(bad.status, 400);
     EXPECT_EQ(errorField(bad), "base.mu");
+    for (const char* dt : {"1e-7", "1e-300"}) {  // the engine's floor, 1/1000 of a collision
+      post.body = std::string(R"({"base":{"n":100,"box":[6,6],"dt":)") + dt + "}}";
+      const auto tiny = api.handle(post, route);
+      EXPECT_EQ(tiny.status, 400) << tiny.body;
+      EXPECT_EQ(errorField(tiny), "base.dt");
+      EXPECT_NE(tiny.body.find("choose dt >= "), std::string::npos) << tiny.body;
+    }
 
     auto query = get("/v1/query");
     query.query["sql"] = "DELETE FROM jobs";

@@ -63,8 +63,14 @@ SceneSpec sceneSpecFromJob(const schema::JobSpec& job);
 /// exact; Hertz uses the stiffness at the largest overlap a run may reach (overlapBound).
 double criticalTimeStep(const SceneSpec& spec);
 
+/// The finest time step a job may take: this many steps per binary collision time.
+inline constexpr double kMaxStepsPerCollision = 1000.0;
+/// The most steps a run may take (settle.max_time / dt); far inside an int64.
+inline constexpr double kMaxRunSteps = 1e12;
+
 /// Checks the engine's own invariants: the skin in (0, 0.3], periodic lengths of at least three
-/// neighbour cells, kn > 0 and 0 < dt < criticalTimeStep (the message gives the limit). The
+/// neighbour cells, kn > 0, 0 < dt < criticalTimeStep, dt at least 1/kMaxStepsPerCollision of
+/// the binary collision time and at most kMaxRunSteps steps (each message gives the limit). The
 /// ranges of the physical parameters are JobSpec::validate's, checked when a job is parsed.
 /// Throws schema::ConfigError naming the field.
 void validateScene(const SceneSpec& spec);
