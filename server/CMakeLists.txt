@@ -15,6 +15,7 @@ add_library(granular_server STATIC
   jobs/ResultIngestor.cpp
   jobs/JobManager.cpp
   common/Log.cpp
+  common/DiskSpace.cpp
   executors/LocalExecutor.cpp
   executors/Command.cpp
   executors/SlurmExecutor.cpp)

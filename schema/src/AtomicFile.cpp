@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstring>
 #include <random>
+#include <system_error>
 
 namespace granular::schema {
 
@@ -27,6 +28,17 @@ std::string randomSuffix() {
 }  // namespace
 
 bool FileWriteError::diskFull() const { return m_error == ENOSPC || m_error == EDQUOT; }
+
+bool isNoSpaceError(const std::exception& error) {
+  if (const auto* write = dynamic_cast<const FileWriteError*>(&error)) return write->diskFull();
+  if (const auto* system = dynamic_cast<const std::system_error*>(&error)) {
+    const std::error_code& code = system->code();
+    return code == std::errc::no_space_on_device ||
+           (code.category() == std::generic_category() && code.value() == EDQUOT) ||
+           (code.category() == std::system_category() && code.value() == EDQUOT);
+  }
+  return false;
+}
 
 AtomicFile::AtomicFile(fs::path path, mode_t mode) : m_path(std::move(path)) {
   for (int attempt = 0; attempt < 8 && m_fd < 0; ++attempt) {

@@ -1,5 +1,15 @@
 #include "Sqlite.hpp"
 
+#include <cerrno>
+
+namespace granular::schema {
+
+bool StoreError::diskFull() const noexcept {
+  return (m_code & 0xff) == SQLITE_FULL || m_systemError == ENOSPC || m_systemError == EDQUOT;
+}
+
+}  // namespace granular::schema
+
 namespace granular::schema::detail {
 
 void check(sqlite3* db, int rc, const char* what) {
@@ -7,7 +17,7 @@ void check(sqlite3* db, int rc, const char* what) {
   std::string message = what;
   message += ": ";
   message += db != nullptr ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
-  throw StoreError(rc, message);
+  throw StoreError(rc, message, db != nullptr ? sqlite3_system_errno(db) : 0);
 }
 
 Statement::Statement(sqlite3* db, std::string_view sql) : m_db(db) {
@@ -106,7 +116,7 @@ void Database::exec(const char* sql) {
   if (rc != SQLITE_OK) {
     std::string message = std::string("exec: ") + (error != nullptr ? error : sqlite3_errstr(rc));
     sqlite3_free(error);
-    throw StoreError(rc, message);
+    throw StoreError(rc, message, sqlite3_system_errno(m_db));
   }
 }
 

@@ -156,9 +156,10 @@ struct Store::Impl {
   }
 };
 
-Store::Store(const std::string& path, std::size_t readers) : m_impl(std::make_unique<Impl>()) {
+Store::Store(const std::string& path, std::size_t readers, int busyTimeoutMs)
+    : m_impl(std::make_unique<Impl>()) {
   m_impl->path = path;
-  m_impl->writer = std::make_unique<Database>(path, kWriteFlags, kBusyTimeoutMs);
+  m_impl->writer = std::make_unique<Database>(path, kWriteFlags, busyTimeoutMs);
   Database& w = *m_impl->writer;
   {
     auto s = w.prepare("PRAGMA journal_mode = WAL");
@@ -171,7 +172,7 @@ Store::Store(const std::string& path, std::size_t readers) : m_impl(std::make_un
   w.exec(cache.c_str());
   applyMigrations(w, latestVersion());
   for (std::size_t k = 0; k < std::max<std::size_t>(readers, 1); ++k) {
-    m_impl->idleReaders.push_back(std::make_unique<Database>(path, kReadFlags, kBusyTimeoutMs));
+    m_impl->idleReaders.push_back(std::make_unique<Database>(path, kReadFlags, busyTimeoutMs));
   }
 }
 

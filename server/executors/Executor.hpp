@@ -67,6 +67,9 @@ class Execution {
   virtual void release() = 0;
   /// release() was not enough within the grace time: a local worker is killed.
   virtual void abandon() = 0;
+  /// The reaper's question: when the worker has died but processes it started still hold its
+  /// output open (so that readLine blocks), kill them; true when it did.
+  virtual bool killOrphans() { return false; }
 };
 
 /// What a previous daemon recorded about a job it left running.

@@ -38,6 +38,19 @@ namespace {
 
 constexpr std::size_t kReadChunk = 4096;
 
+/// True when `pid` has ended and waits to be reaped (state Z in /proc/PID/stat).
+bool isZombie(pid_t pid) {
+  char path[64];
+  std::snprintf(path, sizeof path, "/proc/%d/stat", static_cast<int>(pid));
+  std::FILE* file = std::fopen(path, "re");
+  if (file == nullptr) return false;
+  char text[512] = {};
+  const std::size_t n = std::fread(text, 1, sizeof text - 1, file);
+  std::fclose(file);
+  const char* close = std::strrchr(text, ')');  // the command name may hold spaces and ')'
+  return n > 0 && close != nullptr && close[1] == ' ' && close[2] == 'Z';
+}
+
 /// A child process with its stdout pipe.
 class LocalExecution : public Execution {
  public:
@@ -101,6 +114,12 @@ class LocalExecution : public Execution {
   void cancel() override { signal(SIGKILL); }
   void release() override { signal(SIGTERM); }
   void abandon() override { signal(SIGKILL); }
+
+  bool killOrphans() override {
+    // a zombie is dead but not reaped: its pid, and so its process group's id, is not reused
+    if (m_reaped || !isZombie(m_pid)) return false;
+    return ::kill(-m_pid, SIGKILL) == 0;
+  }
 
  private:
   void signal(int signalNumber) {

@@ -1,5 +1,7 @@
 #include "DaemonConfig.hpp"
 
+#include "common/DiskSpace.hpp"
+
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -119,6 +121,19 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
       ->capture_default_str();
   app.add_flag("--keep-files", config.keepFiles,
                "keep the CSV tables and checkpoint of a job after ingesting them");
+  std::string minFreeSpace = "256M";
+  app.add_option("--min-free-space", minFreeSpace,
+                 "no job starts while the data directory has less free space (bytes, or with "
+                 "a suffix k, M, G, T: powers of 1024; 0: no reserve)")
+      ->check([](const std::string& text) {
+        try {
+          parseByteSize(text);
+          return std::string();
+        } catch (const std::invalid_argument& e) {
+          return std::string(e.what());
+        }
+      })
+      ->capture_default_str();
   std::string webRoot;
   app.add_option("--web-root", webRoot,
                  "directory of the dashboard's files (default: web/ next to granulard, else "
@@ -171,6 +186,7 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
     return std::nullopt;
   }
   config.dataDir = dataDir;
+  config.minFreeBytes = parseByteSize(minFreeSpace);
   config.slurmConf = slurmConf;
   config.slurmJobRoot = slurmJobRoot;
   config.webRoot = webRoot.empty() ? defaultWebRoot() : fs::path(webRoot);

@@ -26,6 +26,8 @@ struct DaemonConfig {
   double queryTimeoutSeconds = 2.0;
   int queryMaxRows = 10000;
   bool keepFiles = false;
+  /// No job starts while the job directories' file system has less free [bytes].
+  std::uint64_t minFreeBytes = std::uint64_t{256} << 20;
   /// The dashboard's files (served at /); default: `web` next to granulard (the build tree),
   /// else `../share/granular/web` from it (an installed tree).
   std::filesystem::path webRoot;

@@ -15,6 +15,7 @@
 
 #include "JobFiles.hpp"
 #include "StaticFiles.hpp"
+#include "common/DiskSpace.hpp"
 #include "common/Log.hpp"
 #include "granular/analysis/Aggregate.hpp"
 #include "granular/analysis/Plots.hpp"
@@ -53,7 +54,9 @@ json::value optionalValue(const std::optional<double>& v) {
   return nullptr;
 }
 
-json::object jobJson(const JobRecord& j, const std::vector<std::string>& studies) {
+/// A job as the API shows it; `waitingReason`: why a queued job does not start (empty: none).
+json::object jobJson(const JobRecord& j, const std::vector<std::string>& studies,
+                     const std::string& waitingReason) {
   json::array studyIds;
   for (const auto& s : studies) studyIds.emplace_back(s);
   std::optional<double> wall;
@@ -81,6 +84,9 @@ json::object jobJson(const JobRecord& j, const std::vector<std::string>& studies
       {"executor_request",
        j.executorRequest.empty() ? json::value(nullptr) : parseStored(j.executorRequest)},
       {"slurm_job_id", j.slurmJobId ? json::value(*j.slurmJobId) : json::value(nullptr)},
+      {"waiting_reason", j.state == JobState::Queued && !waitingReason.empty()
+                             ? json::value(waitingReason)
+                             : json::value(nullptr)},
       {"hash", j.hash},
       {"studies", studyIds}};
 }
@@ -322,6 +328,14 @@ HttpResponse Api::handle(const HttpRequest& request, std::string& route) const {
   try {
     return m_router.route(request, &route);
   } catch (const std::exception& e) {
+    if (isDiskFull(e)) {
+      // a write found no room: the request changed nothing; reads go on being served
+      logLine(std::string("disk full on ") + request.method + " " + route + ": " + e.what());
+      return errorResponse(507, "disk_full",
+                           std::string("no space left on device: ") + e.what() +
+                               "; nothing was changed; free space on the data directory's file "
+                               "system and try again");
+    }
     logLine(std::string("internal error on ") + request.method + " " + route + ": " + e.what());
     return errorResponse(500, "internal", "internal error; see the daemon's log");
   }
@@ -641,8 +655,9 @@ HttpResponse Api::listJobs(const HttpRequest& request) const {
     filter.studyId = it->second;
   }
   json::array out;
+  const std::string held = m_jobs.queueHeldReason();
   for (const auto& job : m_store.jobs(filter)) {
-    out.push_back(jobJson(job, m_store.studiesOfJob(job.id)));
+    out.push_back(jobJson(job, m_store.studiesOfJob(job.id), held));
   }
   return jsonResponse(200, jsonText(json::object{{"jobs", out}}));
 }
@@ -650,7 +665,8 @@ HttpResponse Api::listJobs(const HttpRequest& request) const {
 HttpResponse Api::getJob(const std::string& id) const {
   const auto job = m_store.job(id);
   if (!job) return jobNotFound(id);
-  return jsonResponse(200, jsonText(jobJson(*job, m_store.studiesOfJob(id))));
+  return jsonResponse(200,
+                      jsonText(jobJson(*job, m_store.studiesOfJob(id), m_jobs.queueHeldReason())));
 }
 
 HttpResponse Api::cancelJob(const std::string& id) const {

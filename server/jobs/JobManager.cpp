@@ -7,11 +7,14 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/json.hpp>
+#include <cerrno>
 #include <chrono>
 #include <fstream>
 
 #include "ResultIngestor.hpp"
+#include "common/DiskSpace.hpp"
 #include "common/Log.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 
@@ -29,6 +32,19 @@ constexpr std::size_t kErrorTailBytes = 2000;
 constexpr auto kLockPoll = std::chrono::milliseconds(50);
 constexpr auto kSchedulerTick = std::chrono::seconds(1);
 constexpr int kExitInterrupted = 3;  ///< the worker checkpointed on SIGTERM/SIGINT
+constexpr int kExitDiskFull = 4;     ///< the worker stopped: no space left on device
+constexpr auto kRetryFirstDelay = std::chrono::milliseconds(50);
+constexpr auto kRetryMaxDelay = std::chrono::seconds(2);
+/// A job end the reaper still cannot record is logged again after this long.
+constexpr auto kUnrecordedLogEvery = std::chrono::seconds(30);
+/// attempt-N/ directories kept in a job directory (the oldest go first).
+constexpr int kKeptAttempts = 5;
+constexpr const char* kSpareFile = "spare-space";
+/// Files of one attempt, moved into attempt-N/ before the next one starts.
+constexpr const char* kAttemptFiles[] = {"result.json", "worker.log", "status.json", "worker.out"};
+/// The tables an attempt leaves (the worker's CSVs, its --lammps files), removed before the next.
+constexpr const char* kTableFiles[] = {"particles.csv", "contacts.csv", "packing.data",
+                                       "particles.dump", "contacts.dump"};
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -48,6 +64,31 @@ std::optional<double> optionalNumber(const json::object& o, const char* key) {
   const json::value* v = o.if_contains(key);
   if (v == nullptr || !v->is_number()) return std::nullopt;
   return v->to_number<double>();
+}
+
+/// The message of a disk-full error: `what`, with "no space left on device" in front unless it
+/// says so already.
+std::string noSpaceMessage(const std::string& what) {
+  std::string lower = what;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (lower.find("no space left on device") != std::string::npos) return what;
+  return "no space left on device: " + what;
+}
+
+/// The error object of a job that failed on `e`: disk_full when the disk was full, else `code`.
+std::string errorFor(const std::exception& e, const std::string& code) {
+  if (isDiskFull(e)) return errorJson("disk_full", noSpaceMessage(e.what()));
+  return errorJson(code, e.what());
+}
+
+/// The last non-empty line of `text`.
+std::string lastLine(const std::string& text) {
+  std::size_t end = text.find_last_not_of("\n ");
+  if (end == std::string::npos) return {};
+  const std::size_t begin = text.rfind('\n', end);
+  return text.substr(begin == std::string::npos ? 0 : begin + 1,
+                     end - (begin == std::string::npos ? 0 : begin + 1) + 1);
 }
 
 /// A speed-accuracy study's probe job (params {"probe": ...}) runs `granular-worker probe`.
@@ -154,6 +195,7 @@ LaunchSpec JobManager::launchSpec(const JobRecord& job, const ExecutorSlot& slot
 }
 
 void JobManager::start() {
+  ensureSpare();
   for (const JobRecord& job : m_store.runningJobs()) {
     const ExecutorSlot* slot = nullptr;
     for (const auto& s : m_slots) {
@@ -172,7 +214,12 @@ void JobManager::start() {
     }
     logLine("job " + job.id +
             " was running when the daemon stopped; it resumes from its checkpoint");
-    m_store.requeue(job.id, false);
+    {
+      std::lock_guard lock(m_mutex);
+      m_recovered.insert(job.id);
+    }
+    const std::string id = job.id;
+    record(id, "requeue it", [this, id] { m_store.requeue(id, false); });
   }
   m_scheduler = std::thread(&JobManager::schedulerLoop, this);
   m_poller = std::thread(&JobManager::pollLoop, this);
@@ -237,25 +284,60 @@ void JobManager::reapFinished() {
   }
 }
 
+std::string JobManager::queueHeldReason() const {
+  std::lock_guard lock(m_mutex);
+  return m_heldReason;
+}
+
+std::vector<std::string> JobManager::slotsWithSpace(const std::vector<const ExecutorSlot*>& slots) {
+  std::vector<std::string> names;
+  std::string held;
+  for (const ExecutorSlot* slot : slots) {
+    const auto free = m_config.minFreeBytes > 0 ? freeBytes(slot->jobRoot) : std::nullopt;
+    if (free && *free < m_config.minFreeBytes) {
+      held = "waiting for free space: " + formatBytes(*free) + " free in " +
+             slot->jobRoot.string() + ", below the reserve of " +
+             formatBytes(m_config.minFreeBytes) + " (--min-free-space)";
+      continue;
+    }
+    names.push_back(slot->executor->name());
+  }
+  const std::string reason = names.empty() ? held : std::string();
+  std::string before;
+  {
+    std::lock_guard lock(m_mutex);
+    before = m_heldReason;
+    m_heldReason = reason;
+  }
+  if (!reason.empty() && before.empty()) logLine("no new job starts: " + reason);
+  if (reason.empty() && !before.empty()) logLine("free space is back above the reserve");
+  return names;
+}
+
 void JobManager::schedulerLoop() {
+  auto nextReap = Clock::now();
   for (;;) {
     reapFinished();
+    if (m_config.reapEverySeconds > 0 && Clock::now() >= nextReap) {
+      reap();
+      nextReap = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(m_config.reapEverySeconds));
+    }
     std::unique_lock lock(m_mutex);
     if (m_stopping) return;
-    std::vector<std::string> withRoom;
+    std::vector<const ExecutorSlot*> withRoom;
     for (const auto& slot : m_slots) {
       std::size_t running = 0;
       for (const auto& [id, active] : m_active) running += active->slot == slot.get() ? 1 : 0;
-      if (running < static_cast<std::size_t>(slot->maxConcurrent)) {
-        withRoom.push_back(slot->executor->name());
-      }
+      if (running < static_cast<std::size_t>(slot->maxConcurrent)) withRoom.push_back(slot.get());
     }
     if (!withRoom.empty()) {
       lock.unlock();
+      const std::vector<std::string> names = slotsWithSpace(withRoom);
       std::optional<JobRecord> next;
       const ExecutorSlot* slot = nullptr;
       try {
-        next = m_store.nextQueued(withRoom, m_defaultExecutor);
+        if (!names.empty()) next = m_store.nextQueued(names, m_defaultExecutor);
         if (next) slot = slotFor(*next);
         if (next && slot == nullptr) {
           m_store.markFailed(next->id,
@@ -264,6 +346,7 @@ void JobManager::schedulerLoop() {
                              false);
           next.reset();
         }
+        // a failed write leaves the job queued: the next tick tries again
         if (next && !m_store.markRunning(next->id, slot->executor->name(), std::nullopt)) {
           next.reset();
         }
@@ -275,7 +358,8 @@ void JobManager::schedulerLoop() {
       if (next) {
         if (m_stopping) {
           lock.unlock();
-          m_store.requeue(next->id, false);
+          const std::string id = next->id;
+          tryWrite(id, "requeue it", [this, id] { m_store.requeue(id, false); });
           return;
         }
         if (const auto it = m_active.find(next->id); it != m_active.end()) {
@@ -297,6 +381,184 @@ void JobManager::schedulerLoop() {
     m_changed.wait_for(lock, kSchedulerTick, [&] { return m_stopping || m_wake; });
     m_wake = false;
   }
+}
+
+bool JobManager::durably(const std::string& jobId, const std::string& what,
+                         const std::function<void()>& write) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(m_config.storeRetrySeconds));
+  Clock::duration delay = kRetryFirstDelay;
+  for (int attempt = 1;; ++attempt) {
+    try {
+      write();
+      if (attempt > 1) {
+        logLine("job " + jobId + ": could " + what + " on try " + std::to_string(attempt));
+      }
+      return true;
+    } catch (const std::exception& e) {
+      const bool full = isDiskFull(e);
+      logLine("job " + jobId + ": could not " + what + " (try " + std::to_string(attempt) +
+              "): " + e.what() + (full ? " (disk full)" : ""));
+      if (full && releaseSpare()) continue;
+      if (Clock::now() + delay > deadline) return false;
+      std::unique_lock lock(m_mutex);
+      if (m_changed.wait_for(lock, delay, [&] { return m_stopping; })) return false;
+      delay = std::min<Clock::duration>(delay * 2, kRetryMaxDelay);
+    }
+  }
+}
+
+void JobManager::record(const std::string& jobId, const std::string& what,
+                        std::function<void()> write) {
+  if (durably(jobId, what, write)) return;
+  logLine("job " + jobId + ": left to the reaper, which tries to " + what + " again every " +
+          schema::formatNumber(m_config.reapEverySeconds) + " s");
+  std::lock_guard lock(m_mutex);
+  m_unrecorded[jobId] = Unrecorded{what, std::move(write), Clock::now()};
+}
+
+bool JobManager::tryWrite(const std::string& jobId, const std::string& what,
+                          const std::function<void()>& write) {
+  try {
+    write();
+    return true;
+  } catch (const std::exception& e) {
+    logLine("job " + jobId + ": could not " + what + ": " + e.what());
+    return false;
+  }
+}
+
+void JobManager::reap() {
+  ensureSpare();
+  // a dead local worker whose children hold its output open: the runner waits on them
+  {
+    std::lock_guard lock(m_mutex);
+    for (const auto& [id, active] : m_active) {
+      if (!active->finished && active->execution && active->execution->killOrphans()) {
+        logLine("job " + id + ": its worker " + std::to_string(active->execution->pid()) +
+                " is dead; killed the processes it left holding its output");
+      }
+    }
+  }
+  std::vector<JobRecord> running;
+  try {
+    running = m_store.runningJobs();
+  } catch (const std::exception& e) {
+    logLine(std::string("reaper: cannot list the running jobs: ") + e.what());
+    return;
+  }
+  std::set<std::string> runningIds;
+  for (const JobRecord& job : running) {
+    runningIds.insert(job.id);
+    std::optional<Unrecorded> unrecorded;
+    {
+      std::lock_guard lock(m_mutex);
+      const auto it = m_active.find(job.id);
+      if (it != m_active.end() && !it->second->finished) continue;  // its runner follows it
+      if (const auto u = m_unrecorded.find(job.id); u != m_unrecorded.end()) unrecorded = u->second;
+    }
+    if (unrecorded) {
+      // the runner knew how the job ended but the store refused to record it
+      try {
+        unrecorded->write();
+        logLine("job " + job.id + ": the reaper could " + unrecorded->what);
+        std::lock_guard lock(m_mutex);
+        m_unrecorded.erase(job.id);
+      } catch (const std::exception& e) {
+        if (isDiskFull(e)) releaseSpare();
+        std::lock_guard lock(m_mutex);
+        auto& entry = m_unrecorded[job.id];
+        if (Clock::now() - entry.lastLog >= kUnrecordedLogEvery) {
+          logLine("job " + job.id + ": the reaper still cannot " + unrecorded->what + ": " +
+                  e.what());
+          entry.lastLog = Clock::now();
+        }
+      }
+      continue;
+    }
+    const ExecutorSlot* adopter = nullptr;
+    for (const auto& s : m_slots) {
+      if (s->executor->name() == job.executor && s->executor->survivesDaemon()) adopter = s.get();
+    }
+    if (adopter != nullptr) {
+      // the executor knows whether the worker is still there: follow it, or requeue the job
+      logLine("job " + job.id + " is running on " + job.executor + " without a runner; adopting");
+      auto active = std::make_shared<Active>();
+      active->jobId = job.id;
+      active->slot = adopter;
+      active->adopt = true;
+      std::lock_guard lock(m_mutex);
+      m_active[job.id] = active;
+      active->thread = std::thread(&JobManager::runJob, this, active, job);
+      continue;
+    }
+    // a local job without a runner has no worker either (a worker dies with its execution)
+    const int attempts = job.attempts + 1;
+    const std::string cause = "the job was running without a worker (" +
+                              (job.workerPid ? "pid " + std::to_string(*job.workerPid) + " gone"
+                                             : std::string("none was recorded")) +
+                              ") and its end was never recorded";
+    try {
+      if (attempts >= m_config.maxAttempts) {
+        const std::string message = cause + "; attempt " + std::to_string(attempts) + " of " +
+                                    std::to_string(m_config.maxAttempts) + ", giving up";
+        logLine("job " + job.id + ": " + message);
+        m_store.markFailed(job.id,
+                           errorJson("worker_lost", message, {{"attempts", attempts}}), true);
+      } else {
+        logLine("job " + job.id + ": " + cause + "; requeued (attempt " +
+                std::to_string(attempts + 1) + " of " + std::to_string(m_config.maxAttempts) +
+                ")");
+        {
+          std::lock_guard lock(m_mutex);
+          m_recovered.insert(job.id);
+        }
+        m_store.requeue(job.id, true);
+        wake();
+      }
+    } catch (const std::exception& e) {
+      logLine("job " + job.id + ": the reaper cannot end it yet: " + e.what());
+      if (isDiskFull(e)) releaseSpare();
+    }
+  }
+  // the job ended otherwise meanwhile (cancelled through the API): nothing left to record
+  std::lock_guard lock(m_mutex);
+  for (auto it = m_unrecorded.begin(); it != m_unrecorded.end();) {
+    it = runningIds.count(it->first) > 0 ? std::next(it) : m_unrecorded.erase(it);
+  }
+}
+
+void JobManager::ensureSpare() {
+  if (m_config.spareBytes == 0) return;
+  const fs::path path = m_config.dataDir / kSpareFile;
+  std::error_code ec;
+  if (fs::exists(path, ec)) return;
+  const auto free = freeBytes(m_config.dataDir);
+  if (!free || *free < m_config.minFreeBytes + m_config.spareBytes) return;
+  try {
+    schema::AtomicFile file(path, 0600);
+    const std::string zeros(std::size_t{1} << 16, '\0');
+    for (std::uint64_t written = 0; written < m_config.spareBytes; written += zeros.size()) {
+      file.write(std::string_view(zeros).substr(
+          0, static_cast<std::size_t>(std::min<std::uint64_t>(zeros.size(),
+                                                              m_config.spareBytes - written))));
+    }
+    file.commit();
+    logLine("wrote the spare " + path.string() + " (" + formatBytes(m_config.spareBytes) +
+            "), deleted to record job ends when the disk is full");
+  } catch (const std::exception& e) {
+    logLine("cannot write the spare " + path.string() + ": " + e.what());
+  }
+}
+
+bool JobManager::releaseSpare() {
+  if (m_config.spareBytes == 0) return false;
+  const fs::path path = m_config.dataDir / kSpareFile;
+  std::error_code ec;
+  if (!fs::remove(path, ec)) return false;
+  logLine("disk full: deleted the spare " + path.string() + " (" +
+          formatBytes(m_config.spareBytes) + ") to record job ends");
+  return true;
 }
 
 bool JobManager::waitForLock(const fs::path& lockFile) {
@@ -341,12 +603,19 @@ void JobManager::adoptJob(Active& active, const JobRecord& job, const LaunchSpec
   if (execution == nullptr) {
     logLine("job " + job.id + " was running on " + executor.name() +
             " when the daemon stopped and is not there any more; it starts again");
-    m_store.requeue(job.id, false);
+    {
+      std::lock_guard lock(m_mutex);
+      m_recovered.insert(job.id);
+    }
+    const std::string id = job.id;
+    record(id, "requeue it", [this, id] { m_store.requeue(id, false); });
     return;
   }
-  m_store.markRunning(job.id, executor.name(),
-                      execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
-                      execution->slurmJobId());
+  tryWrite(job.id, "record its worker", [&] {
+    m_store.markRunning(job.id, executor.name(),
+                        execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
+                        execution->slurmJobId());
+  });
   follow(active, job, dir, *execution);
 }
 
@@ -354,18 +623,69 @@ void JobManager::prepareAndStartJob(Active& active, const JobRecord& job, const 
                                     const fs::path& dir) {
   Executor& executor = *active.slot->executor;
   fs::create_directories(dir);
+  bool recovered = false;
+  {
+    std::lock_guard lock(m_mutex);
+    recovered = m_recovered.erase(job.id) > 0;
+  }
   // a local worker of a previous daemon may still hold the lock; a Slurm job's worker is
   // not ours to kill (the batch script's flock refuses a second worker instead)
   if (!executor.survivesDaemon() && !waitForLock(dir / "lock")) {
-    m_store.markFailed(
-        job.id, errorJson("worker_stuck", "a previous worker of this job does not exit"), false);
-  } else if (fs::exists(dir / "result.json")) {
-    ingest(job, dir);  // the worker finished while no daemon was watching
+    const std::string id = job.id;
+    record(id, "mark it failed", [this, id] {
+      m_store.markFailed(
+          id, errorJson("worker_stuck", "a previous worker of this job does not exit"), false);
+    });
+  } else if (recovered && fs::exists(dir / "result.json")) {
+    ingest(job, dir);  // the worker finished while no one was watching
   } else {
+    // a new attempt (a retry, a resubmission): what an earlier one left is never read as its own
+    if (!recovered) setAsidePreviousAttempt(job, dir);
     writeAtomically(dir / "spec.json", job.params + "\n");
     writeAtomically(dir / "analysis.json", job.analysis + "\n");
     startWorker(active, job, launch, dir);
   }
+}
+
+void JobManager::setAsidePreviousAttempt(const JobRecord& job, const fs::path& dir) {
+  std::error_code ec;
+  for (const char* name : kTableFiles) fs::remove(dir / name, ec);
+  fs::remove_all(dir / "plots", ec);
+  std::vector<const char*> present;
+  for (const char* name : kAttemptFiles) {
+    if (fs::exists(dir / name, ec)) present.push_back(name);
+  }
+  if (present.empty()) return;
+  // attempt-N/, N one more than the highest there; the oldest beyond kKeptAttempts go
+  std::vector<int> numbers;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("attempt-", 0) != 0) continue;
+    const std::string digits = name.substr(8);
+    if (!digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos &&
+        digits.size() < 9) {
+      numbers.push_back(std::stoi(digits));
+    }
+  }
+  std::sort(numbers.begin(), numbers.end());
+  const int next = numbers.empty() ? 1 : numbers.back() + 1;
+  for (std::size_t k = 0; k + kKeptAttempts <= numbers.size(); ++k) {
+    fs::remove_all(dir / ("attempt-" + std::to_string(numbers[k])), ec);
+  }
+  const fs::path aside = dir / ("attempt-" + std::to_string(next));
+  const bool made = fs::create_directory(aside, ec);
+  for (const char* name : present) {
+    if (made && (::rename((dir / name).c_str(), (aside / name).c_str()) == 0 || errno == ENOENT)) {
+      continue;
+    }
+    // no room for the directory: the files go (a stale result must never stay in place)
+    if (!fs::remove(dir / name, ec) && fs::exists(dir / name)) {
+      throw std::runtime_error("cannot remove the previous attempt's " + (dir / name).string() +
+                               ": " + ec.message());
+    }
+  }
+  logLine("job " + job.id + ": the previous attempt's files " +
+          (made ? "are in " + aside.string() : std::string("were removed")));
 }
 
 void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchSpec& launch,
@@ -393,16 +713,20 @@ void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchS
       std::lock_guard lock(m_mutex);
       stopping = m_stopping;
     }
+    const std::string id = job.id;
     if (stopping) {
-      m_store.requeue(job.id, false);
+      tryWrite(id, "requeue it", [this, id] { m_store.requeue(id, false); });
     } else if (!active.cancelled) {
       const std::string what = message.empty() ? ec.message() : message;
       logLine("job " + job.id + ": could not start on " + executor.name() + ": " + what);
-      m_store.markFailed(
-          job.id,
-          errorJson("worker_start_failed", "could not start " + m_config.worker.string() + " on " +
-                                               executor.name() + ": " + what),
-          false);
+      const bool full = ec == std::errc::no_space_on_device || ec.value() == EDQUOT;
+      const std::string error =
+          full ? errorJson("disk_full", noSpaceMessage("could not start " +
+                                                       m_config.worker.string() + " in " +
+                                                       dir.string() + ": " + what))
+               : errorJson("worker_start_failed", "could not start " + m_config.worker.string() +
+                                                      " on " + executor.name() + ": " + what);
+      record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, false); });
     }
     return;
   }
@@ -412,10 +736,15 @@ void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchS
     std::lock_guard lock(m_mutex);
     cancelledMeanwhile = active.cancelled;
   }
-  if (!m_store.markRunning(job.id, executor.name(),
-                           execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
-                           execution->slurmJobId()) ||
-      cancelledMeanwhile) {
+  // the pid is for people and the reaper; a failed write of it does not stop the worker
+  bool stillWanted = true;
+  tryWrite(job.id, "record its worker", [&] {
+    stillWanted = m_store.markRunning(
+        job.id, executor.name(),
+        execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
+        execution->slurmJobId());
+  });
+  if (!stillWanted || cancelledMeanwhile) {
     execution->cancel();  // cancelled between scheduling and start
   }
   const auto slurmJobId = execution->slurmJobId();
@@ -438,10 +767,9 @@ void JobManager::runJob(std::shared_ptr<Active> active, JobRecord job) {
     }
   } catch (const std::exception& e) {
     logLine("job " + job.id + ": " + e.what());
-    try {
-      m_store.markFailed(job.id, errorJson("internal", e.what()), false);
-    } catch (const std::exception&) {
-    }
+    const std::string id = job.id;
+    const std::string error = errorFor(e, "internal");
+    record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, false); });
   }
   {
     std::lock_guard lock(m_mutex);
@@ -455,6 +783,7 @@ void JobManager::follow(Active& active, const JobRecord& job, const fs::path& di
                         Execution& execution) {
   std::string line;
   JobProgress progress;
+  bool progressFailed = false;
   auto lastWrite = Clock::now() - std::chrono::hours(1);
   while (execution.readLine(line)) {
     boost::system::error_code parseError;
@@ -473,11 +802,17 @@ void JobManager::follow(Active& active, const JobRecord& job, const fs::path& di
       flush = seconds(Clock::now() - lastWrite) >= m_config.progressWriteSeconds;
     }
     if (flush && progress.stepsMax > 0) {
-      m_store.updateProgress(job.id, progress);
-      lastWrite = Clock::now();
+      // progress is advisory: a failed write is logged once and the run goes on
+      const bool ok = tryWrite(job.id, "store its progress",
+                               [&] { m_store.updateProgress(job.id, progress); });
+      if (ok && progressFailed) logLine("job " + job.id + ": its progress is stored again");
+      progressFailed = !ok;
+      lastWrite = ok ? Clock::now() : Clock::now() + std::chrono::seconds(5);
     }
   }
-  if (progress.stepsMax > 0) m_store.updateProgress(job.id, progress);
+  if (progress.stepsMax > 0) {
+    tryWrite(job.id, "store its progress", [&] { m_store.updateProgress(job.id, progress); });
+  }
   const ExitStatus status = execution.wait();
   finishRun(active, job, dir, status);
 }
@@ -496,30 +831,40 @@ void JobManager::finishRun(Active& active, const JobRecord& job, const fs::path&
     return;  // stays running, with its Slurm job id
   }
   logLine("job " + job.id + " worker ended: " + status.describe());
+  const std::string id = job.id;
   if (cancelled) {
-    m_store.markCancelled(job.id);
+    record(id, "mark it cancelled", [this, id] { m_store.markCancelled(id); });
     std::error_code ignored;
     fs::remove(dir / "checkpoint.bin", ignored);
     return;
   }
-  if (status.exited && (status.code == 0 || status.code == 1)) {
+  const bool diskFull = status.exited && status.code == kExitDiskFull;
+  if (status.exited && (status.code == 0 || status.code == 1 || diskFull)) {
     if (fs::exists(dir / "result.json")) {
       ingest(job, dir);
     } else if (status.code == 0) {
       handleCrash(job, "exited 0 without writing result.json", dir);
     } else {
-      m_store.markFailed(
-          job.id, errorJson("run_failed", fileTail(dir / "worker.log", kErrorTailBytes)), false);
+      const std::string tail = fileTail(dir / "worker.log", kErrorTailBytes);
+      const std::string error =
+          diskFull ? errorJson("disk_full",
+                               noSpaceMessage("the worker stopped in " + dir.string() +
+                                              (tail.empty() ? std::string(" (exit code 4)")
+                                                            : ": " + lastLine(tail))))
+                   : errorJson("run_failed", tail);
+      record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, false); });
     }
     return;
   }
   if (status.exited && status.code == 2) {
-    m_store.markFailed(job.id, errorJson("bad_spec", fileTail(dir / "worker.log", kErrorTailBytes)),
-                       false);
+    const std::string error = errorJson("bad_spec", fileTail(dir / "worker.log", kErrorTailBytes));
+    record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, false); });
     return;
   }
   if (stopping) {
-    m_store.requeue(job.id, false);  // checkpointed on SIGTERM: resumes at the next start
+    // checkpointed on SIGTERM: resumes at the next start (a failed write: the next daemon
+    // finds it running and requeues it)
+    tryWrite(id, "requeue it", [this, id] { m_store.requeue(id, false); });
     return;
   }
   if (status.exited && status.code == kExitInterrupted) {
@@ -533,27 +878,37 @@ void JobManager::finishRun(Active& active, const JobRecord& job, const fs::path&
 
 void JobManager::handleCrash(const JobRecord& job, const std::string& reason, const fs::path& dir) {
   m_metrics.workerCrashed();
-  const auto current = m_store.job(job.id);
+  std::optional<JobRecord> current;
+  tryWrite(job.id, "read its attempts", [&] { current = m_store.job(job.id); });
   const int attempts = (current ? current->attempts : job.attempts) + 1;
+  const std::string id = job.id;
   if (attempts >= m_config.maxAttempts) {
     const std::string message = "the worker " + reason + " on attempt " + std::to_string(attempts) +
                                 " of " + std::to_string(m_config.maxAttempts) + "; giving up";
     logLine("job " + job.id + ": " + message);
-    m_store.markFailed(job.id,
-                       errorJson("worker_crashed", message,
-                                 {{"attempts", attempts},
-                                  {"stderr_tail", fileTail(dir / "worker.log", kErrorTailBytes)}}),
-                       true);
+    const std::string error =
+        errorJson("worker_crashed", message,
+                  {{"attempts", attempts},
+                   {"stderr_tail", fileTail(dir / "worker.log", kErrorTailBytes)}});
+    record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, true); });
   } else {
     logLine("job " + job.id + ": the worker " + reason + "; retrying (attempt " +
             std::to_string(attempts + 1) + " of " + std::to_string(m_config.maxAttempts) + ")");
-    m_store.requeue(job.id, true);
+    record(id, "requeue it", [this, id] { m_store.requeue(id, true); });
     wake();
   }
 }
 
 void JobManager::ingest(const JobRecord& job, const fs::path& dir) {
+  record(job.id, "store its result", [this, job, dir] { ingestOnce(job, dir); });
+}
+
+void JobManager::ingestOnce(const JobRecord& job, const fs::path& dir) {
   const IngestOutcome outcome = ingestJobDirectory(m_store, job.id, dir);
+  if (outcome.storeFailed) {
+    // the directory is fine: throw, so that the ingest is tried again
+    throw schema::StoreError(0, outcome.error, outcome.diskFull ? ENOSPC : 0);
+  }
   if (outcome.ok) {
     m_metrics.jobIngested(outcome.seconds, outcome.contacts);
     logLine("job " + job.id + " succeeded: ingested " + std::to_string(outcome.particles) +
@@ -570,7 +925,11 @@ void JobManager::ingest(const JobRecord& job, const fs::path& dir) {
     m_store.markFailed(job.id, outcome.error, false);
   } else if (!outcome.stale) {
     logLine("job " + job.id + ": ingest failed: " + outcome.error);
-    m_store.markFailed(job.id, errorJson("ingest_failed", outcome.error), false);
+    m_store.markFailed(job.id,
+                       outcome.diskFull
+                           ? errorJson("disk_full", noSpaceMessage(outcome.error))
+                           : errorJson("ingest_failed", outcome.error),
+                       false);
   }
 }
 
@@ -585,8 +944,8 @@ CancelOutcome JobManager::cancel(const std::string& jobId) {
     const auto it = m_active.find(jobId);
     if (it != m_active.end() && !it->second->finished) {
       running = it->second;
+      m_store.markCancelled(jobId);  // a failed write (disk full) changes nothing: it throws
       running->cancelled = true;
-      m_store.markCancelled(jobId);
       execution = running->execution.get();
     }
   }

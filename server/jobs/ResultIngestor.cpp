@@ -6,6 +6,7 @@
 #include <sstream>
 #include <vector>
 
+#include "common/DiskSpace.hpp"
 #include "granular/schema/JobResultJson.hpp"
 #include "granular/schema/PackingTables.hpp"
 
@@ -111,8 +112,14 @@ IngestOutcome ingestJobDirectory(schema::Store& store, const std::string& jobId,
       return out;
     }
     out.ok = true;
+  } catch (const schema::StoreError& e) {
+    out.ok = false;
+    out.storeFailed = true;
+    out.diskFull = e.diskFull();
+    out.error = e.what();
   } catch (const std::exception& e) {
     out.ok = false;
+    out.diskFull = isDiskFull(e);
     out.error = e.what();
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -15,6 +15,9 @@ struct IngestOutcome {
   bool ok = false;
   bool workerFailed = false;  ///< result.json says "failed": `error` holds its error object
   bool stale = false;         ///< the job was no longer running (cancelled); nothing stored
+  /// The store refused the write (busy, disk full): the directory is fine, try again later.
+  bool storeFailed = false;
+  bool diskFull = false;  ///< the store or a file had no room left
   std::string error;          ///< a sentence, or the worker's error object as JSON
   std::int64_t particles = 0;
   std::int64_t contacts = 0;

@@ -13,8 +13,10 @@
 // (Slurm) and the scheduler has forgotten the job.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <boost/json.hpp>
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -34,6 +36,7 @@
 #include "granular/engine/Simulation.hpp"
 #include "granular/lammps/LammpsBackend.hpp"
 #include "granular/lammps/LammpsModel.hpp"
+#include "granular/schema/AtomicFile.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "granular/schema/JobResultJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
@@ -56,6 +59,17 @@ void onSignal(int sig) { g_signal.store(sig); }
 constexpr int kExitFailed = 1;
 constexpr int kExitBadSpec = 2;
 constexpr int kExitInterrupted = 3;
+constexpr int kExitDiskFull = 4;  ///< no space left on device (result.json written if it fitted)
+
+/// The message of a run that found the disk full: `what` (strerror says "No space left on
+/// device"), with "no space left on device" in front where it does not say so.
+std::string noSpaceMessage(const std::string& what) {
+  std::string lower = what;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (lower.find("no space left on device") != std::string::npos) return what;
+  return "no space left on device: " + what;
+}
 
 void emit(const json::object& event) { std::cout << json::serialize(event) << '\n' << std::flush; }
 
@@ -268,6 +282,10 @@ class JobRunner {
     } catch (const schema::ConfigError& e) {
       return badSpec(e);
     } catch (const std::exception& e) {
+      // a write that found the disk full (the errno survives in the message): disk_full
+      if (schema::isNoSpaceError(e)) {
+        return fail("disk_full", noSpaceMessage(e.what()), std::nullopt, std::nullopt);
+      }
       return fail("internal_error", e.what(), std::nullopt, std::nullopt);
     }
   }
@@ -410,18 +428,27 @@ class JobRunner {
     return 0;
   }
 
-  /// A failed run: no tables, result.json with the error.
+  /// A failed run: no tables, result.json with the error (when it can be written; a disk-full
+  /// run exits kExitDiskFull either way).
   int fail(const std::string& code, const std::string& message, std::optional<std::int64_t> step,
            std::optional<std::int64_t> particle) {
     std::cerr << "granular-worker: run failed: " << message << '\n';
     schema::JobResult result;
     result.params = m_in.job;
     result.error = {code, message, step, particle};
-    for (const char* name : kTableFiles) fs::remove(fs::path(m_outDir) / name);
-    server::writeFileAtomically((fs::path(m_outDir) / "result.json").string(),
-                                schema::jobResultText(result));
+    std::error_code ignored;
+    for (const char* name : kTableFiles) fs::remove(fs::path(m_outDir) / name, ignored);
+    const int exitCode = code == "disk_full" ? kExitDiskFull : kExitFailed;
+    try {
+      server::writeFileAtomically((fs::path(m_outDir) / "result.json").string(),
+                                  schema::jobResultText(result));
+    } catch (const std::exception& e) {
+      std::cerr << "granular-worker: cannot write result.json: " << e.what() << '\n';
+      emit({{"event", "done"}, {"state", "failed"}});
+      return schema::isNoSpaceError(e) ? kExitDiskFull : exitCode;
+    }
     emit({{"event", "done"}, {"state", "failed"}});
-    return kExitFailed;
+    return exitCode;
   }
 
   JobInputs m_in;
@@ -442,7 +469,12 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
   } catch (const schema::ConfigError& e) {
     return badSpec(e);
   }
-  fs::create_directories(outDir);
+  try {
+    fs::create_directories(outDir);
+  } catch (const fs::filesystem_error& e) {
+    std::cerr << "granular-worker: " << noSpaceMessage(e.what()) << '\n';
+    return schema::isNoSpaceError(e) ? kExitDiskFull : kExitFailed;
+  }
   std::signal(SIGTERM, onSignal);
   std::signal(SIGINT, onSignal);
   JobRunner runner(std::move(inputs), outDir, checkpointSeconds, lammpsFiles);
@@ -472,7 +504,8 @@ int main(int argc, char** argv) {
                 "sphere), particles.dump (dump custom) and contacts.dump (dump local)");
   run->footer(
       "Example: granular-worker run spec.json --out jobs/1\n"
-      "Exit codes: 0 done, 1 run failed, 2 bad spec, 3 interrupted (checkpoint written)");
+      "Exit codes: 0 done, 1 run failed, 2 bad spec, 3 interrupted (checkpoint written), 4 no "
+      "space left on device");
   std::string request;
   CLI::App* check = app.add_subcommand("check", "validate job specs and measure collision times");
   check->add_option("request", request, "check request JSON (see EngineCommands.hpp)")->required();
@@ -493,6 +526,7 @@ int main(int argc, char** argv) {
                       : code == kExitFailed      ? "failed"
                       : code == kExitBadSpec     ? "bad_spec"
                       : code == kExitInterrupted ? "interrupted"
+                      : code == kExitDiskFull    ? "disk_full"
                                                  : "failed";
   writeStatus(out, state, g_lastStep, g_stepsMax, code);
   return code;

@@ -32,3 +32,13 @@ target_compile_definitions(granular_static_files_tests PRIVATE
 add_dependencies(granular_static_files_tests granular-worker)
 granular_warnings(granular_static_files_tests)
 gtest_discover_tests(granular_static_files_tests PROPERTIES LABELS unit)
+
+# The job manager against refused store writes, dead workers, stale results, a full disk and the
+# free-space reserve (a shell-script worker, the real store and executor); the disk helpers.
+add_executable(granular_jobmanager_tests JobManagerTest.cpp)
+target_link_libraries(granular_jobmanager_tests PRIVATE granular_server SQLite::SQLite3
+                      GTest::gtest_main)
+target_compile_definitions(granular_jobmanager_tests PRIVATE
+                           GRANULAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+granular_warnings(granular_jobmanager_tests)
+gtest_discover_tests(granular_jobmanager_tests PROPERTIES LABELS unit)

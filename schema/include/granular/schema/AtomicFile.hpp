@@ -10,6 +10,7 @@
 #include <sys/types.h>
 
 #include <filesystem>
+#include <exception>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -50,6 +51,10 @@ class AtomicFile {
   std::filesystem::path m_temporary;
   int m_fd = -1;
 };
+
+/// True when `error` says the file system was full (ENOSPC or EDQUOT): a FileWriteError, or a
+/// std::system_error (std::filesystem::filesystem_error among them) with either code.
+bool isNoSpaceError(const std::exception& error);
 
 /// Writes `bytes` to `path` atomically (AtomicFile). Throws FileWriteError.
 void writeFileAtomically(const std::filesystem::path& path, std::string_view bytes,

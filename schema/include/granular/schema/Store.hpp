@@ -22,14 +22,21 @@ class Database;
 class Statement;
 }  // namespace detail
 
-/// A failed SQLite call: the SQLite (extended) result code and a message naming the call.
+/// A failed SQLite call: the SQLite (extended) result code, the errno of the system call that
+/// failed (0 when none did) and a message naming the call.
 class StoreError : public std::runtime_error {
  public:
-  StoreError(int code, const std::string& message) : std::runtime_error(message), m_code(code) {}
+  StoreError(int code, const std::string& message, int systemError = 0)
+      : std::runtime_error(message), m_code(code), m_systemError(systemError) {}
   int code() const noexcept { return m_code; }
+  int systemError() const noexcept { return m_systemError; }
+  /// True when the database could not grow: SQLITE_FULL, or a system call that failed with
+  /// ENOSPC or EDQUOT.
+  bool diskFull() const noexcept;
 
  private:
   int m_code;
+  int m_systemError;
 };
 
 /// Job lifecycle: queued → running → succeeded | failed | cancelled.
@@ -231,8 +238,10 @@ class Store {
   static constexpr int kBusyTimeoutMs = 10000;
   static constexpr std::size_t kDefaultReaders = 8;
 
-  /// Opens (creating if needed) the database at `path` and applies pending migrations.
-  explicit Store(const std::string& path, std::size_t readers = kDefaultReaders);
+  /// Opens (creating if needed) the database at `path` and applies pending migrations. Every
+  /// connection waits up to `busyTimeoutMs` for another connection's lock.
+  explicit Store(const std::string& path, std::size_t readers = kDefaultReaders,
+                 int busyTimeoutMs = kBusyTimeoutMs);
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
