@@ -42,3 +42,14 @@ add_test(NAME integration.systemd_unit
           $<TARGET_FILE:granulard> $<TARGET_FILE:granular-worker>)
 set_tests_properties(integration.systemd_unit PROPERTIES LABELS integration TIMEOUT 60
                      SKIP_RETURN_CODE 77)
+
+# Durability (durable_it.py): a worker killed while the store refuses writes is requeued by the
+# reaper without a restart; the data directory on a full 8 MiB tmpfs (skipped, exit 77, where
+# mounting is not possible): 507 disk_full, reads served, jobs failed disk_full, then rerun.
+foreach(test IN ITEMS killed_worker disk_full)
+  add_test(NAME integration.durable_${test}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/durable_it.py ${test}
+            --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
+  set_tests_properties(integration.durable_${test} PROPERTIES LABELS integration TIMEOUT 120
+                       SKIP_RETURN_CODE 77)
+endforeach()
