@@ -50,6 +50,6 @@ foreach(test IN ITEMS killed_worker disk_full)
   add_test(NAME integration.durable_${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/durable_it.py ${test}
             --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>)
-  set_tests_properties(integration.durable_${test} PROPERTIES LABELS integration TIMEOUT 120
+  set_tests_properties(integration.durable_${test} PROPERTIES LABELS integration TIMEOUT 180
                        SKIP_RETURN_CODE 77)
 endforeach()

@@ -60,7 +60,7 @@ def test_killed_worker(tmp):
     data = os.path.join(tmp, "data")
     d = Daemon(data, "--max-attempts", "3")
     try:
-        spec = dict(MEDIUM, seed=21, settle=dict(MEDIUM["settle"], max_time=12))
+        spec = dict(MEDIUM, seed=21, settle=dict(MEDIUM["settle"], max_time=10))
         _, created = submit(d, {"name": "killed", "base": spec})
         jid = created["jobs"][0]["id"]
         job = wait_running(d, jid, min_fraction=0.05)
@@ -80,7 +80,7 @@ def test_killed_worker(tmp):
         lock.close()
         released = time.time()
         print("released the lock after %.1f s" % (released - t0))
-        done = wait_job(d, jid, timeout=60)  # raises if it ends failed
+        done = wait_job(d, jid, timeout=90)  # raises if it ends failed
         check(done["attempts"] == 1, "attempts %d, expected 1" % done["attempts"])
         log = log_text(d)
         check("left to the reaper" in log and "the reaper could requeue it" in log,

@@ -1,7 +1,7 @@
 /// The job manager against failures: store writes refused (another connection holds the write
 /// lock, a real SQLITE_BUSY), a worker that dies while its children hold its output open, a
-/// stale result in a resubmitted job's directory, a worker out of disk space, a reserve of free
-/// space. The worker is a shell script whose behaviour each test writes; the executor, the store
+/// running row without a worker, a stale result in a resubmitted job's directory, a worker out
+/// of disk space, a reserve of free space. The worker is a shell script whose behaviour each test writes; the executor, the store
 /// and the manager are the real ones. And the disk-space helpers.
 
 #include <gtest/gtest.h>
@@ -253,6 +253,27 @@ TEST(JobManager, NoJobStartsBelowTheFreeSpaceReserve) {
   EXPECT_NE(reason.find("waiting for free space"), std::string::npos) << reason;
   EXPECT_NE(reason.find("--min-free-space"), std::string::npos) << reason;
   EXPECT_FALSE(fs::exists(rig.jobDir() / "spec.json"));
+}
+
+TEST(JobManager, TheReaperEndsARunningRowThatHasNoWorker) {
+  // the reserve keeps the scheduler from starting it: only the reaper touches the job
+  Rig rig([](JobManagerConfig& c) {
+    c.minFreeBytes = std::uint64_t{1} << 62;
+    c.maxAttempts = 2;
+  });
+  rig.submit();
+  // a row that says running, with a worker pid that is no process (as a runner that died
+  // without recording the job's end leaves it)
+  ASSERT_TRUE(rig.store->markRunning(kJobId, "local", std::int64_t{1} << 40));
+  ASSERT_TRUE(rig.waitFor(
+      [](const auto& j) { return j.state == schema::JobState::Queued && j.attempts == 1; }, 3))
+      << schema::jobStateName(rig.job().state) << " attempts " << rig.job().attempts;
+  ASSERT_TRUE(rig.store->markRunning(kJobId, "local", std::nullopt));
+  ASSERT_TRUE(rig.waitForState(schema::JobState::Failed, 3));
+  const auto job = rig.job();
+  EXPECT_EQ(errorCode(job), "worker_lost") << job.error;
+  EXPECT_EQ(job.attempts, 2);
+  EXPECT_NE(job.error.find("giving up"), std::string::npos) << job.error;
 }
 
 TEST(DiskSpace, ParsesByteSizes) {
