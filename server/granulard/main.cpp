@@ -147,7 +147,8 @@ int main(int argc, char** argv) {
     jobConfig.keepBulkFiles = config->keepFiles;
     jobConfig.minFreeBytes = config->minFreeBytes;
     // the spare file, deleted to record job ends on a full disk: half the reserve, 4 MiB at most
-    jobConfig.spareBytes = std::min<std::uint64_t>(std::uint64_t{4} << 20, config->minFreeBytes / 2);
+    jobConfig.spareBytes =
+        std::min<std::uint64_t>(std::uint64_t{4} << 20, config->minFreeBytes / 2);
     jobConfig.defaultExecutor = config->executor;
     std::unique_ptr<SlurmExecutor> slurm;  // declared before the manager, which uses it
     JobManager jobs(store, executor, metrics, jobConfig);

@@ -385,8 +385,9 @@ void JobManager::schedulerLoop() {
 
 bool JobManager::durably(const std::string& jobId, const std::string& what,
                          const std::function<void()>& write) {
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(m_config.storeRetrySeconds));
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(m_config.storeRetrySeconds));
   Clock::duration delay = kRetryFirstDelay;
   for (int attempt = 1;; ++attempt) {
     try {
@@ -503,12 +504,11 @@ void JobManager::reap() {
         const std::string message = cause + "; attempt " + std::to_string(attempts) + " of " +
                                     std::to_string(m_config.maxAttempts) + ", giving up";
         logLine("job " + job.id + ": " + message);
-        m_store.markFailed(job.id,
-                           errorJson("worker_lost", message, {{"attempts", attempts}}), true);
+        m_store.markFailed(job.id, errorJson("worker_lost", message, {{"attempts", attempts}}),
+                           true);
       } else {
         logLine("job " + job.id + ": " + cause + "; requeued (attempt " +
-                std::to_string(attempts + 1) + " of " + std::to_string(m_config.maxAttempts) +
-                ")");
+                std::to_string(attempts + 1) + " of " + std::to_string(m_config.maxAttempts) + ")");
         {
           std::lock_guard lock(m_mutex);
           m_recovered.insert(job.id);
@@ -539,9 +539,9 @@ void JobManager::ensureSpare() {
     schema::AtomicFile file(path, 0600);
     const std::string zeros(std::size_t{1} << 16, '\0');
     for (std::uint64_t written = 0; written < m_config.spareBytes; written += zeros.size()) {
-      file.write(std::string_view(zeros).substr(
-          0, static_cast<std::size_t>(std::min<std::uint64_t>(zeros.size(),
-                                                              m_config.spareBytes - written))));
+      file.write(
+          std::string_view(zeros).substr(0, static_cast<std::size_t>(std::min<std::uint64_t>(
+                                                zeros.size(), m_config.spareBytes - written))));
     }
     file.commit();
     logLine("wrote the spare " + path.string() + " (" + formatBytes(m_config.spareBytes) +
@@ -721,9 +721,9 @@ void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchS
       logLine("job " + job.id + ": could not start on " + executor.name() + ": " + what);
       const bool full = ec == std::errc::no_space_on_device || ec.value() == EDQUOT;
       const std::string error =
-          full ? errorJson("disk_full", noSpaceMessage("could not start " +
-                                                       m_config.worker.string() + " in " +
-                                                       dir.string() + ": " + what))
+          full ? errorJson("disk_full",
+                           noSpaceMessage("could not start " + m_config.worker.string() + " in " +
+                                          dir.string() + ": " + what))
                : errorJson("worker_start_failed", "could not start " + m_config.worker.string() +
                                                       " on " + executor.name() + ": " + what);
       record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, false); });
@@ -739,10 +739,10 @@ void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchS
   // the pid is for people and the reaper; a failed write of it does not stop the worker
   bool stillWanted = true;
   tryWrite(job.id, "record its worker", [&] {
-    stillWanted = m_store.markRunning(
-        job.id, executor.name(),
-        execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
-        execution->slurmJobId());
+    stillWanted =
+        m_store.markRunning(job.id, executor.name(),
+                            execution->pid() > 0 ? std::optional(execution->pid()) : std::nullopt,
+                            execution->slurmJobId());
   });
   if (!stillWanted || cancelledMeanwhile) {
     execution->cancel();  // cancelled between scheduling and start
@@ -803,8 +803,8 @@ void JobManager::follow(Active& active, const JobRecord& job, const fs::path& di
     }
     if (flush && progress.stepsMax > 0) {
       // progress is advisory: a failed write is logged once and the run goes on
-      const bool ok = tryWrite(job.id, "store its progress",
-                               [&] { m_store.updateProgress(job.id, progress); });
+      const bool ok =
+          tryWrite(job.id, "store its progress", [&] { m_store.updateProgress(job.id, progress); });
       if (ok && progressFailed) logLine("job " + job.id + ": its progress is stored again");
       progressFailed = !ok;
       lastWrite = ok ? Clock::now() : Clock::now() + std::chrono::seconds(5);
@@ -847,11 +847,11 @@ void JobManager::finishRun(Active& active, const JobRecord& job, const fs::path&
     } else {
       const std::string tail = fileTail(dir / "worker.log", kErrorTailBytes);
       const std::string error =
-          diskFull ? errorJson("disk_full",
-                               noSpaceMessage("the worker stopped in " + dir.string() +
-                                              (tail.empty() ? std::string(" (exit code 4)")
-                                                            : ": " + lastLine(tail))))
-                   : errorJson("run_failed", tail);
+          diskFull
+              ? errorJson("disk_full", noSpaceMessage("the worker stopped in " + dir.string() +
+                                                      (tail.empty() ? std::string(" (exit code 4)")
+                                                                    : ": " + lastLine(tail))))
+              : errorJson("run_failed", tail);
       record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, false); });
     }
     return;
@@ -886,10 +886,9 @@ void JobManager::handleCrash(const JobRecord& job, const std::string& reason, co
     const std::string message = "the worker " + reason + " on attempt " + std::to_string(attempts) +
                                 " of " + std::to_string(m_config.maxAttempts) + "; giving up";
     logLine("job " + job.id + ": " + message);
-    const std::string error =
-        errorJson("worker_crashed", message,
-                  {{"attempts", attempts},
-                   {"stderr_tail", fileTail(dir / "worker.log", kErrorTailBytes)}});
+    const std::string error = errorJson(
+        "worker_crashed", message,
+        {{"attempts", attempts}, {"stderr_tail", fileTail(dir / "worker.log", kErrorTailBytes)}});
     record(id, "mark it failed", [this, id, error] { m_store.markFailed(id, error, true); });
   } else {
     logLine("job " + job.id + ": the worker " + reason + "; retrying (attempt " +
@@ -926,9 +925,8 @@ void JobManager::ingestOnce(const JobRecord& job, const fs::path& dir) {
   } else if (!outcome.stale) {
     logLine("job " + job.id + ": ingest failed: " + outcome.error);
     m_store.markFailed(job.id,
-                       outcome.diskFull
-                           ? errorJson("disk_full", noSpaceMessage(outcome.error))
-                           : errorJson("ingest_failed", outcome.error),
+                       outcome.diskFull ? errorJson("disk_full", noSpaceMessage(outcome.error))
+                                        : errorJson("ingest_failed", outcome.error),
                        false);
   }
 }

@@ -18,7 +18,7 @@ struct IngestOutcome {
   /// The store refused the write (busy, disk full): the directory is fine, try again later.
   bool storeFailed = false;
   bool diskFull = false;  ///< the store or a file had no room left
-  std::string error;          ///< a sentence, or the worker's error object as JSON
+  std::string error;      ///< a sentence, or the worker's error object as JSON
   std::int64_t particles = 0;
   std::int64_t contacts = 0;
   double seconds = 0.0;

@@ -1,8 +1,8 @@
 /// The job manager against failures: store writes refused (another connection holds the write
 /// lock, a real SQLITE_BUSY), a worker that dies while its children hold its output open, a
 /// running row without a worker, a stale result in a resubmitted job's directory, a worker out
-/// of disk space, a reserve of free space. The worker is a shell script whose behaviour each test writes; the executor, the store
-/// and the manager are the real ones. And the disk-space helpers.
+/// of disk space, a reserve of free space. The worker is a shell script whose behaviour each test
+/// writes; the executor, the store and the manager are the real ones. And the disk-space helpers.
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -73,8 +73,8 @@ class Rig {
     std::string pattern = (fs::temp_directory_path() / "granular-jobmanager-XXXXXX").string();
     if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp");
     m_root = pattern;
-    writeText(m_root / "worker.sh", "#!/bin/sh\nout=\"$4\"\n. \"" +
-                                        (m_root / "behaviour.sh").string() + "\"\n");
+    writeText(m_root / "worker.sh",
+              "#!/bin/sh\nout=\"$4\"\n. \"" + (m_root / "behaviour.sh").string() + "\"\n");
     writeText(m_root / "good-result.json", goodResult());
     behave("exit 0\n");
     store = std::make_unique<schema::Store>((m_root / "db.sqlite").string(), 4, kBusyTimeoutMs);
@@ -293,12 +293,13 @@ TEST(DiskSpace, ParsesByteSizes) {
 }
 
 TEST(DiskSpace, TellsAFullDiskFromOtherErrors) {
-  EXPECT_TRUE(isDiskFull(schema::FileWriteError("cannot write x: No space left on device", ENOSPC)));
+  EXPECT_TRUE(
+      isDiskFull(schema::FileWriteError("cannot write x: No space left on device", ENOSPC)));
   EXPECT_FALSE(isDiskFull(schema::FileWriteError("cannot create x: Permission denied", EACCES)));
   EXPECT_TRUE(isDiskFull(schema::StoreError(13, "step: database or disk is full")));  // SQLITE_FULL
   EXPECT_TRUE(isDiskFull(schema::StoreError(778, "step: disk I/O error", ENOSPC)));
   EXPECT_FALSE(isDiskFull(schema::StoreError(5, "step: database is locked")));  // SQLITE_BUSY
-  EXPECT_TRUE(isDiskFull(fs::filesystem_error("create_directories", "/x",
-                                              std::make_error_code(std::errc::no_space_on_device))));
+  EXPECT_TRUE(isDiskFull(fs::filesystem_error(
+      "create_directories", "/x", std::make_error_code(std::errc::no_space_on_device))));
   EXPECT_FALSE(isDiskFull(std::runtime_error("no space left on device")));
 }

@@ -9,8 +9,8 @@
 
 #include <sys/types.h>
 
-#include <filesystem>
 #include <exception>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <string_view>
