@@ -6,6 +6,8 @@ add_library(granular_server STATIC
   http/Router.cpp
   common/Metrics.cpp
   http/Api.cpp
+  http/Access.cpp
+  common/TokenFile.cpp
   http/StaticFiles.cpp
   http/HttpServer.cpp
   jobs/Sha256.cpp

@@ -211,7 +211,9 @@ std::string jobErrorLine(const json::object& job) {
   if (!code.empty()) detail += " " + code;
   if (!field.empty()) detail += ", field " + field;
   std::string text = action + ": " + message + " (" + detail + ")";
-  if (r.status == 401) text += "; set GRANCTL_TOKEN or --token-file";
+  if (r.status == 401) {
+    text += "; give --token-file, GRANCTL_TOKEN or the daemon's --data-dir (its DATA/token)";
+  }
   const bool input = r.status >= 400 && r.status < 500 && r.status != 404 && r.status != 409;
   throw ClientError(input ? kExitUsage : kExitFailure, text);
 }

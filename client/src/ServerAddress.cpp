@@ -29,7 +29,7 @@ ServerAddress ServerAddress::parse(const std::string& text) {
   if (url.has_userinfo() || url.has_query() || url.has_fragment()) {
     throw usageError("--server " + text +
                      ": only http://HOST[:PORT][/PREFIX] is accepted (no user, query or "
-                     "fragment; the token comes from GRANCTL_TOKEN or --token-file)");
+                     "fragment; the token comes from --token-file, GRANCTL_TOKEN or --data-dir)");
   }
   ServerAddress out;
   out.url = normalised;

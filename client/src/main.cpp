@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -28,28 +29,45 @@ constexpr const char* kVersionNumber = GRANULAR_VERSION;
 constexpr const char* kVerbs =
     "submit, status, fetch, cancel, delete, logs, query, studies, jobs, version, completion, man";
 
+/// granulard's default --data-dir, relative to the working directory like the daemon's.
+constexpr const char* kDefaultDataDir = "granular-data";
+
 /// The global options, shared by every verb.
 struct GlobalOptions {
   std::string server;
   std::string tokenFile;
+  std::string dataDir;
   std::string output;
   int timeoutSeconds = 120;
   double intervalSeconds = 1.0;
 };
 
-/// The bearer token: --token-file FILE (its first line) wins over GRANCTL_TOKEN.
-std::string readToken(const GlobalOptions& options) {
-  if (options.tokenFile.empty()) {
-    const char* env = std::getenv("GRANCTL_TOKEN");
-    return env != nullptr ? env : "";
-  }
-  std::ifstream in(options.tokenFile);
-  if (!in) throw usageError("cannot read --token-file " + options.tokenFile);
+/// The first line of a token file (trimmed); `what` names it in errors.
+std::string readTokenFile(const std::string& path, const std::string& what) {
+  std::ifstream in(path);
+  if (!in) throw usageError("cannot read " + what + " " + path);
   std::string token;
   std::getline(in, token);
   while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
-  if (token.empty()) throw usageError("--token-file " + options.tokenFile + " is empty");
+  if (token.empty()) throw usageError(what + " " + path + " is empty");
   return token;
+}
+
+/// The bearer token, from the first of: --token-file FILE (its first line), env GRANCTL_TOKEN,
+/// DATA/token where DATA is --data-dir, else env GRANULAR_DATA_DIR, else granulard's default
+/// (granular-data). None of them: no token (a daemon started with --no-auth).
+std::string readToken(const GlobalOptions& options) {
+  if (!options.tokenFile.empty()) return readTokenFile(options.tokenFile, "--token-file");
+  if (const char* env = std::getenv("GRANCTL_TOKEN"); env != nullptr && *env != '\0') return env;
+  std::string dataDir = options.dataDir;
+  if (dataDir.empty()) {
+    const char* env = std::getenv("GRANULAR_DATA_DIR");
+    dataDir = env != nullptr && *env != '\0' ? env : kDefaultDataDir;
+  }
+  const std::string path = dataDir + "/token";
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return "";
+  return readTokenFile(path, "the daemon's token file");
 }
 
 /// Where a command line went astray: the deepest verb it names and the first word after it
@@ -133,7 +151,12 @@ int run(int argc, char** argv) {
                  "granulard's URL http://HOST:PORT (env GRANCTL_SERVER; default " +
                      std::string(kDefaultServer) + ")");
   app.add_option("--token-file", global.tokenFile,
-                 "file whose first line is the bearer token (else env GRANCTL_TOKEN)");
+                 "file whose first line is the bearer token (else env GRANCTL_TOKEN, else "
+                 "DATA/token of --data-dir)");
+  app.add_option("--data-dir", global.dataDir,
+                 "granulard's data directory, whose token file DATA/token is read when neither "
+                 "--token-file nor GRANCTL_TOKEN is given (env GRANULAR_DATA_DIR; default " +
+                     std::string(kDefaultDataDir) + ", granulard's)");
   app.add_option("-o,--output", global.output, "output: json (the server's bytes) or table")
       ->check(CLI::IsMember({"json", "table"}));
   app.add_option("--timeout", global.timeoutSeconds,

@@ -84,7 +84,10 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
   std::string worker;
   app.add_option("--listen", listen, "HOST:PORT to serve on; port 0 picks a free one")
       ->capture_default_str();
-  app.add_option("--data-dir", dataDir, "directory of the database and the job directories")
+  app.add_option("--data-dir", dataDir,
+                 "directory of the database, the job directories and the token (env " +
+                     std::string(kDataDirEnv) + ")")
+      ->envname(kDataDirEnv)
       ->capture_default_str();
   app.add_option("--jobs", config.jobs, "worker processes at once")
       ->check(CLI::Range(1, kMaxJobs))
@@ -92,7 +95,26 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
   app.add_option("--threads", config.threads, "engine threads per job (unless its spec says)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
-  app.add_option("--token-file", tokenFile, "file holding the bearer token clients must send");
+  auto* tokenOption = app.add_option(
+      "--token-file", tokenFile,
+      "file holding the bearer token clients must send (default: DATA/token, created with a "
+      "random token on the first start)");
+  app.add_flag("--no-auth", config.noAuth,
+               "serve without any token (loopback only): every local process may submit, cancel "
+               "and delete")
+      ->excludes(tokenOption);
+  app.add_option("--allowed-host", config.allowedHosts,
+                 "a name (NAME or NAME:PORT) the Host header may carry besides the listen address "
+                 "and localhost (repeatable; e.g. behind a reverse proxy)");
+  app.add_option("--max-threads-per-job", config.maxThreadsPerJob,
+                 "quota: the largest `threads` a job may ask (429 quota_exceeded above)")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  app.add_option("--max-queued-particle-steps", config.maxQueuedParticleSteps,
+                 "quota: the largest sum of n x settle.max_time / dt over the queued and running "
+                 "jobs (429 quota_exceeded above)")
+      ->check(CLI::Range(1.0, 1e18))
+      ->capture_default_str();
   app.add_option("--worker", worker, "granular-worker executable (default: next to granulard)");
   app.add_option("--max-attempts", config.maxAttempts, "worker starts before a crashing job fails")
       ->check(CLI::Range(1, 100))
@@ -171,6 +193,20 @@ std::optional<DaemonConfig> parseDaemonConfig(int argc, char** argv, int& exitCo
     return std::nullopt;
   }
   config.dataDir = dataDir;
+  for (const std::string& name : config.allowedHosts) {
+    const bool bad = name.empty() || name.find_first_of("/@ \t\r\n,") != std::string::npos;
+    if (bad) {
+      std::cerr << "granulard: --allowed-host '" << name << "' is not NAME or NAME:PORT\n";
+      exitCode = 2;
+      return std::nullopt;
+    }
+  }
+  if (config.threads > config.maxThreadsPerJob) {
+    std::cerr << "granulard: --threads " << config.threads << " exceeds --max-threads-per-job "
+              << config.maxThreadsPerJob << "\n";
+    exitCode = 2;
+    return std::nullopt;
+  }
   config.slurmConf = slurmConf;
   config.slurmJobRoot = slurmJobRoot;
   config.webRoot = webRoot.empty() ? defaultWebRoot() : fs::path(webRoot);

@@ -16,8 +16,14 @@ struct DaemonConfig {
   std::filesystem::path dataDir = "granular-data";
   int jobs = 1;     ///< concurrent workers
   int threads = 1;  ///< engine threads of a job whose spec does not say
+  /// --token-file: a file holding the token; empty: DATA/token (created on the first start).
   std::filesystem::path tokenFile;
-  std::string token;             ///< read from tokenFile
+  std::string token;    ///< read from tokenFile (DATA/token is read by the daemon, locked)
+  bool noAuth = false;  ///< --no-auth: no token at all (loopback only, loudly warned)
+  /// Names besides the listen address and the loopback names that the Host header may carry.
+  std::vector<std::string> allowedHosts;
+  int maxThreadsPerJob = 64;              ///< quota: the largest `threads` of one job
+  double maxQueuedParticleSteps = 1e12;   ///< quota: queued + running n x max_time / dt
   std::filesystem::path worker;  ///< granular-worker; default next to granulard
   int maxAttempts = 3;
   double checkpointEverySeconds = 5.0;
@@ -47,6 +53,10 @@ struct DaemonConfig {
   std::vector<std::string> slurmSbatchArgs;
   std::string slurmTag;  ///< comment tag of this daemon's jobs; empty: from DATA
 };
+
+/// Environment variable naming the data directory (the default of --data-dir; granctl and the
+/// Python client read the token from the same place).
+inline constexpr const char* kDataDirEnv = "GRANULAR_DATA_DIR";
 
 /// Parses the command line (and a --config file, TOML/INI with the flags' long names as keys).
 /// Returns the config, or nullopt after printing help or an error (`exitCode` is then set).

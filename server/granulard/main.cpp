@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -21,6 +22,7 @@
 
 #include "DaemonConfig.hpp"
 #include "common/Log.hpp"
+#include "common/TokenFile.hpp"
 #include "executors/Executor.hpp"
 #include "executors/SlurmExecutor.hpp"
 #include "granular/schema/Store.hpp"
@@ -70,9 +72,10 @@ int main(int argc, char** argv) {
                  "SQLite query endpoint would then own the machine; run it as an unprivileged "
                  "user (deploy/granulard.service: User=granular)\n";
   }
-  if (!isLoopbackHost(config->host) && config->token.empty()) {
+  if (!isLoopbackHost(config->host) && config->noAuth) {
     std::cerr << "granulard: refusing to listen on " << config->host
-              << " (not loopback) without --token-file\n";
+              << " (not loopback) with --no-auth; drop --no-auth (the token is then DATA/token) "
+                 "or give --token-file\n";
     return 2;
   }
   if (::access(config->worker.c_str(), X_OK) != 0) {
@@ -134,6 +137,22 @@ int main(int argc, char** argv) {
     if (::ftruncate(lockFd, 0) != 0 || ::pwrite(lockFd, pidText.data(), pidText.size(), 0) < 0) {
       logLine("note: cannot write the pid into " + lockPath.string());
     }
+    std::string token = config->token;
+    if (config->noAuth) {
+      logLine("WARNING: --no-auth: no token is asked for. Every process on this machine, of "
+              "every user, may submit, cancel and delete jobs and run queries; drop --no-auth "
+              "to use DATA/token");
+    } else if (token.empty()) {
+      bool created = false;
+      token = loadOrCreateToken(config->dataDir, created);
+      logLine(std::string(created ? "created a new bearer token in " : "bearer token from ") +
+              (config->dataDir / "token").string() +
+              " (granctl and the Python client read it there: --data-dir or GRANULAR_DATA_DIR)");
+    } else if (struct stat st {}; ::stat(config->tokenFile.c_str(), &st) == 0 &&
+                                  (st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
+      logLine("note: --token-file " + config->tokenFile.string() +
+              " is open to group or others; chmod 600 it");
+    }
     granular::schema::Store store((config->dataDir / "granular.sqlite").string(),
                                   static_cast<std::size_t>(config->httpThreads) + 4);
     Metrics metrics;
@@ -180,7 +199,12 @@ int main(int argc, char** argv) {
     }
 
     ApiConfig apiConfig;
-    apiConfig.token = config->token;
+    apiConfig.token = token;
+    apiConfig.access.listenHost = config->host;
+    apiConfig.access.listenPort = config->port;
+    apiConfig.access.allowedHosts = config->allowedHosts;
+    apiConfig.access.quota.maxThreadsPerJob = config->maxThreadsPerJob;
+    apiConfig.access.quota.maxQueuedParticleSteps = config->maxQueuedParticleSteps;
     apiConfig.webRoot = fs::absolute(config->webRoot);
     apiConfig.jobRoots = {jobConfig.dataDir / "jobs"};
     if (slurm && !config->slurmJobRoot.empty()) {
@@ -210,6 +234,11 @@ int main(int argc, char** argv) {
                 << ec.message() << "\n";
       return 1;
     }
+    std::string boundHost;
+    std::uint16_t boundPort = 0;
+    if (parseListenAddress(bound, boundHost, boundPort)) {
+      api.setListenAddress(config->host, boundPort);
+    }
     jobs.start();
     std::printf("listening on %s\n", bound.c_str());
     std::fflush(stdout);
@@ -218,6 +247,9 @@ int main(int argc, char** argv) {
             ": stopping; local jobs checkpoint and go back to the queue, Slurm jobs go on");
     jobs.shutdown();
     logLine("stopped");
+  } catch (const TokenFileError& e) {
+    std::cerr << "granulard: " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "granulard: " << e.what() << "\n";
     return 1;

@@ -239,19 +239,9 @@ HttpResponse jobNotFound(const std::string& id) {
 
 }  // namespace
 
-bool constantTimeEquals(const std::string& a, const std::string& b) {
-  const std::size_t n = std::max(a.size(), b.size());
-  unsigned char diff = a.size() == b.size() ? 0 : 1;
-  for (std::size_t k = 0; k < n; ++k) {
-    const unsigned char x = k < a.size() ? static_cast<unsigned char>(a[k]) : 0;
-    const unsigned char y = k < b.size() ? static_cast<unsigned char>(b[k]) : 0;
-    diff |= static_cast<unsigned char>(x ^ y);
-  }
-  return diff == 0;
-}
-
 Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig config)
     : m_store(store), m_jobs(jobs), m_metrics(metrics), m_config(std::move(config)) {
+  m_config.access.token = m_config.token;
   using P = PathParams;
   using R = HttpRequest;
   Router& r = m_router;
@@ -290,34 +280,15 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
   r.add("GET", "/metrics", [this](const R&, const P&) { return this->metrics(); });
 }
 
-bool Api::authorised(const HttpRequest& request) const {
-  if (m_config.token.empty()) return true;
-  // the scheme name is case-insensitive (RFC 7235 section 2.1)
-  static const std::string kScheme = "bearer ";
-  const std::string& header = request.authorization;
-  const bool bearer =
-      header.size() >= kScheme.size() &&
-      std::equal(kScheme.begin(), kScheme.end(), header.begin(),
-                 [](char a, char b) { return a == std::tolower(static_cast<unsigned char>(b)); });
-  const std::string presented = bearer ? header.substr(kScheme.size()) : "";
-  return constantTimeEquals(presented, m_config.token);
-}
-
-bool Api::isPublicFile(const HttpRequest& request) {
-  if (request.method != "GET") return false;
-  const auto parts = splitPath(request.path);
-  return parts.empty() || (parts.size() == 2 && parts[0] == "web");
+void Api::setListenAddress(const std::string& host, std::uint16_t port) {
+  m_config.access.listenHost = host;
+  m_config.access.listenPort = port;
 }
 
 HttpResponse Api::handle(const HttpRequest& request, std::string& route) const {
-  // the liveness probe and the dashboard's files are open; everything else needs the token
-  const bool open = request.method == "GET" && request.path == "/healthz";
-  if (!open && !isPublicFile(request) && !authorised(request)) {
-    route = "unauthorised";
-    auto response =
-        errorResponse(401, "unauthorized", "a valid Authorization: Bearer token is required");
-    response.headers.emplace_back("WWW-Authenticate", "Bearer");
-    return response;
+  if (auto refused = checkAccess(m_config.access, request)) {
+    route = refused->status == 401 ? "unauthorised" : "refused";
+    return *refused;
   }
   try {
     return m_router.route(request, &route);
@@ -348,6 +319,8 @@ HttpResponse Api::postStudy(const HttpRequest& request) const {
     }
   }
   if (auto bad = rejectUnknownParameters(request, {"dry_run"})) return *bad;
+  std::lock_guard submitting(m_submitMutex);
+  if (auto refused = checkQuota(m_config.access.quota, plan.jobs, m_store)) return *refused;
   if (const auto dry = request.query.find("dry_run"); dry != request.query.end()) {
     if (dry->second != "1" && dry->second != "true" && dry->second != "0" &&
         dry->second != "false") {

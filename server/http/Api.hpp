@@ -5,11 +5,13 @@
 #include <boost/json.hpp>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "Access.hpp"
 #include "HttpTypes.hpp"
 #include "Router.hpp"
 #include "common/Metrics.hpp"
@@ -27,6 +29,8 @@ enum class TableFormat { Json, Csv, Lammps, LammpsData };
 /// Settings of the API.
 struct ApiConfig {
   std::string token;  ///< bearer token; empty: no authentication
+  /// The listen address, the allowed hosts and the quotas (its token is `token` above).
+  AccessConfig access;
   PlannerConfig planner;
   schema::QueryLimits query;
   std::string version;  ///< daemon version, reported by /healthz
@@ -46,8 +50,16 @@ class Api {
 
   Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig config);
 
-  /// Authenticates, routes and handles one request; never throws (internal errors become 500).
+  /// Checks (Host, Origin, token: checkAccess), routes and handles one request; never throws
+  /// (internal errors become 500).
   HttpResponse handle(const HttpRequest& request, std::string& route) const;
+
+  /// The address actually bound (port 0 is known only then), for the Host and Origin checks.
+  /// Call before serving.
+  void setListenAddress(const std::string& host, std::uint16_t port);
+
+  /// The route table's (method, pattern) rows.
+  std::vector<std::pair<std::string, std::string>> routes() const { return m_router.table(); }
 
  private:
   HttpResponse postStudy(const HttpRequest& request) const;
@@ -109,19 +121,14 @@ class Api {
   HttpResponse health() const;
   HttpResponse metrics() const;
 
-  bool authorised(const HttpRequest& request) const;
-  /// True for GET / and GET /web/{name}: the dashboard's files, which need no token (every
-  /// piece of data the page shows comes from the API, which does).
-  static bool isPublicFile(const HttpRequest& request);
-
   schema::Store& m_store;
   JobManager& m_jobs;
   Metrics& m_metrics;
   ApiConfig m_config;
   Router m_router;
+  /// Held from the quota check of a submission to its insertion, so that two submissions
+  /// cannot both pass against the same queue.
+  mutable std::mutex m_submitMutex;
 };
-
-/// Compares two strings in time that depends only on their lengths, not their contents.
-bool constantTimeEquals(const std::string& a, const std::string& b);
 
 }  // namespace granular::server

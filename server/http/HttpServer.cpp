@@ -37,6 +37,12 @@ bool toRequest(const http::request<http::string_body>& in, HttpRequest& out) {
   if (const auto it = in.find(http::field::authorization); it != in.end()) {
     out.authorization = std::string(it->value());
   }
+  if (const auto it = in.find(http::field::host); it != in.end()) {
+    out.host = std::string(it->value());
+  }
+  if (const auto it = in.find(http::field::origin); it != in.end()) {
+    out.origin = std::string(it->value());
+  }
   return true;
 }
 

@@ -19,6 +19,8 @@ struct HttpRequest {
   std::map<std::string, std::string> query;  ///< decoded query parameters (last one wins)
   std::string body;
   std::string authorization;  ///< the Authorization header, "" if absent
+  std::optional<std::string> host;    ///< the Host header, if present
+  std::optional<std::string> origin;  ///< the Origin header, if present
 };
 
 /// Produces a streamed body piece by piece: appends the next piece to `out` and returns true

@@ -55,6 +55,12 @@ bool Router::match(const Route& route, const std::vector<std::string>& parts, Pa
   return true;
 }
 
+std::vector<std::pair<std::string, std::string>> Router::table() const {
+  std::vector<std::pair<std::string, std::string>> rows;
+  for (const Route& route : m_routes) rows.emplace_back(route.method, route.pattern);
+  return rows;
+}
+
 HttpResponse Router::route(const HttpRequest& request, std::string* routeOut) const {
   const auto parts = splitPath(request.path);
   std::set<std::string> allowed;

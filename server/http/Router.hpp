@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "HttpTypes.hpp"
@@ -28,6 +29,9 @@ class Router {
   /// path with another method. `routeOut`, if given, receives the matched pattern (for metrics;
   /// "unmatched" otherwise).
   HttpResponse route(const HttpRequest& request, std::string* routeOut = nullptr) const;
+
+  /// The (method, pattern) of every row, in the order added.
+  std::vector<std::pair<std::string, std::string>> table() const;
 
  private:
   struct Segment {

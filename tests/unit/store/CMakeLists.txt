@@ -4,8 +4,8 @@ target_link_libraries(granular_store_tests PRIVATE granular_store GTest::gtest_m
 granular_warnings(granular_store_tests)
 gtest_discover_tests(granular_store_tests PROPERTIES LABELS unit)
 
-# Router, planner, aggregation and handlers of granulard, without sockets.
-add_executable(granular_server_unit_tests ServerUnitTest.cpp)
+# Router, planner, aggregation, handlers and access checks of granulard, without sockets.
+add_executable(granular_server_unit_tests ServerUnitTest.cpp AccessTest.cpp)
 target_link_libraries(granular_server_unit_tests PRIVATE granular_server GTest::gtest_main)
 # the planner asks the real worker for the engine's checks
 target_compile_definitions(granular_server_unit_tests PRIVATE
