@@ -6,8 +6,8 @@
 
 One block per group of the study's results (its swept values, averaged over seeds): a header
 "# pfn mu=0.1 samples=3 fit: a=.. b=.. beta=..", then f, P(f) and the stderr of P(f), one bin
-per line; blocks are separated by a blank line (gnuplot's `index`). The token, if the daemon
-wants one, comes from GRANCTL_TOKEN. Exit 0 when at least one curve was printed, 1 otherwise.
+per line; blocks are separated by a blank line (gnuplot's `index`). The token comes from
+GRANCTL_TOKEN, else from the daemon's DATA/token (GRANULAR_DATA_DIR, default granular-data). Exit 0 when at least one curve was printed, 1 otherwise.
 """
 
 import argparse

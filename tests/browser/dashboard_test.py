@@ -7,7 +7,9 @@ page: the studies table lists them; a study with a typo shows the API's field er
 job's progress advances without a reload; a finished job's plots load (naturalWidth > 0) and
 its 3-D view draws (non-blank canvas pixels, decoded from a PNG screenshot); the SQL console
 returns rows; the page of a 100-job study renders (its time printed); no request leaves for
-another host; and with --token-file the page shows nothing until the token is entered. Also
+another host; and with --token-file the page shows nothing until the token is entered. The
+first daemon runs with its default token (DATA/token), entered in the page's token form as a
+user would, and the page's own requests (same origin) pass the daemon's Origin check. Also
 GET /v1/jobs/{id}/log over HTTP. Writes a screenshot of each page into --screenshots.
 
     dashboard_test.py --granulard PATH --worker PATH [--screenshots DIR]
@@ -84,7 +86,11 @@ class Daemon:
         check(line.startswith("listening on "), "unexpected first line %r" % line)
         self.base = "http://" + line[len("listening on "):]
         self.data_dir = data_dir
-        self.token = None
+        try:  # the token the daemon created in DATA/token (none with --token-file)
+            with open(os.path.join(data_dir, "token")) as f:
+                self.token = f.readline().strip() or None
+        except FileNotFoundError:
+            self.token = None
 
     def request(self, method, path, body=None):
         headers = {"Content-Type": "application/json"}
@@ -222,8 +228,14 @@ def test_dashboard(args, tmp, browser, report):
         running_job = running["jobs"][0]["id"]
         base = daemon.base
 
-        # the studies table lists both studies, newest first
+        # the token form first: the token as a user reads it from DATA/token
+        check(daemon.token, "no DATA/token")
         browser.open(base + "/")
+        wait_for("the token form", lambda: browser.find("#login")[0].is_displayed())
+        browser.find("#login-token")[0].send_keys(daemon.token)
+        browser.find("#login-form button")[0].click()
+
+        # the studies table lists both studies, newest first
         rows = wait_for("the studies table", lambda: (lambda r: r if len(r) >= 2 else None)(
             browser.texts("#studies-table tbody tr")))
         check("browser-running" in rows[0] and "browser-small" in rows[1],

@@ -89,8 +89,13 @@ def free_port():
         return s.getsockname()[1]
 
 
+#: The token of each running daemon, by URL: what a client that read DATA/token sends.
+TOKENS = {}
+
+
 class Daemon:
-    """A granulard on 127.0.0.1:0 with a temporary data dir, stopped by its pid."""
+    """A granulard on 127.0.0.1:0 with a temporary data dir, stopped by its pid. granctl finds
+    its token as a user's would: GRANULAR_DATA_DIR names the data directory."""
 
     def __init__(self, extra=(), port=0, root=None, prefix=()):
         """`extra`: more flags; `port`: a fixed port; `root`: reuse a data dir; `prefix`: a
@@ -122,6 +127,16 @@ class Daemon:
             raise RuntimeError("granulard did not print 'listening on': " + self.tail())
         # keep draining stdout so that the daemon never blocks on a full pipe
         threading.Thread(target=self._drain, daemon=True).start()
+        TOKENS[self.url] = self.token
+
+    @property
+    def token(self):
+        """The token the daemon keeps in DATA/token (None with --no-auth or --token-file)."""
+        try:
+            with open(os.path.join(self.data_dir, "token")) as f:
+                return f.readline().strip() or None
+        except FileNotFoundError:
+            return None
 
     def _drain(self):
         for chunk in iter(lambda: self.proc.stdout.read1(4096), b""):
@@ -164,6 +179,7 @@ class DaemonTestCase(unittest.TestCase):
     def env(cls):
         env = {k: v for k, v in os.environ.items() if not k.startswith("GRANCTL_")}
         env["GRANCTL_SERVER"] = cls.url
+        env["GRANULAR_DATA_DIR"] = cls.daemon.data_dir
         return env
 
     @classmethod
@@ -174,8 +190,11 @@ class DaemonTestCase(unittest.TestCase):
     @classmethod
     def http_get(cls, path):
         """(status, body bytes) of a direct GET."""
+        request = urllib.request.Request(cls.url + path)
+        if cls.daemon.token:
+            request.add_header("Authorization", "Bearer " + cls.daemon.token)
         try:
-            with urllib.request.urlopen(cls.url + path, timeout=60) as response:
+            with urllib.request.urlopen(request, timeout=60) as response:
                 return response.status, response.read()
         except urllib.error.HTTPError as error:
             return error.code, error.read()
@@ -414,7 +433,7 @@ class Results(DaemonTestCase):
     def test_fetch_pfn_example(self):
         script = os.path.join(SOURCE_DIR, "client", "examples", "fetch_pfn.py")
         result = subprocess.run([EXAMPLE_PYTHON, script, self.url, self.study_id],
-                                capture_output=True, timeout=60)
+                                capture_output=True, timeout=60, env=self.env())
         self.assertEqual(result.returncode, 0, result.stderr.decode())
         text = result.stdout.decode()
         self.assertEqual(text.count("# pfn "), 2, text[:500])
@@ -608,7 +627,10 @@ BUILD_DIR = os.environ.get("GRANULAR_BUILD_DIR", "")
 
 
 def http_request(url, method="GET", body=None, token=None):
-    """(status, body bytes, content type) of one request."""
+    """(status, body bytes, content type) of one request, with `token`, by default the token of
+    the daemon serving `url` ("" for none)."""
+    if token is None:
+        token = next((t for base, t in TOKENS.items() if url.startswith(base + "/")), None)
     request = urllib.request.Request(url, data=body, method=method)
     if body is not None:
         request.add_header("Content-Type", "application/json")
@@ -883,9 +905,49 @@ class Daemons(unittest.TestCase):
         status, body, _ = http_request(daemon.url + "/healthz")
         self.assertEqual(status, 200)
         self.assertEqual(json.loads(body)["status"], "ok")
-        self.assertEqual(http_request(daemon.url + "/v1/jobs")[0], 401)
-        self.assertEqual(http_request(daemon.url + "/metrics")[0], 401)
+        self.assertEqual(http_request(daemon.url + "/v1/jobs", token="")[0], 401)
+        self.assertEqual(http_request(daemon.url + "/metrics", token="")[0], 401)
         self.assertEqual(http_request(daemon.url + "/v1/jobs", token="s3cret")[0], 200)
+
+    def test_granctl_finds_the_daemons_token(self):
+        """--token-file, then GRANCTL_TOKEN, then DATA/token of --data-dir, GRANULAR_DATA_DIR or
+        ./granular-data (granulard's default --data-dir)."""
+        daemon = self.start()
+        self.assertRegex(daemon.token or "", r"^[0-9a-f]{64}$")
+        cwd = tempfile.mkdtemp(prefix="granctl-cwd-")
+        self.addCleanup(shutil.rmtree, cwd, True)
+        bare = {k: v for k, v in os.environ.items()
+                if not k.startswith("GRANCTL_") and k != "GRANULAR_DATA_DIR"}
+        bare["GRANCTL_SERVER"] = daemon.url
+
+        def run(*args, **env):
+            return subprocess.run([GRANCTL, *args, "jobs", "-o", "json"], capture_output=True,
+                                  env=dict(bare, **env), cwd=cwd, timeout=60)
+
+        refused = run()
+        self.assertEqual(refused.returncode, 2, refused.stderr.decode())
+        self.assertIn(b"HTTP 401", refused.stderr)
+        self.assertIn(b"--data-dir", refused.stderr)
+        self.assertEqual(run("--data-dir", daemon.data_dir).returncode, 0)
+        self.assertEqual(run(GRANULAR_DATA_DIR=daemon.data_dir).returncode, 0)
+        os.symlink(daemon.data_dir, os.path.join(cwd, "granular-data"))
+        result = run()
+        self.assertEqual(result.returncode, 0, result.stderr.decode())
+        self.assertEqual(json.loads(result.stdout), {"jobs": []})
+        # GRANCTL_TOKEN wins over DATA/token, --token-file over both
+        self.assertEqual(run("--data-dir", daemon.data_dir, GRANCTL_TOKEN="wrong").returncode, 2)
+        token_file = os.path.join(cwd, "my-token")
+        with open(token_file, "w") as f:
+            f.write(daemon.token + "\n")
+        self.assertEqual(run("--token-file", token_file, GRANCTL_TOKEN="wrong").returncode, 0)
+        # documented in --help, the manual page and the completions
+        help_text = subprocess.run([GRANCTL, "--help"], capture_output=True, timeout=30).stdout
+        self.assertIn(b"--data-dir", help_text)
+        man = subprocess.run([GRANCTL, "man"], capture_output=True, timeout=30).stdout
+        self.assertIn(b"GRANULAR_DATA_DIR", man)
+        self.assertIn(b"data\\-dir", man)
+        bash = subprocess.run([GRANCTL, "completion", "bash"], capture_output=True, timeout=30).stdout
+        self.assertIn(b"--data-dir", bash)
 
     def test_workers_inherit_the_daemons_niceness(self):
         daemon = self.start(extra=["--worker-nice", "3"], prefix=["nice", "-n", "5"])
@@ -920,6 +982,7 @@ class Restart(unittest.TestCase):
         self.addCleanup(shutil.rmtree, root, True)
         env = {k: v for k, v in os.environ.items() if not k.startswith("GRANCTL_")}
         env["GRANCTL_SERVER"] = daemon.url
+        env["GRANULAR_DATA_DIR"] = daemon.data_dir
         spec = {"name": "restart", "base": dict(CYLINDER_BASE, seed=11)}
         status, body, _ = http_request(daemon.url + "/v1/studies", "POST", json.dumps(spec).encode())
         self.assertIn(status, (201, 202), body)

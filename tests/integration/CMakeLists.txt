@@ -1,7 +1,8 @@
 # Integration tests: the real granulard and granular-worker, driven over HTTP on a free
 # loopback port with a temporary data dir (tests/integration/granular_it.py, stdlib Python).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
-set(GRANULAR_IT_TESTS lifecycle graceful kill_restart crash_cancel bad_requests load query auth)
+set(GRANULAR_IT_TESTS lifecycle graceful kill_restart crash_cancel bad_requests load query auth
+    access)
 foreach(test IN LISTS GRANULAR_IT_TESTS)
   add_test(NAME integration.${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/granular_it.py ${test}

@@ -6,8 +6,9 @@ Each test starts the real daemon on 127.0.0.1:0 with a temporary data directory,
 
     granular_it.py TEST --granulard PATH --worker PATH
 
-TEST is one of: lifecycle, kill_restart, crash_cancel, bad_requests, load, query, auth,
-speed_accuracy.
+TEST is one of: lifecycle, graceful, kill_restart, crash_cancel, bad_requests, load, query,
+auth, access, speed_accuracy. The daemons run with their default token (DATA/token), which the
+requests read as a client would.
 """
 
 import argparse
@@ -16,6 +17,7 @@ import http.client
 import io
 import json
 import os
+import re
 import select
 import shutil
 import signal
@@ -44,8 +46,18 @@ def check(condition, message):
         raise Failure(message)
 
 
+def read_token(data_dir):
+    """The token granulard keeps in DATA/token, or None (--no-auth, --token-file)."""
+    try:
+        with open(os.path.join(data_dir, "token")) as f:
+            return f.readline().strip() or None
+    except FileNotFoundError:
+        return None
+
+
 class Daemon:
-    """The real granulard, started on a free loopback port."""
+    """The real granulard, started on a free loopback port; its requests carry the token it
+    created in DATA/token, as a client that reads it there would."""
 
     def __init__(self, data_dir, *extra):
         self.data_dir = data_dir
@@ -60,13 +72,20 @@ class Daemon:
         check(line.startswith("listening on "), "unexpected first line %r" % line)
         host, port = line[len("listening on "):].rsplit(":", 1)
         self.host, self.port = host, int(port)
+        self.token = read_token(data_dir)
+
+    def auth(self):
+        """The Authorization header a client that read DATA/token sends ({} without one)."""
+        return {"Authorization": "Bearer " + self.token} if self.token else {}
 
     def request(self, method, path, body=None, headers=None, timeout=30):
+        """One request; without `headers`, with the token of DATA/token (as granctl reads it);
+        with `headers`, exactly those."""
         conn = http.client.HTTPConnection(self.host, self.port, timeout=timeout)
         try:
             if isinstance(body, (dict, list)):
                 body = json.dumps(body)
-            conn.request(method, path, body=body, headers=headers or {})
+            conn.request(method, path, body=body, headers=self.auth() if headers is None else headers)
             resp = conn.getresponse()
             data = resp.read()
             return resp.status, dict(resp.getheaders()), data
@@ -511,7 +530,7 @@ def test_load(tmp):
                 path = paths[(k + n) % len(paths)]
                 t0 = time.perf_counter()
                 try:
-                    conn.request("GET", path)
+                    conn.request("GET", path, headers=d.auth())
                     resp = conn.getresponse()
                     resp.read()
                     if resp.status != 200:
@@ -657,11 +676,130 @@ def test_auth(tmp):
     finally:
         d.stop()
     proc = subprocess.run([ARGS.granulard, "--listen", "0.0.0.0:0", "--data-dir",
-                           os.path.join(tmp, "open"), "--worker", ARGS.worker],
+                           os.path.join(tmp, "open"), "--worker", ARGS.worker, "--no-auth"],
                           capture_output=True, text=True, timeout=30)
-    check(proc.returncode == 2 and "token" in proc.stderr and "listening" not in proc.stdout,
-          "non-loopback without token: rc %d %s" % (proc.returncode, proc.stderr))
-    print("non-loopback bind without a token refused: " + proc.stderr.strip())
+    check(proc.returncode == 2 and "--no-auth" in proc.stderr and "listening" not in proc.stdout,
+          "non-loopback with --no-auth: rc %d %s" % (proc.returncode, proc.stderr))
+    print("non-loopback bind with --no-auth refused: " + proc.stderr.strip().splitlines()[-1])
+
+
+# ---------------------------------------------------------------------------------------------
+# Access by default: DATA/token, the Host and Origin checks, the quotas, --no-auth.
+
+DOCS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs", "http-api.md")
+
+
+def documented_routes():
+    """(method, path) of every row of docs/http-api.md's route table, parameters filled in."""
+    rows = re.findall(r"^\| `(GET|POST|DELETE)` \| \[`([^`]+)`\]", open(DOCS).read(), re.M)
+    return [(m, p.replace("{id}", "0123456789abcdef").replace("{name}", "pfn")) for m, p in rows]
+
+
+def start_fails(tmp, name, *extra):
+    """Starts granulard expecting it to refuse; its (exit code, stderr)."""
+    proc = subprocess.run([ARGS.granulard, "--listen", "127.0.0.1:0", "--data-dir",
+                           os.path.join(tmp, name), "--worker", ARGS.worker, *extra],
+                          capture_output=True, text=True, timeout=30)
+    check("listening" not in proc.stdout, "%s: it started: %s" % (name, proc.stderr))
+    return proc.returncode, proc.stderr
+
+
+def test_access(tmp):
+    data = os.path.join(tmp, "data")
+    d = Daemon(data)
+    try:
+        # a token of 256 random bits, private to the daemon's user
+        path = os.path.join(data, "token")
+        check(os.path.isfile(path) and not os.path.islink(path), "no DATA/token file")
+        mode = os.stat(path).st_mode & 0o777
+        check(mode == 0o600, "DATA/token has mode %o" % mode)
+        check(re.fullmatch(r"[0-9a-f]{64}", d.token or ""), "token %r" % d.token)
+        open_routes = {("GET", "/healthz"), ("GET", "/"), ("GET", "/web/pfn")}
+        routes = documented_routes()
+        check(len(routes) >= 20, "too few routes in %s: %d" % (DOCS, len(routes)))
+        for method, route in routes:
+            status, headers, body = d.request(method, route, headers={})
+            if (method, route) in open_routes:
+                check(status != 401, "%s %s without a token: 401" % (method, route))
+                continue
+            check(status == 401 and json.loads(body)["error"]["code"] == "unauthorized"
+                  and headers.get("WWW-Authenticate") == "Bearer",
+                  "%s %s without a token: %d %s" % (method, route, status, body[:200]))
+            status, _, _ = d.request(method, route)
+            check(status != 401, "%s %s with the token: 401" % (method, route))
+        print("%d documented routes: 401 without the token but %s" % (len(routes), sorted(open_routes)))
+
+        # cross-site requests and DNS rebinding
+        own = "http://127.0.0.1:%d" % d.port
+        invalid = '{"base": {"mu": -1}}'  # a study that passes the checks is refused as 400
+        for method, route in (("POST", "/v1/jobs/0123456789abcdef/cancel"),
+                              ("DELETE", "/v1/studies/0123456789abcdef"),
+                              ("POST", "/v1/studies"), ("GET", "/v1/query?sql=SELECT%201"),
+                              ("GET", "/v1/jobs")):
+            for origin in ("http://evil.example", "http://localhost:%d" % (d.port + 1), "null"):
+                status, _, body = d.request(method, route, invalid,
+                                            headers=dict(d.auth(), Origin=origin))
+                check(status == 403 and json.loads(body)["error"]["code"] == "forbidden_origin",
+                      "%s %s from %s: %d %s" % (method, route, origin, status, body[:200]))
+            status, _, body = d.request(method, route, invalid,
+                                        headers=dict(d.auth(), Origin=own))
+            check(status not in (401, 403), "%s %s from %s: %d" % (method, route, own, status))
+        status, _, body = d.request("GET", "/v1/jobs", headers=dict(
+            d.auth(), Host="rebound.evil.example:%d" % d.port))
+        check(status == 403 and json.loads(body)["error"]["code"] == "bad_host",
+              "a foreign Host: %d %s" % (status, body[:200]))
+        status, _, _ = d.request("GET", "/v1/jobs", headers=dict(d.auth(),
+                                                                 Host="localhost:%d" % d.port))
+        check(status == 200, "Host localhost: %d" % status)
+        print("foreign Origin: 403 forbidden_origin; foreign Host: 403 bad_host")
+    finally:
+        d.stop()
+    token = d.token
+    d = Daemon(data, "--allowed-host", "granular.lab", "--max-threads-per-job", "2",
+               "--max-queued-particle-steps", "3e7")
+    try:
+        check(d.token == token, "a restart made a new token")
+        status, _, _ = d.request("GET", "/v1/jobs", headers=dict(d.auth(), Host="granular.lab:80"))
+        check(status == 200, "an --allowed-host: %d" % status)
+        # quotas: threads per job; n x max_time / dt over the queued and running jobs
+        base = {"scene": "periodic-flat", "n": 100, "box": [6, 6], "settle": {"max_time": 100}}
+        body = d.json("POST", "/v1/studies", {"base": dict(base, threads=4)}, expect=429)
+        check(body["error"]["code"] == "quota_exceeded" and body["error"].get("field") == "threads"
+              and "--max-threads-per-job 2" in body["error"]["message"], "threads: %r" % body)
+        body = d.json("POST", "/v1/studies", {"base": base, "sweep": {"seed": [1, 2, 3, 4]}},
+                      expect=429)
+        message = body["error"]["message"]
+        check(body["error"]["code"] == "quota_exceeded" and "4e+08" in message
+              and "3e+07" in message, "particle-steps: %r" % body)
+        print("quotas: " + message)
+        status, _ = submit(d, {"base": dict(base, settle={"max_time": 2}), "sweep": {"seed": [1]}})
+        check(status in (201, 202), "a study within the quotas: %d" % status)
+    finally:
+        d.stop()
+
+    # refusals of a token file someone else could have planted or read
+    for name, plant, needle in (
+            ("symlink", lambda p: os.symlink("/etc/hostname", p), "symlink"),
+            ("directory", os.mkdir, "not a regular file"),
+            ("readable", lambda p: (open(p, "w").write("t\n"), os.chmod(p, 0o644)), "0644")):
+        os.makedirs(os.path.join(tmp, name))
+        plant(os.path.join(tmp, name, "token"))
+        rc, stderr = start_fails(tmp, name)
+        check(rc == 2 and needle in stderr and "token" in stderr,
+              "%s token file: rc %d %s" % (name, rc, stderr))
+        print("%s DATA/token refused: %s" % (name, stderr.strip().splitlines()[-1][:110]))
+
+    # --no-auth: said loudly, no token file, no token asked
+    d = Daemon(os.path.join(tmp, "open"), "--no-auth")
+    try:
+        check(d.token is None, "--no-auth wrote a token file")
+        check(d.json("GET", "/v1/jobs", headers={})["jobs"] == [], "--no-auth asked for a token")
+    finally:
+        d.stop()
+    log = open(d.log_path).read()
+    check("WARNING: --no-auth" in log, "no warning for --no-auth: %r" % log[-500:])
+    rc, stderr = start_fails(tmp, "both", "--no-auth", "--token-file", path)
+    check(rc == 2 and "excludes" in stderr, "--no-auth with --token-file: rc %d %s" % (rc, stderr))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -791,7 +929,7 @@ def test_speed_accuracy(tmp):
         if ARGS.granctl:
             out = os.path.join(tmp, "chart.svg")
             proc = subprocess.run([ARGS.granctl, "--server", "http://%s:%d" % (d.host, d.port),
-                                   "fetch", "plot", study["id"], "speed-accuracy", "-O", out],
+                                   "--data-dir", data, "fetch", "plot", study["id"], "speed-accuracy", "-O", out],
                                   capture_output=True, text=True, timeout=60)
             check(proc.returncode == 0 and b"<svg" in open(out, "rb").read()[:2000],
                   "granctl fetch plot: %d %s" % (proc.returncode, proc.stderr))
@@ -801,7 +939,7 @@ def test_speed_accuracy(tmp):
 
 TESTS = {"graceful": test_graceful, "lifecycle": test_lifecycle, "kill_restart": test_kill_restart,
          "crash_cancel": test_crash_cancel, "bad_requests": test_bad_requests,
-         "load": test_load, "query": test_query, "auth": test_auth,
+         "load": test_load, "query": test_query, "auth": test_auth, "access": test_access,
          "speed_accuracy": test_speed_accuracy}
 
 

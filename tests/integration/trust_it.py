@@ -46,7 +46,7 @@ def query(d, sql, timeout=60):
     return status, json.loads(data), headers, time.perf_counter() - t0
 
 
-def flood(host, port, stop, results, clients=8):
+def flood(host, port, headers, stop, results, clients=8):
     """Keeps `clients` connections sending RUNAWAY until `stop`; puts the list of (status,
     error code, Retry-After) on `results`. Runs in a child process."""
     outcomes = []
@@ -56,7 +56,7 @@ def flood(host, port, stop, results, clients=8):
         while not stop.is_set():
             conn = http.client.HTTPConnection(host, port, timeout=LIMIT + 10)
             try:
-                conn.request("GET", "/v1/query?sql=" + quote(RUNAWAY))
+                conn.request("GET", "/v1/query?sql=" + quote(RUNAWAY), headers=headers)
                 resp = conn.getresponse()
                 code = json.loads(resp.read()).get("error", {}).get("code")
                 with lock:
@@ -123,7 +123,7 @@ def test_query_guards(tmp):
         context = multiprocessing.get_context("fork")
         stop = context.Event()
         results = context.Queue()
-        flooder = context.Process(target=flood, args=(d.host, d.port, stop, results))
+        flooder = context.Process(target=flood, args=(d.host, d.port, d.auth(), stop, results))
         flooder.start()
         time.sleep(0.5)
         # up to three series of 20 probes, so that one scheduling hiccup of a loaded machine

@@ -60,7 +60,8 @@ class Package(unittest.TestCase):
     def setUpClass(cls):
         cls.daemon = Daemon()
         cls.addClassCleanup(cls.daemon.stop)
-        cls.client = granular.Client(cls.daemon.url)
+        # the token as a user's script finds it: in the daemon's data directory
+        cls.client = granular.Client(cls.daemon.url, data_dir=cls.daemon.data_dir)
         spec = {"name": "python", "base": SMALL_BASE, "sweep": {"mu": [0.1, 0.5]}}
         cls.study = cls.client.submit(spec).wait(progress=True)
 
@@ -146,9 +147,14 @@ class Package(unittest.TestCase):
                                                  settle={"max_time": 10})}
         with self.assertRaises(granular.JobFailed):
             self.client.submit(failing).wait(progress=False, interval=0.2)
+        # the default quota of threads per job (64)
+        with self.assertRaises(granular.QuotaExceeded) as caught:
+            self.client.submit({"name": "greedy", "base": dict(SMALL_BASE, threads=100)})
+        self.assertEqual((caught.exception.status, caught.exception.code, caught.exception.field),
+                         (429, "quota_exceeded", "threads"))
         for kind in (granular.NotFound, granular.BadRequest, granular.Conflict,
                      granular.Unauthorized, granular.Forbidden, granular.ServerError, granular.ConnectionFailed,
-                     granular.JobFailed):
+                     granular.JobFailed, granular.QuotaExceeded):
             self.assertTrue(issubclass(kind, granular.GranularError))
 
     def test_unauthorized_without_the_token(self):
@@ -163,7 +169,47 @@ class Package(unittest.TestCase):
             granular.Client(daemon.url).studies()
         self.assertEqual(caught.exception.code, "unauthorized")
         self.assertEqual(granular.Client(daemon.url, token="t0ken").studies(), [])
+        self.assertEqual(granular.Client(daemon.url, token_file=token).studies(), [])
         self.assertEqual(granular.Client(daemon.url).health()["status"], "ok")
+
+    def test_the_token_is_found_where_the_daemon_keeps_it(self):
+        """token=, token_file=, GRANCTL_TOKEN, then DATA/token: data_dir=, GRANULAR_DATA_DIR,
+        ./granular-data (granulard's default --data-dir)."""
+        root = tempfile.mkdtemp(prefix="granular-find-")
+        self.addCleanup(shutil.rmtree, root, True)
+        data = os.path.join(root, "granular-data")
+        daemon = Daemon(root=root)  # its data directory is ROOT/data
+        self.addCleanup(daemon.stop)
+        saved = {k: os.environ.pop(k, None) for k in ("GRANCTL_TOKEN", "GRANULAR_DATA_DIR")}
+        cwd = os.getcwd()
+        self.addCleanup(os.chdir, cwd)
+
+        def restore():
+            for key, value in saved.items():
+                os.environ.pop(key, None)
+                if value is not None:
+                    os.environ[key] = value
+        self.addCleanup(restore)
+        with self.assertRaises(granular.Unauthorized):
+            granular.Client(daemon.url).studies()
+        self.assertEqual(granular.Client(daemon.url, data_dir=daemon.data_dir).studies(), [])
+        os.environ["GRANULAR_DATA_DIR"] = daemon.data_dir
+        self.assertEqual(granular.Client(daemon.url).studies(), [])
+        self.assertEqual(granular.find_token(), daemon.token)
+        del os.environ["GRANULAR_DATA_DIR"]
+        os.chdir(root)
+        os.symlink("data", data)  # ./granular-data: the daemon's default --data-dir
+        self.assertEqual(granular.find_token(), daemon.token)
+        self.assertEqual(granular.Client(daemon.url).studies(), [])
+        os.environ["GRANCTL_TOKEN"] = "from-env"
+        self.assertEqual(granular.find_token(), "from-env")
+        self.assertEqual(granular.find_token(data_dir=daemon.data_dir), "from-env")
+        other = os.path.join(root, "other-token")
+        with open(other, "w") as f:
+            f.write("from-file\n")
+        self.assertEqual(granular.find_token(token_file=other), "from-file")
+        self.assertEqual(granular.find_token("given", token_file=other), "given")
+        del os.environ["GRANCTL_TOKEN"]
 
 
 class Examples(unittest.TestCase):
@@ -172,7 +218,8 @@ class Examples(unittest.TestCase):
     def test_fetch_pfn_and_fig4(self):
         daemon = Daemon()
         self.addCleanup(daemon.stop)
-        client = granular.Client(daemon.url)
+        client = granular.Client(daemon.url, data_dir=daemon.data_dir)
+        env = dict(os.environ, GRANULAR_DATA_DIR=daemon.data_dir)
         spec = {"name": "fig4", "base": dict(CYLINDER_BASE, n=600), "analysis": CYLINDER_ANALYSIS,
                 "sweep": {"mu": [0.0, 0.5]}}
         study = client.submit(spec).wait(progress=False)
@@ -180,11 +227,11 @@ class Examples(unittest.TestCase):
         self.addCleanup(shutil.rmtree, work, True)
         examples = os.path.join(SOURCE_DIR, "client", "examples")
         pfn = subprocess.run([sys.executable, os.path.join(examples, "fetch_pfn.py"), daemon.url,
-                              study.id], capture_output=True, timeout=120)
+                              study.id], capture_output=True, timeout=120, env=env)
         self.assertEqual(pfn.returncode, 0, pfn.stderr.decode())
         self.assertEqual(pfn.stdout.decode().count("# pfn "), 2)
         fig = subprocess.run([sys.executable, os.path.join(examples, "fig4.py"), daemon.url,
-                              study.id], capture_output=True, timeout=120, cwd=work)
+                              study.id], capture_output=True, timeout=120, cwd=work, env=env)
         self.assertEqual(fig.returncode, 0, fig.stderr.decode())
         lines = fig.stdout.decode().splitlines()
         self.assertRegex(lines[0], r"^# f_n/<f_n>\tP\(mu=0(\.0)?\)\tP\(mu=0\.5\)$")

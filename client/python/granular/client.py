@@ -15,6 +15,8 @@ import numpy as np
 from .errors import ConnectionFailed, JobFailed, error_for
 
 DEFAULT_URL = "http://127.0.0.1:8470"
+#: granulard's default --data-dir (relative to the working directory, as the daemon's is).
+DEFAULT_DATA_DIR = "granular-data"
 
 #: The contacts table: column name and NumPy type (j is -1 for a wall contact).
 CONTACT_DTYPE = np.dtype(
@@ -60,14 +62,40 @@ def _table(text, dtype):
     return pandas.DataFrame(array)
 
 
-class Client:
-    """A connection to one granulard: ``Client("http://127.0.0.1:8470", token=None)``."""
+def _first_line(path):
+    with open(path) as f:
+        token = f.readline().strip()
+    if not token:
+        raise ValueError(f"the token file {path} is empty")
+    return token
 
-    def __init__(self, url=None, token=None, timeout=120.0):
+
+def find_token(token=None, token_file=None, data_dir=None):
+    """The bearer token, from the first of: ``token``; the first line of ``token_file``; env
+    GRANCTL_TOKEN; DATA/token where DATA is ``data_dir``, else env GRANULAR_DATA_DIR, else
+    granulard's default (granular-data). None when none of them gives one (a daemon started
+    with --no-auth)."""
+    if token:
+        return token
+    if token_file:
+        return _first_line(token_file)
+    if os.environ.get("GRANCTL_TOKEN"):
+        return os.environ["GRANCTL_TOKEN"]
+    data_dir = data_dir or os.environ.get("GRANULAR_DATA_DIR") or DEFAULT_DATA_DIR
+    path = os.path.join(data_dir, "token")
+    return _first_line(path) if os.path.exists(path) else None
+
+
+class Client:
+    """A connection to one granulard: ``Client("http://127.0.0.1:8470")``. The token is
+    ``token``, else the first line of ``token_file``, else env GRANCTL_TOKEN, else the daemon's
+    DATA/token (``data_dir``, else env GRANULAR_DATA_DIR, else granular-data): find_token."""
+
+    def __init__(self, url=None, token=None, timeout=120.0, token_file=None, data_dir=None):
         self.url = (url or os.environ.get("GRANCTL_SERVER") or DEFAULT_URL).rstrip("/")
         if "://" not in self.url:
             self.url = "http://" + self.url
-        self.token = token if token is not None else os.environ.get("GRANCTL_TOKEN") or None
+        self.token = find_token(token, token_file, data_dir)
         self.timeout = timeout
 
     # ---- HTTP

@@ -25,11 +25,18 @@ class BadRequest(GranularError):
 
 
 class Unauthorized(GranularError):
-    """401: a valid bearer token is required (Client(url, token=...))."""
+    """401: a valid bearer token is required (Client(url, token=...), GRANCTL_TOKEN, or the
+    daemon's DATA/token through data_dir= / GRANULAR_DATA_DIR)."""
 
 
 class Forbidden(GranularError):
-    """403: not allowed at all (e.g. a query that is not a read-only SELECT)."""
+    """403: not allowed at all (a query that is not a read-only SELECT; a request whose Host or
+    Origin is not the daemon's own: bad_host, forbidden_origin)."""
+
+
+class QuotaExceeded(GranularError):
+    """429 quota_exceeded: a study asks more threads per job, or would queue more
+    particle-steps, than the daemon's quotas allow; the message names both numbers."""
 
 
 class NotFound(GranularError):
@@ -48,7 +55,8 @@ class JobFailed(GranularError):
     """Study.wait / Job.wait: a job ended failed or cancelled."""
 
 
-_BY_STATUS = {400: BadRequest, 401: Unauthorized, 403: Forbidden, 404: NotFound, 409: Conflict}
+_BY_STATUS = {400: BadRequest, 401: Unauthorized, 403: Forbidden, 404: NotFound, 409: Conflict,
+              429: QuotaExceeded}
 
 
 def error_for(status, body):
