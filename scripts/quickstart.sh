@@ -11,7 +11,7 @@
 #   6. leaves the daemon running, and says how to stop it.
 # Usage: scripts/quickstart.sh
 # Environment: GRANULAR_BUILD_DIR (build), GRANULAR_PORT (8470), GRANULAR_DATA_DIR
-# (./granular-data), GRANULAR_JOBS (concurrent workers; default the number of cores).
+# (./granular-data; its token file is what granctl sends), GRANULAR_JOBS (concurrent workers; default the number of cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -42,6 +42,8 @@ done
 
 step "3/5 starting granulard"
 server=http://127.0.0.1:$port
+# granulard keeps its bearer token in $data/token; granctl reads it there
+export GRANULAR_DATA_DIR=$data
 if "$granctl" --server "$server" studies >/dev/null 2>&1; then
   echo "a granulard already answers on $server; using it"
   pid=$(cat "$data/granulard.pid" 2>/dev/null || echo "?")
@@ -106,9 +108,9 @@ Plots: $plots/ (every plot of a job: granctl fetch plot JOB_ID lists them;
        over HTTP: $server/v1/jobs/JOB_ID/plots/NAME.svg)
 More:  granctl status $study ; granctl fetch results JOB_ID ; granctl fetch contacts JOB_ID -O c.csv
        python3 client/examples/fetch_pfn.py $server $study
-Dashboard: open $server/ in a browser (docs/dashboard.md)
+Dashboard: open $server/ in a browser and paste the token of $data/token (docs/dashboard.md)
 Daemon: granulard is still running (pid $pid) on $server, store in $data.
-        Use it: export GRANCTL_SERVER=$server
+        Use it: export GRANCTL_SERVER=$server GRANULAR_DATA_DIR=$data
         Stop it: kill $pid    (SIGTERM; running jobs resume from their checkpoint on restart)
 Quickstart wall time: ${elapsed} s
 DONE
