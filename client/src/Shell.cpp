@@ -210,8 +210,9 @@ std::string manPage(const CLI::App& app, const std::string& version) {
   out += ".SH ENVIRONMENT\n.TP\n.B GRANCTL_SERVER\n" + roff("granulard's URL (--server wins)") +
          ".TP\n.B GRANCTL_TOKEN\n" + roff("the bearer token (--token-file wins)") +
          ".TP\n.B GRANULAR_DATA_DIR\n" +
-         roff("granulard's data directory, whose token file DATA/token is read when neither "
-              "--token-file nor GRANCTL_TOKEN is given (--data-dir wins; default granular-data)");
+         roff(
+             "granulard's data directory, whose token file DATA/token is read when neither "
+             "--token-file nor GRANCTL_TOKEN is given (--data-dir wins; default granular-data)");
   out += ".SH FILES\n.TP\n.I DATA/token\n" +
          roff("the bearer token granulard creates on its first start (mode 0600)");
   out += ".SH SEE ALSO\n.BR granulard (1)\n";

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "http/Access.hpp"
+
 namespace granular::server {
 
 /// Everything the daemon is configured with.
@@ -22,8 +24,10 @@ struct DaemonConfig {
   bool noAuth = false;  ///< --no-auth: no token at all (loopback only, loudly warned)
   /// Names besides the listen address and the loopback names that the Host header may carry.
   std::vector<std::string> allowedHosts;
-  int maxThreadsPerJob = 64;              ///< quota: the largest `threads` of one job
-  double maxQueuedParticleSteps = 1e12;   ///< quota: queued + running n x max_time / dt
+  /// quota: the largest `threads` of one job
+  int maxThreadsPerJob = QuotaLimits::kDefaultMaxThreadsPerJob;
+  /// quota: the largest sum of n x settle.max_time / dt over the queued and running jobs
+  double maxQueuedParticleSteps = QuotaLimits::kDefaultMaxQueuedParticleSteps;
   std::filesystem::path worker;  ///< granular-worker; default next to granulard
   int maxAttempts = 3;
   double checkpointEverySeconds = 5.0;

@@ -139,17 +139,18 @@ int main(int argc, char** argv) {
     }
     std::string token = config->token;
     if (config->noAuth) {
-      logLine("WARNING: --no-auth: no token is asked for. Every process on this machine, of "
-              "every user, may submit, cancel and delete jobs and run queries; drop --no-auth "
-              "to use DATA/token");
+      logLine(
+          "WARNING: --no-auth: no token is asked for. Every process on this machine, of "
+          "every user, may submit, cancel and delete jobs and run queries; drop --no-auth "
+          "to use DATA/token");
     } else if (token.empty()) {
       bool created = false;
       token = loadOrCreateToken(config->dataDir, created);
       logLine(std::string(created ? "created a new bearer token in " : "bearer token from ") +
               (config->dataDir / "token").string() +
               " (granctl and the Python client read it there: --data-dir or GRANULAR_DATA_DIR)");
-    } else if (struct stat st {}; ::stat(config->tokenFile.c_str(), &st) == 0 &&
-                                  (st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
+    } else if (struct stat st{}; ::stat(config->tokenFile.c_str(), &st) == 0 &&
+                                 (st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
       logLine("note: --token-file " + config->tokenFile.string() +
               " is open to group or others; chmod 600 it");
     }

@@ -181,9 +181,8 @@ double jobParticleSteps(const std::string& params) {
   const json::value* settle = spec.if_contains("settle");
   const double n = numberAt(spec, "n");
   const double dt = numberAt(spec, "dt");
-  const double maxTime = settle != nullptr && settle->is_object()
-                             ? numberAt(settle->get_object(), "max_time")
-                             : 0.0;
+  const double maxTime =
+      settle != nullptr && settle->is_object() ? numberAt(settle->get_object(), "max_time") : 0.0;
   if (!(n > 0.0) || !(dt > 0.0) || !(maxTime > 0.0)) return 0.0;
   return n * (maxTime / dt);
 }
@@ -206,10 +205,9 @@ std::optional<HttpResponse> checkQuota(const QuotaLimits& limits,
       }
     }
     const auto stored = store.job(job.id);
-    const bool pendingOrDone =
-        stored && (stored->state == schema::JobState::Queued ||
-                   stored->state == schema::JobState::Running ||
-                   stored->state == schema::JobState::Succeeded);
+    const bool pendingOrDone = stored && (stored->state == schema::JobState::Queued ||
+                                          stored->state == schema::JobState::Running ||
+                                          stored->state == schema::JobState::Succeeded);
     if (!pendingOrDone) added += jobParticleSteps(job.params);
   }
   double queued = 0.0;

@@ -18,7 +18,7 @@ struct HttpRequest {
   std::string path;                          ///< decoded path, no query
   std::map<std::string, std::string> query;  ///< decoded query parameters (last one wins)
   std::string body;
-  std::string authorization;  ///< the Authorization header, "" if absent
+  std::string authorization;          ///< the Authorization header, "" if absent
   std::optional<std::string> host;    ///< the Host header, if present
   std::optional<std::string> origin;  ///< the Origin header, if present
 };

@@ -54,6 +54,8 @@ struct Daemon {
     config.planner.engineVersion = "fuzz";
     config.query.maxSeconds = 0.05;
     config.query.maxRows = 50;
+    // the corpus's requests name "Host: x": let them past the Host check to the handlers
+    config.access.allowedHosts = {"x"};
     api = std::make_unique<Api>(*store, *jobs, metrics, config);
   }
   ~Daemon() {

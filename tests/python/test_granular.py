@@ -90,8 +90,9 @@ class Package(unittest.TestCase):
     def test_tables_are_structured_arrays(self):
         job = self.study.jobs()[0]
         contacts = job.contacts()
-        url = f"{self.daemon.url}/v1/jobs/{job.id}/contacts?format=csv"
-        with urllib.request.urlopen(url, timeout=60) as response:
+        request = urllib.request.Request(f"{self.daemon.url}/v1/jobs/{job.id}/contacts?format=csv",
+                                         headers={"Authorization": "Bearer " + self.daemon.token})
+        with urllib.request.urlopen(request, timeout=60) as response:
             csv_rows = response.read().decode().count("\n") - 1
         self.assertGreater(csv_rows, 10)
         self.assertEqual(len(contacts), csv_rows)

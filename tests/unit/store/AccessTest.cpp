@@ -86,8 +86,8 @@ std::vector<HttpRequest> everyRoute(const Api& api) {
   std::vector<HttpRequest> out;
   for (const auto& [method, pattern] : api.routes()) {
     std::string path = pattern;
-    for (const auto& [from, to] : {std::pair<std::string, std::string>{"{id}", "0123456789abcdef"},
-                                   {"{name}", "pfn"}}) {
+    for (const auto& [from, to] :
+         {std::pair<std::string, std::string>{"{id}", "0123456789abcdef"}, {"{name}", "pfn"}}) {
       for (auto at = path.find(from); at != std::string::npos; at = path.find(from)) {
         path.replace(at, from.size(), to);
       }
@@ -148,12 +148,13 @@ TEST(Access, TheHostMustNameTheDaemon) {
   AccessConfig loopback;
   loopback.listenHost = "127.0.0.1";
   loopback.listenPort = 8470;
-  for (const char* host : {"127.0.0.1:8470", "localhost:8470", "LocalHost:8470", "[::1]:8470",
-                           "127.0.0.2:8470"}) {
+  for (const char* host :
+       {"127.0.0.1:8470", "localhost:8470", "LocalHost:8470", "[::1]:8470", "127.0.0.2:8470"}) {
     EXPECT_TRUE(acceptableHost(loopback, host)) << host;
   }
-  for (const char* host : {"evil.example:8470", "evil.example", "127.0.0.1:8471", "localhost",
-                           "10.0.0.5:8470", "", ":8470", "[::1", "127.0.0.1:x", "127.0.0.1:99999"}) {
+  for (const char* host :
+       {"evil.example:8470", "evil.example", "127.0.0.1:8471", "localhost", "10.0.0.5:8470", "",
+        ":8470", "[::1", "127.0.0.1:x", "127.0.0.1:99999"}) {
     EXPECT_FALSE(acceptableHost(loopback, host)) << host;
   }
   AccessConfig named = loopback;
@@ -235,20 +236,20 @@ TEST(Access, QueuedParticleStepsAboveTheQuotaAreRefused) {
   ASSERT_EQ(refused.status, 429) << refused.body;
   EXPECT_EQ(errorCode(refused), "quota_exceeded");
   const std::string message(json::parse(refused.body).at("error").at("message").as_string());
-  EXPECT_NE(message.find("2e+07"), std::string::npos) << message;   // queued, and asked
-  EXPECT_NE(message.find("4e+07"), std::string::npos) << message;   // the sum
+  EXPECT_NE(message.find("2e+07"), std::string::npos) << message;    // queued, and asked
+  EXPECT_NE(message.find("4e+07"), std::string::npos) << message;    // the sum
   EXPECT_NE(message.find("2.5e+07"), std::string::npos) << message;  // the limit
   EXPECT_EQ(rig.store.jobCounts().at(schema::JobState::Queued), 2);
   // a cancelled job no longer counts
   const auto jobs = json::parse(rig.submit(two).body).at("jobs").as_array();
-  HttpRequest cancel = request("POST", "/v1/jobs/" + std::string(jobs[0].at("id").as_string()) +
-                                           "/cancel");
+  HttpRequest cancel =
+      request("POST", "/v1/jobs/" + std::string(jobs[0].at("id").as_string()) + "/cancel");
   cancel.authorization = "Bearer secret";
   std::string route;
   EXPECT_EQ(rig.api.handle(cancel, route).status, 202);
-  EXPECT_EQ(rig.submit(R"({"name":"c","base":{"n":100,"box":[6,6],"settle":{"max_time":10}}})")
-                .status,
-            202);
+  EXPECT_EQ(
+      rig.submit(R"({"name":"c","base":{"n":100,"box":[6,6],"settle":{"max_time":10}}})").status,
+      202);
   EXPECT_DOUBLE_EQ(jobParticleSteps(R"({"n":100,"dt":1e-4,"settle":{"max_time":10}})"), 1e7);
   EXPECT_EQ(jobParticleSteps(R"({"probe":"speed-accuracy"})"), 0.0);
 }
@@ -287,9 +288,7 @@ TEST(TokenFile, RefusesSymlinksOtherFilesAndOpenModes) {
     }
     return false;
   };
-  {
-    std::ofstream(dir.path / "planted") << "attacker\n";
-  }
+  { std::ofstream(dir.path / "planted") << "attacker\n"; }
   fs::create_symlink(dir.path / "planted", token);
   EXPECT_TRUE(refused("symlink"));
   fs::remove(token);
@@ -300,9 +299,7 @@ TEST(TokenFile, RefusesSymlinksOtherFilesAndOpenModes) {
   fs::create_directory(token);
   EXPECT_TRUE(refused("not a regular file"));
   fs::remove(token);
-  {
-    std::ofstream(token) << "0123abcd\n";
-  }
+  { std::ofstream(token) << "0123abcd\n"; }
   fs::permissions(token, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
   EXPECT_TRUE(refused("0640"));
   fs::permissions(token, fs::perms::owner_read | fs::perms::owner_write | fs::perms::others_read);
@@ -311,8 +308,6 @@ TEST(TokenFile, RefusesSymlinksOtherFilesAndOpenModes) {
   bool created = true;
   EXPECT_EQ(loadOrCreateToken(dir.path, created), "0123abcd");
   EXPECT_FALSE(created);
-  {
-    std::ofstream(token, std::ios::trunc) << "\n";
-  }
+  { std::ofstream(token, std::ios::trunc) << "\n"; }
   EXPECT_TRUE(refused("empty"));
 }
