@@ -133,10 +133,25 @@ bool acceptableHost(const AccessConfig& config, const std::string& host) {
 
 bool acceptableOrigin(const AccessConfig& config, const std::string& origin,
                       const std::optional<std::string>& host) {
-  static const std::string kScheme = "http://";
-  if (lower(origin.substr(0, kScheme.size())) != kScheme) return false;
-  const std::string authority = origin.substr(kScheme.size());
+  static const std::string kHttp = "http://";
+  static const std::string kHttps = "https://";
+  const std::string scheme = lower(origin.substr(0, origin.find("://") + 3));
+  if (scheme != kHttp && scheme != kHttps) return false;
+  const std::string authority = origin.substr(scheme.size());
   if (authority.find('/') != std::string::npos || !acceptableHost(config, authority)) return false;
+  // the daemon serves plain HTTP: an https page is its own only behind a TLS proxy that
+  // forwards one of the --allowed-host names
+  if (scheme == kHttps) {
+    Authority a;
+    const bool named =
+        parseAuthority(authority, a) &&
+        std::any_of(config.allowedHosts.begin(), config.allowedHosts.end(),
+                    [&](const std::string& allowed) {
+                      Authority entry;
+                      return parseAuthority(allowed, entry) && sameHost(entry.name, a.name);
+                    });
+    if (!named) return false;
+  }
   if (!host) return true;
   Authority a;
   Authority b;

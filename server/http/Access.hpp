@@ -47,7 +47,8 @@ std::optional<HttpResponse> checkAccess(const AccessConfig& config, const HttpRe
 bool acceptableHost(const AccessConfig& config, const std::string& host);
 
 /// True when `origin` is the daemon's own origin for this request: http://HOST where HOST is
-/// acceptable and, when the request names its Host, that same Host.
+/// acceptable and, when the request names its Host, that same Host; https://HOST likewise, but
+/// only for a name of allowedHosts (a TLS proxy in front of the daemon).
 bool acceptableOrigin(const AccessConfig& config, const std::string& origin,
                       const std::optional<std::string>& host);
 

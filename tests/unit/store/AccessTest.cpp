@@ -183,6 +183,11 @@ TEST(Access, TheHostMustNameTheDaemon) {
   EXPECT_TRUE(acceptableOrigin(loopback, "http://127.0.0.1:8470", std::nullopt));
   EXPECT_FALSE(acceptableOrigin(loopback, "http://127.0.0.1:8470/x", std::nullopt));
   EXPECT_FALSE(acceptableOrigin(wildcard, "http://10.9.9.9:8470", std::string("10.0.0.5:8470")));
+  EXPECT_FALSE(acceptableOrigin(loopback, "https://127.0.0.1:8470", std::string("127.0.0.1:8470")));
+  // behind a TLS proxy forwarding an allowed name
+  EXPECT_TRUE(acceptableOrigin(named, "https://granular.lab", std::string("granular.lab")));
+  EXPECT_FALSE(acceptableOrigin(named, "https://granular.lab", std::string("other.lab")));
+  EXPECT_FALSE(acceptableOrigin(named, "ftp://granular.lab", std::string("granular.lab")));
 
   TempDir dir("granular-access-host");
   AccessRig rig(dir.path, "", {});
