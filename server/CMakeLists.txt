@@ -7,6 +7,8 @@ add_library(granular_server STATIC
   common/Metrics.cpp
   http/Api.cpp
   http/StudyCache.cpp
+  http/Access.cpp
+  common/TokenFile.cpp
   http/StaticFiles.cpp
   http/HttpServer.cpp
   jobs/Sha256.cpp

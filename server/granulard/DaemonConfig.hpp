@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "http/Access.hpp"
+
 namespace granular::server {
 
 /// Everything the daemon is configured with.
@@ -16,8 +18,16 @@ struct DaemonConfig {
   std::filesystem::path dataDir = "granular-data";
   int jobs = 1;     ///< concurrent workers
   int threads = 1;  ///< engine threads of a job whose spec does not say
+  /// --token-file: a file holding the token; empty: DATA/token (created on the first start).
   std::filesystem::path tokenFile;
-  std::string token;             ///< read from tokenFile
+  std::string token;    ///< read from tokenFile (DATA/token is read by the daemon, locked)
+  bool noAuth = false;  ///< --no-auth: no token at all (loopback only, loudly warned)
+  /// Names besides the listen address and the loopback names that the Host header may carry.
+  std::vector<std::string> allowedHosts;
+  /// quota: the largest `threads` of one job
+  int maxThreadsPerJob = QuotaLimits::kDefaultMaxThreadsPerJob;
+  /// quota: the largest sum of n x settle.max_time / dt over the queued and running jobs
+  double maxQueuedParticleSteps = QuotaLimits::kDefaultMaxQueuedParticleSteps;
   std::filesystem::path worker;  ///< granular-worker; default next to granulard
   int maxAttempts = 3;
   double checkpointEverySeconds = 5.0;
@@ -49,6 +59,10 @@ struct DaemonConfig {
   std::vector<std::string> slurmSbatchArgs;
   std::string slurmTag;  ///< comment tag of this daemon's jobs; empty: from DATA
 };
+
+/// Environment variable naming the data directory (the default of --data-dir; granctl and the
+/// Python client read the token from the same place).
+inline constexpr const char* kDataDirEnv = "GRANULAR_DATA_DIR";
 
 /// Parses the command line (and a --config file, TOML/INI with the flags' long names as keys).
 /// Returns the config, or nullopt after printing help or an error (`exitCode` is then set).
