@@ -91,11 +91,13 @@ using namespace json_fields;
 
 json::object toJson(const ForceLawFit& fit) {
   json::object o;
+  o["method"] = fit.method;
   o["a"] = number(fit.a);
   o["b"] = number(fit.b);
   o["beta"] = number(fit.beta);
   o["stderr"] = json::object{
       {"a", number(fit.aStderr)}, {"b", number(fit.bStderr)}, {"beta", number(fit.betaStderr)}};
+  o["deviance_per_dof"] = number(fit.deviancePerDof);
   o["reduced_chi_square"] = number(fit.reducedChiSquare);
   o["dof"] = static_cast<std::uint64_t>(fit.degreesOfFreedom);
   o["bins"] = static_cast<std::uint64_t>(fit.bins);
@@ -106,13 +108,19 @@ json::object toJson(const ForceLawFit& fit) {
   return o;
 }
 
-// {"f", "p", "fit"} and p_stderr, counts, bin_width, samples, overflow, mean_force,
-// mean_normalised, normalisation
+// {"f", "p", "fit"} (fit null and fit_skipped when there is none) and p_stderr, counts,
+// bin_width, samples, overflow, mean_force, mean_normalised, normalisation, partial (the
+// partial set only)
 json::object toJson(const ForceDistribution& d) {
   json::object o;
   o["f"] = numbers(d.f);
   o["p"] = numbers(d.p);
-  if (d.fit) o["fit"] = toJson(*d.fit);
+  if (d.fit) {
+    o["fit"] = toJson(*d.fit);
+  } else {
+    o["fit"] = nullptr;
+    o["fit_skipped"] = d.fitSkipped;
+  }
   o["p_stderr"] = numbers(d.pStderr);
   o["counts"] = counts(d.counts);
   o["bin_width"] = number(d.binWidth);
@@ -121,11 +129,18 @@ json::object toJson(const ForceDistribution& d) {
   o["mean_force"] = number(d.meanForce);
   o["mean_normalised"] = number(d.meanNormalised);
   o["normalisation"] = d.normalisation;
+  if (d.partial) {
+    o["partial"] = json::object{
+        {"excluded", static_cast<std::uint64_t>(d.partial->excluded)},
+        {"excluded_fraction", number(d.partial->excludedFraction)},
+        {"bulk_mean_force", number(d.partial->bulkMeanForce)}};
+  }
   return o;
 }
 
 ForceLawFit fitFromJson(const json::object& o, const std::string& where) {
   ForceLawFit fit;
+  fit.method = stringOr(o, "method");
   fit.a = numberOr(o, "a", where);
   fit.b = numberOr(o, "b", where);
   fit.beta = numberOr(o, "beta", where);
@@ -135,6 +150,7 @@ ForceLawFit fitFromJson(const json::object& o, const std::string& where) {
     fit.bStderr = numberOr(s, "b", where + ".stderr");
     fit.betaStderr = numberOr(s, "beta", where + ".stderr");
   }
+  fit.deviancePerDof = numberOr(o, "deviance_per_dof", where);
   fit.reducedChiSquare = numberOr(o, "reduced_chi_square", where);
   fit.degreesOfFreedom = countOr(o, "dof", where);
   fit.bins = countOr(o, "bins", where);
@@ -163,8 +179,17 @@ ForceDistribution distributionFromJson(const json::object& o, const std::string&
   d.meanForce = numberOr(o, "mean_force", where);
   d.meanNormalised = numberOr(o, "mean_normalised", where);
   d.normalisation = stringOr(o, "normalisation");
-  if (const json::value* fit = o.if_contains("fit"))
+  if (const json::value* fit = o.if_contains("fit"); fit && !fit->is_null())
     d.fit = fitFromJson(objectAt(*fit, where + ".fit"), where + ".fit");
+  d.fitSkipped = stringOr(o, "fit_skipped");
+  if (const json::value* p = o.if_contains("partial")) {
+    const json::object& c = objectAt(*p, where + ".partial");
+    PartialCut cut;
+    cut.excluded = countOr(c, "excluded", where + ".partial");
+    cut.excludedFraction = numberOr(c, "excluded_fraction", where + ".partial");
+    cut.bulkMeanForce = numberOr(c, "bulk_mean_force", where + ".partial");
+    d.partial = cut;
+  }
   return d;
 }
 

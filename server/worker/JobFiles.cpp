@@ -22,6 +22,15 @@ analysis::AnalysisConfig analysisConfigFromJson(const json::value& value) {
   if (!value.is_object()) throw schema::ConfigError("analysis", "analysis must be an object");
   for (const auto& [key, v] : value.get_object()) {
     const std::string field = "analysis." + std::string(key);
+    if (key == "fit_method") {
+      const auto method = v.is_string() ? analysis::fitMethodFromName(std::string(v.get_string()))
+                                        : std::nullopt;
+      if (!method)
+        throw schema::ConfigError(field, field + " = " + json::serialize(v) +
+                                             " must be \"poisson\" or \"chi2\"");
+      config.fitMethod = *method;
+      continue;
+    }
     if (!v.is_number()) throw schema::ConfigError(field, field + " must be a number");
     const double d = v.to_number<double>();
     if (!std::isfinite(d)) throw schema::ConfigError(field, field + " must be finite");

@@ -11,8 +11,9 @@
 namespace granular::server {
 
 /// Parses a study's "analysis" block: fcut, slab_width, bulk_margin_base, bulk_margin_top,
-/// bulk_margin_wall, force_bin_width, r_max, slice_thickness. Unknown keys, wrong types and
-/// bad values throw schema::ConfigError naming "analysis.<key>".
+/// bulk_margin_wall, force_bin_width, r_max, slice_thickness (numbers) and fit_method
+/// ("poisson" or "chi2"). Unknown keys, wrong types and bad values throw schema::ConfigError
+/// naming "analysis.<key>".
 analysis::AnalysisConfig analysisConfigFromJson(const boost::json::value& value);
 
 /// Writes the particle table (schema::kParticleColumns) to PATH atomically.

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "../Geometry.hpp"
 #include "../PlotKit.hpp"
 #include "granular/analysis/ForceLaw.hpp"
 
@@ -9,13 +10,19 @@ namespace granular::analysis {
 namespace {
 
 /// Histogram of a set's normalised forces with the fit.
+/// fromFirstPopulatedBin: the set holds no force below a cut (the partial set).
 schema::ForceDistribution distribution(const std::vector<double>& values, double meanForce,
                                        const std::string& normalisation,
-                                       const HistogramConfig& config) {
+                                       const HistogramConfig& config,
+                                       bool fromFirstPopulatedBin = false) {
   schema::ForceDistribution d = forceHistogram(values, config.binWidth, config.fMax);
   d.meanForce = meanForce;
   d.normalisation = normalisation;
-  d.fit = fitForceLaw(d, config.fitMin, config.fitMax, config.fitMinCount);
+  ForceLawFitOptions options = config.fit;
+  options.fromFirstPopulatedBin = fromFirstPopulatedBin;
+  ForceLawFitAttempt attempt = fitForceLaw(d, options);
+  d.fit = std::move(attempt.fit);
+  d.fitSkipped = std::move(attempt.skipped);
   return d;
 }
 
@@ -45,8 +52,18 @@ HistogramConfig HistogramConfig::from(const AnalysisConfig& config) {
   if (!(std::isfinite(config.fitMax) && config.fitMax > config.fitMin))
     rejectConfig("fitMax", config.fitMax, "> fitMin");
   if (config.fitMinCount < 1) rejectConfig("fitMinCount", config.fitMinCount, ">= 1");
-  return HistogramConfig{config.forceBinWidth, config.forceMax, config.fitMin, config.fitMax,
-                         config.fitMinCount};
+  if (config.fitMinSamples < 1) rejectConfig("fitMinSamples", config.fitMinSamples, ">= 1");
+  if (config.fitMethod != FitMethod::Poisson && config.fitMethod != FitMethod::ChiSquare)
+    rejectConfig("fitMethod", static_cast<int>(config.fitMethod), "poisson or chi2");
+  HistogramConfig h;
+  h.binWidth = config.forceBinWidth;
+  h.fMax = config.forceMax;
+  h.fit.method = config.fitMethod;
+  h.fit.fitMin = config.fitMin;
+  h.fit.fitMax = config.fitMax;
+  h.fit.minCount = config.fitMinCount;
+  h.fit.minSamples = static_cast<std::size_t>(config.fitMinSamples);
+  return h;
 }
 
 void flattenDistribution(const std::string& name, const schema::ForceDistribution& d,
@@ -58,7 +75,12 @@ void flattenDistribution(const std::string& name, const schema::ForceDistributio
     out.scalars[name + ".fit.a"] = d.fit->a;
     out.scalars[name + ".fit.b"] = d.fit->b;
     out.scalars[name + ".fit.beta"] = d.fit->beta;
+    out.scalars[name + ".fit.deviance_per_dof"] = d.fit->deviancePerDof;
     out.scalars[name + ".fit.reduced_chi_square"] = d.fit->reducedChiSquare;
+  }
+  if (d.partial) {
+    out.scalars[name + ".partial.excluded_fraction"] = d.partial->excludedFraction;
+    out.scalars[name + ".partial.bulk_mean_force"] = d.partial->bulkMeanForce;
   }
 }
 
@@ -77,8 +99,26 @@ std::optional<schema::ForceDistribution> PfnPartialStatistic::compute(
     const PackingContext& c) const {
   const NormalisedForces partial =
       normalisedForces(c.packing, c.config, c.region, ContactSet::ParticleParticlePartial);
-  return distribution(bulkValues(partial, partial.fn), partial.meanFn, partial.normalisation,
-                      m_histogram);
+  schema::ForceDistribution d = distribution(bulkValues(partial, partial.fn), partial.meanFn,
+                                             partial.normalisation, m_histogram, true);
+  // what the cut F_n < m g left out of the bulk pp/pf contacts
+  const double weight = c.packing.particleMass * c.packing.gravity;
+  schema::PartialCut cut;
+  std::size_t bulk = 0;
+  double sum = 0.0;
+  for (std::size_t k = 0; k < c.pp.contact.size(); ++k) {
+    if (!c.pp.bulk[k]) continue;
+    const double fn = norm(c.packing.contacts[c.pp.contact[k]].normalForce);
+    ++bulk;
+    sum += fn;
+    if (fn < weight) ++cut.excluded;
+  }
+  if (bulk > 0) {
+    cut.excludedFraction = static_cast<double>(cut.excluded) / static_cast<double>(bulk);
+    if (weight > 0.0) cut.bulkMeanForce = sum / static_cast<double>(bulk) / weight;
+  }
+  d.partial = cut;
+  return d;
 }
 
 void PfnPartialStatistic::plot(const Result& d, const PlotContext& context,
@@ -153,6 +193,7 @@ SampleField sampleDistribution(const schema::ForceDistribution& d) {
   if (d.fit) {
     const schema::ForceLawFit& fit = *d.fit;
     SampleField f = SampleField::object();
+    f.add("method", SampleField::textOf(fit.method));
     f.add("a", SampleField::number(fit.a));
     f.add("b", SampleField::number(fit.b));
     f.add("beta", SampleField::number(fit.beta));
@@ -161,6 +202,7 @@ SampleField sampleDistribution(const schema::ForceDistribution& d) {
     errors.add("b", SampleField::number(fit.bStderr));
     errors.add("beta", SampleField::number(fit.betaStderr));
     f.add("stderr", std::move(errors));
+    f.add("deviance_per_dof", SampleField::number(fit.deviancePerDof));
     f.add("reduced_chi_square", SampleField::number(fit.reducedChiSquare));
     f.add("dof", SampleField::count(fit.degreesOfFreedom));
     f.add("bins", SampleField::count(fit.bins));
@@ -169,6 +211,9 @@ SampleField sampleDistribution(const schema::ForceDistribution& d) {
     f.add("solver_status", SampleField::number(static_cast<double>(fit.solverStatus)));
     f.add("evaluations", SampleField::count(fit.evaluations));
     o.add("fit", std::move(f));
+  } else {
+    o.add("fit", SampleField{});
+    o.add("fit_skipped", SampleField::textOf(d.fitSkipped));
   }
   o.add("p_stderr", SampleField::numbers(d.pStderr));
   o.add("counts", SampleField::counts(d.counts));
@@ -178,6 +223,13 @@ SampleField sampleDistribution(const schema::ForceDistribution& d) {
   o.add("mean_force", SampleField::number(d.meanForce));
   o.add("mean_normalised", SampleField::number(d.meanNormalised));
   o.add("normalisation", SampleField::textOf(d.normalisation));
+  if (d.partial) {
+    SampleField partial = SampleField::object();
+    partial.add("excluded", SampleField::count(d.partial->excluded));
+    partial.add("excluded_fraction", SampleField::number(d.partial->excludedFraction));
+    partial.add("bulk_mean_force", SampleField::number(d.partial->bulkMeanForce));
+    o.add("partial", std::move(partial));
+  }
   return o;
 }
 

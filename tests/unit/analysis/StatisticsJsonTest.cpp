@@ -47,8 +47,15 @@ TEST(StatisticsJson, HasTheDesignNames) {
                           "contact_angles", "networks", "phi_profile"})
     EXPECT_TRUE(s.contains(key)) << key;
   const json::object& fit = s.at("pfn").at("fit").as_object();
-  for (const char* key : {"a", "b", "beta", "stderr", "reduced_chi_square", "range"})
+  for (const char* key : {"method", "a", "b", "beta", "stderr", "deviance_per_dof",
+                          "reduced_chi_square", "bins", "range"})
     EXPECT_TRUE(fit.contains(key)) << key;
+  EXPECT_EQ(fit.at("method"), "poisson");
+  EXPECT_FALSE(s.at("pfn").as_object().contains("partial"));
+  EXPECT_FALSE(s.at("pfn").as_object().contains("fit_skipped"));
+  const json::object& partial = s.at("pfn_partial").at("partial").as_object();
+  for (const char* key : {"excluded", "excluded_fraction", "bulk_mean_force"})
+    EXPECT_TRUE(partial.contains(key)) << key;
   for (const char* key : {"a", "b", "beta"})
     EXPECT_TRUE(fit.at("stderr").as_object().contains(key));
   for (const char* key : {"f", "p"}) EXPECT_TRUE(s.at("pfn").as_object().contains(key));
@@ -82,6 +89,24 @@ TEST(StatisticsJson, RoundTrip) {
   EXPECT_EQ(back.networks->largestCluster, s.networks->largestCluster);
   EXPECT_THROW(schema::statisticsFromJson(json::parse(R"({"packing": {"phi_bulk": "x"}})")),
                std::invalid_argument);
+}
+
+TEST(StatisticsJson, ASkippedFitIsNullWithItsReason) {
+  schema::Statistics s = smallPileStatistics();
+  s.pfn->fit.reset();
+  s.pfn->fitSkipped = "35 samples in the fit range, at least 100 needed";
+  const json::value v = json::parse(json::serialize(schema::toJson(s)));
+  const json::object& pfn = v.at("statistics").at("pfn").as_object();
+  EXPECT_TRUE(pfn.at("fit").is_null());
+  EXPECT_EQ(pfn.at("fit_skipped"), "35 samples in the fit range, at least 100 needed");
+  const schema::Statistics back = schema::statisticsFromJson(v);
+  ASSERT_TRUE(back.pfn);
+  EXPECT_FALSE(back.pfn->fit.has_value());
+  EXPECT_EQ(back.pfn->fitSkipped, s.pfn->fitSkipped);
+  ASSERT_TRUE(back.pfnPartial && back.pfnPartial->partial);
+  EXPECT_EQ(back.pfnPartial->partial->excluded, s.pfnPartial->partial->excluded);
+  EXPECT_DOUBLE_EQ(back.pfnPartial->partial->bulkMeanForce, s.pfnPartial->partial->bulkMeanForce);
+  EXPECT_EQ(json::serialize(schema::toJson(back)), json::serialize(v));
 }
 
 /// v with every number as a double and true/false as 1/0 (how the seed aggregation reads them).
@@ -136,6 +161,13 @@ TEST(StatisticsJson, EachStatisticSamplesTheFieldsItsMappingWrites) {
   for (const StatisticEntry* entry : statisticEntries()) entry->sample(s, block);
   EXPECT_EQ(json::serialize(fieldJson(block)), json::serialize(asNumbers(v.at("statistics"))));
   EXPECT_GE(block.members.size(), 8u);
+  // a skipped fit: null and its reason, in both
+  s.pfn->fit.reset();
+  s.pfn->fitSkipped = "3 bins in the fit range, at least 4 needed";
+  SampleField skipped = SampleField::object();
+  for (const StatisticEntry* entry : statisticEntries()) entry->sample(s, skipped);
+  EXPECT_EQ(json::serialize(fieldJson(skipped)),
+            json::serialize(asNumbers(schema::toJson(s).at("statistics"))));
 }
 
 TEST(StatisticsJson, RunFactsAreReadFromThePackingBlock) {

@@ -119,6 +119,15 @@ TEST(Sha256, IdentityHashesOfExistingSpecsAreUnchanged) {
       R"("seed":7,"settle":{"hold_steps":1000,"ke_ratio":1e-08,"max_displacement":1e-04,)"
       R"("max_time":12,"structural_ke_ratio":1e-05,"window_steps":20000},"threads":2})");
   EXPECT_EQ(quickstart.jobs[0].analysis, R"({"fcut":2})");
+  // naming the fit method is a different analysis, hence a different job
+  const auto chi2 = planStudyText(
+      R"({"base":{"scene":"cylinder","n":600,"diameter":8,"mu":0.3,"seed":7,
+          "settle":{"max_time":12},"engine":"lammps","threads":2},
+          "analysis":{"fit_method":"chi2"}})",
+      config);
+  ASSERT_EQ(chi2.jobs.size(), 1u);
+  EXPECT_NE(chi2.jobs[0].hash, cylinder.jobs[0].hash);
+  EXPECT_EQ(chi2.jobs[0].analysis, R"({"fit_method":"chi2"})");
 }
 
 TEST(StudyPlanner, ExpandsTheCartesianProduct) {
@@ -354,6 +363,14 @@ TEST(Api, HandlersWithoutSockets) {
     const auto bad = api.handle(post, route);
     EXPECT_EQ(bad.status, 400);
     EXPECT_EQ(errorField(bad), "base.mu");
+    // the fit method by name only
+    for (const char* method : {R"("least_squares")", "1", "null"}) {
+      post.body = std::string(R"({"base":{"n":100,"box":[6,6]},"analysis":{"fit_method":)") +
+                  method + "}}";
+      const auto badMethod = api.handle(post, route);
+      EXPECT_EQ(badMethod.status, 400) << method;
+      EXPECT_EQ(errorField(badMethod), "analysis.fit_method") << method;
+    }
 
     auto query = get("/v1/query");
     query.query["sql"] = "DELETE FROM jobs";

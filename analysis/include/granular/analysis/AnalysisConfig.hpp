@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "granular/analysis/ForceLaw.hpp"
+
 namespace granular::analysis {
 
 /// Which statistics analyse() computes, by their registered names ("pfn", "contact_rdf", ...);
@@ -43,12 +45,19 @@ struct AnalysisConfig {
   double forceBinWidth = 0.1;
   /// Upper end of the P(f) histogram [f]; samples beyond count in the normalisation.
   double forceMax = 8.0;
-  /// Fit range: only bins inside [fitMin, fitMax] holding at least fitMinCount samples.
+  /// How seed Eq. 1 is fitted to each P(f): binned Poisson maximum likelihood over every bin of
+  /// the range (the default), or chi-square over the bins holding >= fitMinCount samples.
+  FitMethod fitMethod = FitMethod::Poisson;
+  /// Fit range: the bins inside [fitMin, fitMax] [f].
   double fitMin = 0.0;
   /// Upper end of the fit range [f].
   double fitMax = 8.0;
-  /// Least samples a bin needs to enter the fit (keeps binomial weights meaningful).
+  /// Chi-square only: least samples a bin needs to enter the fit (keeps binomial weights
+  /// meaningful).
   int fitMinCount = 10;
+  /// Least samples inside the fit range for a P(f) to be fitted at all (fewer: no fit, and a
+  /// reason).
+  int fitMinSamples = 100;
   /// Strong-network threshold on f_n for P(theta) (paper: 2).
   double fcut = 2.0;
   /// Thresholds of the network statistics; default 0, 0.1, ..., 5.

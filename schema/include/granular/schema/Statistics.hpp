@@ -18,11 +18,12 @@ namespace granular::schema {
 /// Quiet NaN: the value of a statistic that could not be computed (JSON null).
 inline constexpr double kNotANumber = std::numeric_limits<double>::quiet_NaN();
 
-/// Least-squares fit of P(f) = a (1 - b e^{-f^2}) e^{-beta f} (Mueth, Jaeger & Nagel 1998;
-/// seed Eq. 1) to a histogram density, by Levenberg–Marquardt with per-bin binomial weights.
-/// Standard errors: sqrt of the diagonal of s^2 (J^T J)^{-1}, J the weighted Jacobian at the
-/// optimum and s^2 the reduced chi-square.
+/// Fit of P(f) = a (1 - b e^{-f^2}) e^{-beta f} (Mueth, Jaeger & Nagel 1998; seed Eq. 1) to a
+/// histogram by Levenberg–Marquardt: binned Poisson maximum likelihood over every bin of the
+/// range ("poisson"), or least squares with per-bin binomial weights over the bins holding
+/// enough samples ("chi2"); analysis::fitForceLaw states both.
 struct ForceLawFit {
+  std::string method;                     ///< "poisson" or "chi2"
   bool converged = false;                 ///< the solver stopped on a tolerance, not a limit
   double a = kNotANumber;                 ///< amplitude
   double b = kNotANumber;                 ///< depth of the small-force dip
@@ -30,13 +31,21 @@ struct ForceLawFit {
   double aStderr = kNotANumber;           ///< standard error of a
   double bStderr = kNotANumber;           ///< standard error of b
   double betaStderr = kNotANumber;        ///< standard error of beta
-  double reducedChiSquare = kNotANumber;  ///< chi^2 / (bins - 3)
+  double deviancePerDof = kNotANumber;    ///< poisson: deviance / (bins - 3); NaN for chi2
+  double reducedChiSquare = kNotANumber;  ///< chi2: chi^2 / (bins - 3); NaN for poisson
   std::size_t degreesOfFreedom = 0;       ///< bins used - 3
   std::size_t bins = 0;                   ///< histogram bins used in the fit
   double fMin = kNotANumber;              ///< lower edge of the first bin used
   double fMax = kNotANumber;              ///< upper edge of the last bin used
   int solverStatus = 0;                   ///< Eigen LevenbergMarquardt status code
   std::size_t evaluations = 0;            ///< model evaluations used by the solver
+};
+
+/// What the partial set (F_n < m g dropped) left out of the bulk pp/pf contacts.
+struct PartialCut {
+  std::size_t excluded = 0;                 ///< bulk contacts with F_n < m g
+  double excludedFraction = kNotANumber;    ///< excluded / all bulk pp/pf contacts
+  double bulkMeanForce = kNotANumber;       ///< mean F_n of all bulk pp/pf contacts [m g]
 };
 
 /// Probability density P(f) of a normalised contact force on linear bins:
@@ -52,7 +61,9 @@ struct ForceDistribution {
   double meanForce = kNotANumber;       ///< mean un-normalised force of the set [m g]
   double meanNormalised = kNotANumber;  ///< mean of f over the set (1 up to slab rounding)
   std::string normalisation;            ///< "depth" (slab means) or "global" (one mean)
-  std::optional<ForceLawFit> fit;       ///< absent when too few bins are populated
+  std::optional<ForceLawFit> fit;       ///< empty when the fit was skipped
+  std::string fitSkipped;               ///< why there is no fit (empty when there is one)
+  std::optional<PartialCut> partial;    ///< the partial set only
 };
 
 /// Force–force spatial correlation of contact points (seed Eq. 4):

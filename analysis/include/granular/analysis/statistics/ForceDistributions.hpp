@@ -3,6 +3,7 @@
 /// bulk pp/pf contacts (pfn, pfn_partial, pft), the base (pfn_base) and the cylinder wall
 /// (pfn_wall).
 
+#include "granular/analysis/ForceLaw.hpp"
 #include "granular/analysis/Statistic.hpp"
 
 namespace granular::analysis {
@@ -11,11 +12,9 @@ namespace granular::analysis {
 struct HistogramConfig {
   double binWidth = 0.1;  ///< forceBinWidth [f]
   double fMax = 8.0;      ///< forceMax [f]
-  double fitMin = 0.0;    ///< fitMin [f]
-  double fitMax = 8.0;    ///< fitMax [f]
-  int fitMinCount = 10;   ///< fitMinCount
-  /// Reads and validates forceBinWidth, forceMax, fitMin, fitMax, fitMinCount; throws
-  /// StatisticConfigError naming the field and value.
+  ForceLawFitOptions fit;  ///< fitMethod, fitMin, fitMax, fitMinCount, fitMinSamples
+  /// Reads and validates forceBinWidth, forceMax, fitMethod, fitMin, fitMax, fitMinCount,
+  /// fitMinSamples; throws StatisticConfigError naming the field and value.
   static HistogramConfig from(const AnalysisConfig& config);
 };
 
@@ -23,7 +22,8 @@ struct HistogramConfig {
 SampleField sampleDistribution(const schema::ForceDistribution& d);
 
 /// Curve NAME.p and scalars NAME.samples, NAME.mean_force, NAME.fit.{a, b, beta,
-/// reduced_chi_square} of the seed aggregation.
+/// deviance_per_dof, reduced_chi_square} (and NAME.partial.{excluded_fraction,
+/// bulk_mean_force}) of the seed aggregation.
 void flattenDistribution(const std::string& name, const schema::ForceDistribution& d,
                          FlatSample& sample);
 
