@@ -13,6 +13,7 @@ add_library(granular_analysis
   src/PairStatistics.cpp
   src/Networks.cpp
   src/Aggregate.cpp
+  src/Warnings.cpp
   src/Plots.cpp)
 target_include_directories(granular_analysis PUBLIC include)
 target_link_libraries(granular_analysis

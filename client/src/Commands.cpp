@@ -15,6 +15,7 @@
 #include <iostream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -524,9 +525,112 @@ int outcomeExitCode(const std::vector<JobProgress>& jobs) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// what a stored result says beyond its state
+
+/// What a succeeded job's stored result says beyond its state: whether the run settled, how it
+/// ended, and the result's warnings.
+struct ResultNotes {
+  bool settled = true;
+  std::string criterion;  ///< packing.settle_criterion ("time_limit", "kinetic", ...)
+  std::vector<std::string> warnings;
+};
+
+/// The notes of every stored result (one read-only query), by job id; empty when the query
+/// cannot be run.
+std::map<std::string, ResultNotes> resultNotesByJob(Context& ctx) {
+  std::map<std::string, ResultNotes> out;
+  const std::string sql =
+      "SELECT j.id, json_extract(r.packing, '$.settled'), "
+      "json_extract(r.packing, '$.settle_criterion'), r.warnings FROM results r "
+      "JOIN jobs j ON j.key = r.job";
+  try {
+    const HttpResult r = ctx.http.get("/v1/query?sql=" + percentEncode(sql));
+    if (!r.ok()) return out;
+    const json::object body = parseObject(r, "query");
+    if (const json::array* rows = arrayAt(body, "rows")) {
+      for (const auto& row : *rows) {
+        if (!row.is_array() || row.get_array().size() < 4) continue;
+        const auto& a = row.get_array();
+        if (!a[0].is_string()) continue;
+        ResultNotes notes;
+        notes.settled =
+            (a[1].is_int64() && a[1].get_int64() != 0) || (a[1].is_bool() && a[1].get_bool());
+        if (a[2].is_string()) notes.criterion = std::string(a[2].get_string());
+        if (a[3].is_string()) {
+          boost::system::error_code ec;
+          const json::value list = json::parse(a[3].get_string(), ec);
+          if (!ec && list.is_array()) {
+            for (const auto& w : list.get_array()) {
+              if (w.is_string()) notes.warnings.emplace_back(w.get_string());
+            }
+          }
+        }
+        out[std::string(a[0].get_string())] = std::move(notes);
+      }
+    }
+  } catch (const ClientError&) {
+    out.clear();  // the listing goes on without the notes
+  }
+  return out;
+}
+
+/// "succeeded (time limit, not settled)" for a succeeded job whose run did not settle, else the
+/// state as it is.
+std::string stateWithSettle(const std::string& state, const ResultNotes* notes) {
+  if (state != "succeeded" || notes == nullptr || notes->settled) return state;
+  std::string end = notes->criterion.empty() ? std::string("run end") : notes->criterion;
+  std::replace(end.begin(), end.end(), '_', ' ');
+  return state + " (" + end + ", not settled)";
+}
+
+/// The notes of the packing block and warnings list of one job's results.
+ResultNotes notesOfResults(const json::object& results) {
+  ResultNotes notes;
+  if (const json::object* packing = objectAt(results, "packing")) {
+    const json::value* settled = packing->if_contains("settled");
+    notes.settled = settled == nullptr || !settled->is_bool() || settled->get_bool();
+    notes.criterion = stringAt(*packing, "settle_criterion");
+  }
+  if (const json::array* warnings = arrayAt(results, "warnings")) {
+    for (const auto& w : *warnings) {
+      if (w.is_string()) notes.warnings.emplace_back(w.get_string());
+    }
+  }
+  return notes;
+}
+
+/// "warnings" and one line per warning of each job that has any, in the order of ids.
+void printWarnings(const std::vector<std::string>& ids,
+                   const std::map<std::string, ResultNotes>& notes) {
+  bool header = false;
+  for (const auto& id : ids) {
+    const auto it = notes.find(id);
+    if (it == notes.end()) continue;
+    for (const auto& w : it->second.warnings) {
+      if (!header) std::printf("\nwarnings\n");
+      header = true;
+      std::printf("  %s  %s\n", id.c_str(), w.c_str());
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
 // tables
 
-void printStudyTable(const json::object& study) {
+/// Whether any job of a study's answer has succeeded.
+bool hasSucceededJob(const json::object& study) {
+  if (const json::array* jobs = arrayAt(study, "jobs")) {
+    for (const auto& j : *jobs) {
+      if (j.is_object() && stringAt(j.get_object(), "state") == "succeeded") return true;
+    }
+  }
+  return false;
+}
+
+/// The study's fields and its jobs; a succeeded job that did not settle says so in STATE, and
+/// the warnings of the jobs' results follow the table (notes: by job id, may be empty).
+void printStudyTable(const json::object& study,
+                     const std::map<std::string, ResultNotes>& notes = {}) {
   std::printf("study   %s  %s\n", stringAt(study, "id").c_str(), stringAt(study, "name").c_str());
   std::printf("state   %s\n", stringAt(study, "state").c_str());
   std::printf("created %s\n", timeCell(study, "created_at").c_str());
@@ -539,6 +643,7 @@ void printStudyTable(const json::object& study) {
     std::printf("jobs    %s\n", text.c_str());
   }
   TextTable table({"JOB", "SWEEP", "STATE", "PROGRESS"});
+  std::vector<std::string> ids;
   if (const json::array* jobs = arrayAt(study, "jobs")) {
     for (const auto& j : *jobs) {
       if (!j.is_object()) continue;
@@ -546,18 +651,25 @@ void printStudyTable(const json::object& study) {
       char progress[16];
       std::snprintf(progress, sizeof progress, "%.1f%%",
                     100.0 * numberAt(o, "progress").value_or(0));
-      table.addRow(
-          {stringAt(o, "id"), labelOf(objectAt(o, "sweep")), stringAt(o, "state"), progress});
+      const std::string id = stringAt(o, "id");
+      const auto it = notes.find(id);
+      ids.push_back(id);
+      table.addRow({id, labelOf(objectAt(o, "sweep")),
+                    stateWithSettle(stringAt(o, "state"), it == notes.end() ? nullptr : &it->second),
+                    progress});
     }
   }
   std::printf("\n");
   table.print(stdout);
+  printWarnings(ids, notes);
 }
 
-void printJobTable(const json::object& job) {
+/// The job's fields; with the notes of its results (a succeeded job), whether it settled and
+/// its warnings.
+void printJobTable(const json::object& job, const std::optional<ResultNotes>& notes = {}) {
   const JobProgress p = progressOf(job, "");
   std::printf("job      %s\n", p.id.c_str());
-  std::printf("state    %s\n", p.state.c_str());
+  std::printf("state    %s\n", stateWithSettle(p.state, notes ? &*notes : nullptr).c_str());
   if (p.state == "running" || p.state == "queued") {
     char fraction[64];
     std::snprintf(fraction, sizeof fraction, "%.1f%%  step %lld/%lld", 100.0 * p.fraction,
@@ -579,6 +691,9 @@ void printJobTable(const json::object& job) {
     std::printf("studies  %s\n", text.empty() ? "-" : text.c_str());
   }
   if (!p.error.empty()) std::printf("error    %s\n", p.error.c_str());
+  if (notes) {
+    for (const auto& w : notes->warnings) std::printf("warning  %s\n", w.c_str());
+  }
 }
 
 /// Flattens a job's params into "key" → cell ("settle.max_time" for nested objects), in order.
@@ -598,26 +713,7 @@ void flattenParams(const json::object& o, const std::string& prefix,
 /// empty when the query cannot be run.
 std::map<std::string, std::string> settledByJob(Context& ctx) {
   std::map<std::string, std::string> out;
-  const std::string sql =
-      "SELECT j.id, json_extract(r.packing, '$.settled') FROM results r "
-      "JOIN jobs j ON j.key = r.job";
-  try {
-    const HttpResult r = ctx.http.get("/v1/query?sql=" + percentEncode(sql));
-    if (!r.ok()) return out;
-    const json::object body = parseObject(r, "query");
-    if (const json::array* rows = arrayAt(body, "rows")) {
-      for (const auto& row : *rows) {
-        if (!row.is_array() || row.get_array().size() < 2) continue;
-        const auto& a = row.get_array();
-        if (!a[0].is_string()) continue;
-        const bool settled =
-            (a[1].is_int64() && a[1].get_int64() != 0) || (a[1].is_bool() && a[1].get_bool());
-        out[std::string(a[0].get_string())] = settled ? "yes" : "no";
-      }
-    }
-  } catch (const ClientError&) {
-    out.clear();  // the listing goes on without the column's values
-  }
+  for (const auto& [id, notes] : resultNotesByJob(ctx)) out[id] = notes.settled ? "yes" : "no";
   return out;
 }
 
@@ -979,6 +1075,16 @@ int submitCommand(Context& ctx, const SubmitOptions& options) {
         std::any_of(outcome.jobs.begin(), outcome.jobs.end(),
                     [](const JobProgress& j) { return j.state == "succeeded"; });
     if (anySucceeded) {
+      const auto notes = resultNotesByJob(ctx);
+      std::vector<std::string> ids;
+      for (const JobProgress& j : outcome.jobs) {
+        ids.push_back(j.id);
+        const auto it = notes.find(j.id);
+        if (j.state == "succeeded" && it != notes.end() && !it->second.settled)
+          std::printf("job %s: %s\n", j.id.c_str(), stateWithSettle(j.state, &it->second).c_str());
+      }
+      printWarnings(ids, notes);
+      std::printf("\n");
       std::printf("results: granctl fetch results %s\n", id.c_str());
       std::printf(
           "plots:   granctl fetch plot JOB_ID   (lists them; JOB_ID from granctl status %s)\n",
@@ -1024,9 +1130,17 @@ int statusCommand(Context& ctx, const StatusOptions& options) {
   if (mode == OutputMode::Json) {
     printBody(response.body);
   } else if (kind == IdKind::Study) {
-    printStudyTable(parseObject(response, action));
+    const json::object study = parseObject(response, action);
+    printStudyTable(study, hasSucceededJob(study) ? resultNotesByJob(ctx)
+                                                  : std::map<std::string, ResultNotes>{});
   } else {
-    printJobTable(parseObject(response, action));
+    const json::object job = parseObject(response, action);
+    std::optional<ResultNotes> notes;
+    if (stringAt(job, "state") == "succeeded") {
+      const HttpResult results = ctx.http.get(target + "/results");
+      if (results.ok()) notes = notesOfResults(parseObject(results, "results of " + action));
+    }
+    printJobTable(job, notes);
   }
   return kExitSuccess;
 }

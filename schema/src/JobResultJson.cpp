@@ -197,6 +197,7 @@ json::object toJson(const JobResult& result) {
     o["error"] = errorToJson(result.error);
     return o;
   }
+  o["warnings"] = stringArray(result.warnings);
   o["packing"] = packingToJson(result.packing);
   o["run"] = runToJson(result.run);
   o["statistics"] = statisticsBlockToJson(result.statistics);
@@ -218,6 +219,7 @@ JobResult jobResultFromJson(const json::value& value) {
     return r;
   }
   r.params = jobSpecFromJson(member(root, "params", ""));
+  if (root.contains("warnings")) r.warnings = stringsAt(root, "warnings", "");
   try {
     r.statistics = statisticsFromJson(value);
   } catch (const std::invalid_argument& e) {

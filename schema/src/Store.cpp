@@ -577,18 +577,20 @@ void ResultIngest::addPlot(const std::string& name, const std::string& svg) {
 }
 
 bool ResultIngest::commit(const std::string& state, const std::string& params,
-                          const std::string& packing, const std::string& run) {
+                          const std::string& packing, const std::string& run,
+                          const std::string& warnings) {
   Database& db = *m_impl->db;
   {
     auto s = db.prepare(
-        "INSERT INTO results (job, state, params, packing, run, ingested_at) "
-        "VALUES (?, ?, ?, ?, ?, ?)");
+        "INSERT INTO results (job, state, params, packing, run, warnings, ingested_at) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?)");
     s->bind(1, m_impl->job);
     s->bind(2, state);
     s->bind(3, params);
     s->bind(4, packing);
     s->bind(5, run);
-    s->bind(6, Store::now());
+    s->bind(6, warnings);
+    s->bind(7, Store::now());
     s->run();
   }
   {
@@ -629,7 +631,7 @@ std::optional<StoredResult> Store::result(const std::string& jobId) {
   std::int64_t key = 0;
   {
     auto s = db.prepare(
-        "SELECT r.job, r.state, r.params, r.packing, r.run FROM results r "
+        "SELECT r.job, r.state, r.params, r.packing, r.run, r.warnings FROM results r "
         "JOIN jobs j ON j.key = r.job WHERE j.id = ?");
     s->bind(1, jobId);
     if (!s->step()) return std::nullopt;
@@ -638,6 +640,7 @@ std::optional<StoredResult> Store::result(const std::string& jobId) {
     out.params = s->columnText(2);
     out.packing = s->columnText(3);
     out.run = s->columnText(4);
+    out.warnings = s->columnText(5);
   }
   auto s = db.prepare("SELECT name, value FROM statistics WHERE job = ? ORDER BY name");
   s->bind(1, key);

@@ -687,9 +687,12 @@ HttpResponse Api::jobResults(const std::string& id) const {
   if (!result) return errorResponse(404, "not_found", "job " + id + " has no stored result");
   json::object stats;
   for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
+  json::value warnings = parseStored(result->warnings);
+  if (!warnings.is_array()) warnings = json::array{};
   return jsonResponse(200, jsonText(json::object{{"job", id},
                                                  {"state", result->state},
                                                  {"params", parseStored(result->params)},
+                                                 {"warnings", std::move(warnings)},
                                                  {"packing", parseStored(result->packing)},
                                                  {"run", parseStored(result->run)},
                                                  {"statistics", stats}}));

@@ -105,8 +105,10 @@ IngestOutcome ingestJobDirectory(schema::Store& store, const std::string& jobId,
         }
       }
     }
+    const json::value* warnings = blocks.if_contains("warnings");
     if (!ingest->commit("succeeded", json::serialize(blocks.at("params")),
-                        json::serialize(blocks.at("packing")), json::serialize(blocks.at("run")))) {
+                        json::serialize(blocks.at("packing")), json::serialize(blocks.at("run")),
+                        warnings != nullptr ? json::serialize(*warnings) : "[]")) {
       out.stale = true;
       return out;
     }

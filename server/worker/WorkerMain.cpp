@@ -29,6 +29,7 @@
 #include "JobFiles.hpp"
 #include "granular/analysis/Analysis.hpp"
 #include "granular/analysis/Plots.hpp"
+#include "granular/analysis/Warnings.hpp"
 #include "granular/engine/Errors.hpp"
 #include "granular/engine/LammpsIO.hpp"
 #include "granular/engine/Simulation.hpp"
@@ -38,6 +39,7 @@
 #include "granular/schema/JobResultJson.hpp"
 #include "granular/schema/JobSpecJson.hpp"
 #include "granular/schema/LammpsFormat.hpp"
+#include "granular/schema/NumberText.hpp"
 #include "granular/schema/StatisticsJson.hpp"
 
 namespace fs = std::filesystem;
@@ -382,6 +384,18 @@ class JobRunner {
     return s;
   }
 
+  /// The warnings of a run: it did not settle, then those of its statistics.
+  static std::vector<std::string> runWarnings(const schema::SettleOutcome& settle,
+                                              const schema::Statistics& stats) {
+    std::vector<std::string> out;
+    if (!settle.settled) {
+      out.push_back("not settled: the run ended on " + settle.criterion + " at t = " +
+                    schema::formatNumber(settle.time) + " before a settle criterion held");
+    }
+    for (std::string& w : analysis::statisticsWarnings(stats)) out.push_back(std::move(w));
+    return out;
+  }
+
   /// The results: tables, statistics, pictures; result.json last.
   int writeResults(const schema::Packing& packing, const schema::SettleOutcome& settle,
                    schema::RunRecord run, const engine::ModelDescription& model) {
@@ -401,6 +415,7 @@ class JobRunner {
     }
     result.packing.scalars = result.statistics.packing;
     result.packing.settle = settle;
+    result.warnings = runWarnings(settle, result.statistics);
     run.model = runModel(model, result.statistics);
     result.run = std::move(run);
     server::writeFileAtomically((fs::path(m_outDir) / "result.json").string(),

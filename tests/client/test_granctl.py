@@ -43,13 +43,15 @@ SMALL_BASE = {"scene": "periodic-rough", "n": 200, "box": [5, 5], "law": "hooke"
 
 # Every name of a job's results; a list names the keys of an object.
 RESULT_NAMES = {
-    "job": None, "state": None, "params": None,
+    "job": None, "state": None, "params": None, "warnings": None,
     "packing": ["n", "phi_bulk", "z_mean", "z_mean_no_rattlers", "height", "contacts",
                 "wall_contacts", "coulomb_fraction", "settled", "time"],
     "run": ["steps", "wall_s", "particle_steps_per_s", "threads", "engine_version"],
     "statistics": {
-        "pfn": {"f": None, "p": None, "fit": ["a", "b", "beta", "stderr"]},
-        "pfn_partial": None, "pft": None, "pfn_base": None, "pfn_wall": None,
+        "pfn": {"f": None, "p": None,
+                "fit": ["method", "a", "b", "beta", "stderr", "deviance_per_dof", "bins",
+                        "range"]},
+        "pfn_partial": {"partial": ["excluded", "excluded_fraction", "bulk_mean_force"]}, "pft": None, "pfn_base": None, "pfn_wall": None,
         "force_correlation": ["r", "normal", "tangential"],
         "contact_rdf": ["r", "g"],
         "contact_angles": ["theta_deg", "all", "strong", "fcut"],
@@ -64,6 +66,10 @@ CYLINDER_BASE = {"scene": "cylinder", "n": 300, "diameter": 6, "law": "hooke", "
                  "seed": 1, "fill": 0.35, "settle": {"max_time": 15}}
 CYLINDER_ANALYSIS = {"fcut": 2.0, "bulk_margin_base": 1, "bulk_margin_top": 1,
                      "bulk_margin_wall": 1}
+
+# The golden cylinder: its bulk holds 6 particles, and it ends on its time limit. ~5 s.
+NARROW_CYLINDER = {"scene": "cylinder", "n": 600, "diameter": 8, "mu": 0.3, "seed": 7,
+                   "settle": {"max_time": 12}}
 
 CONTACT_COLUMNS = "i,j,kind,fnx,fny,fnz,ftx,fty,ftz,cx,cy,cz,overlap"
 
@@ -646,6 +652,14 @@ class Polish(DaemonTestCase):
         if result.returncode != 0:
             raise AssertionError(result.stderr.decode() + cls.daemon.tail())
         cls.fitted_job = fitted["jobs"][0]["id"]
+        # the golden cylinder (tests/regression/specs/cylinder.json): D = 8 and n = 600 leave 6
+        # particles in the default bulk region, and the run ends on its time limit
+        cls.narrow_spec = {"name": "narrow", "base": NARROW_CYLINDER}
+        narrow, result = cls.submit(cls.narrow_spec, "--wait")
+        if result.returncode != 0:
+            raise AssertionError(result.stderr.decode() + cls.daemon.tail())
+        cls.narrow_study = narrow["id"]
+        cls.narrow_job = narrow["jobs"][0]["id"]
 
     def test_files_are_capital_O_and_never_overwritten_silently(self):
         job = self.job_ids[0]
@@ -720,6 +734,43 @@ class Polish(DaemonTestCase):
         self.assertIn("succeeded", row)
         self.assertIn("2 (2 succeeded)", row)
         self.assertIn("STATE", studies.splitlines()[0])
+
+    def test_warnings_and_an_unsettled_success_are_shown(self):
+        # the results: warnings, and a skipped fit as null with its reason
+        narrow = json.loads(self.granctl("fetch", "results", self.narrow_job).stdout)
+        self.assertFalse(narrow["packing"]["settled"])
+        self.assertEqual(narrow["packing"]["bulk_particles"], 6)
+        warnings = narrow["warnings"]
+        self.assertIn("not settled: the run ended on time_limit at t = 12 before a settle "
+                      "criterion held", warnings)
+        self.assertIn("bulk holds 6 particles (fewer than 100): phi_bulk and z_mean unreliable",
+                      warnings)
+        tiny = json.loads(self.granctl("fetch", "results", self.job_ids[0]).stdout)
+        pfn = tiny["statistics"]["pfn"]
+        self.assertIsNone(pfn["fit"])
+        self.assertRegex(pfn["fit_skipped"], r"^\d+ samples in the fit range, at least 100 needed$")
+        self.assertIn("pfn fit skipped: " + pfn["fit_skipped"], tiny["warnings"])
+        fitted = json.loads(self.granctl("fetch", "results", self.fitted_job).stdout)
+        self.assertEqual(fitted["statistics"]["pfn"]["fit"]["method"], "poisson")
+        partial = fitted["statistics"]["pfn_partial"]["partial"]
+        self.assertGreaterEqual(partial["excluded_fraction"], 0.0)
+        self.assertGreater(partial["bulk_mean_force"], 1.0)
+        # granctl status JOB and STUDY, and submit --wait, show both
+        job = self.granctl("status", self.narrow_job)
+        self.assertEqual(job.returncode, 0, job.stderr.decode())
+        text = job.stdout.decode()
+        self.assertIn("state    succeeded (time limit, not settled)\n", text)
+        self.assertIn("warning  bulk holds 6 particles", text)
+        study = self.granctl("status", self.narrow_study)
+        text = study.stdout.decode()
+        self.assertIn("succeeded (time limit, not settled)", text)
+        self.assertIn("\nwarnings\n  %s  not settled: " % self.narrow_job, text)
+        self.assertIn("\n  %s  bulk holds 6 particles" % self.narrow_job, text)
+        again = self.granctl("submit", self.write_spec("narrow.json", self.narrow_spec), "--wait")
+        self.assertEqual(again.returncode, 0, again.stderr.decode())
+        text = again.stdout.decode()
+        self.assertIn("job %s: succeeded (time limit, not settled)" % self.narrow_job, text)
+        self.assertIn("  %s  bulk holds 6 particles" % self.narrow_job, text)
 
     def test_unique_prefixes_are_accepted(self):
         job = self.job_ids[0]

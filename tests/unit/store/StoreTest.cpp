@@ -241,13 +241,14 @@ TEST(StoreIngest, RollsBackUnlessCommitted) {
     ingest->addParticle(p);
     ingest->addStatistic("pfn", "{\"f\":[1]}");
     ingest->addPlot("pfn", "<svg/>");
-    EXPECT_TRUE(ingest->commit("succeeded", "{}", "{\"n\":1}", "{}"));
+    EXPECT_TRUE(ingest->commit("succeeded", "{}", "{\"n\":1}", "{}", "[\"bulk holds 6\"]"));
   }
   EXPECT_EQ(store.contactCount("j1"), 2);
   EXPECT_EQ(store.job("j1")->state, JobState::Succeeded);
   auto result = store.result("j1");
   ASSERT_TRUE(result);
   EXPECT_EQ(result->statistics.size(), 1u);
+  EXPECT_EQ(result->warnings, "[\"bulk holds 6\"]");
   EXPECT_EQ(*store.plot("j1", "pfn"), "<svg/>");
   auto cursor = store.contacts("j1");
   Contact read;

@@ -82,11 +82,14 @@ struct JobError {
   std::optional<std::int64_t> particle;
 };
 
-/// The outcome of one job. A succeeded job has packing, run and statistics; a failed one has
-/// error. params is the resolved spec the job ran.
+/// The outcome of one job. A succeeded job has warnings, packing, run and statistics; a failed
+/// one has error. params is the resolved spec the job ran.
 struct JobResult {
   bool succeeded = false;
   JobSpec params;
+  /// What to read the results with care for, in words: the run did not settle, the bulk is
+  /// small, a fit was skipped (analysis::statisticsWarnings). Empty: nothing to say.
+  std::vector<std::string> warnings;
   PackingOutcome packing;
   RunRecord run;
   Statistics statistics;

@@ -1,7 +1,7 @@
 #pragma once
 /// The one JSON mapping of JobResult (result.json):
-///   {"state": "succeeded", "params": {...}, "packing": {...}, "run": {..., "model": {...}},
-///    "statistics": {...}}
+///   {"state": "succeeded", "params": {...}, "warnings": ["..."], "packing": {...},
+///    "run": {..., "model": {...}}, "statistics": {...}}
 ///   {"state": "failed", "params": {...}, "error": {"code", "message", "step"?, "particle"?}}
 /// params is the canonical spec (JobSpecJson), the packing scalars and the statistics are
 /// mapped by StatisticsJson.
@@ -23,7 +23,7 @@ std::string jobResultText(const JobResult& result);
 
 /// Reads result.json's value. A state other than "succeeded" reads as failed (without an error
 /// object: code "run_failed"). Throws std::runtime_error naming the field on a wrong shape
-/// (ConfigError for bad params).
+/// (ConfigError for bad params). A result without "warnings" reads with none.
 JobResult jobResultFromJson(const boost::json::value& value);
 
 }  // namespace granular::schema

@@ -136,6 +136,7 @@ struct StoredResult {
   std::string params;
   std::string packing;
   std::string run;
+  std::string warnings;                                         ///< JSON array of strings
   std::vector<std::pair<std::string, std::string>> statistics;  ///< name → JSON, by name
 };
 
@@ -182,10 +183,11 @@ class ResultIngest {
   void addContact(const Contact& contact);
   void addStatistic(const std::string& name, const std::string& json);
   void addPlot(const std::string& name, const std::string& svg);
-  /// Stores the summary blocks, marks the job succeeded and commits. Returns false (and rolls
-  /// back) if the job is no longer running, e.g. it was cancelled meanwhile.
+  /// Stores the summary blocks and the warnings (a JSON array of strings), marks the job
+  /// succeeded and commits. Returns false (and rolls back) if the job is no longer running,
+  /// e.g. it was cancelled meanwhile.
   bool commit(const std::string& state, const std::string& params, const std::string& packing,
-              const std::string& run);
+              const std::string& run, const std::string& warnings = "[]");
 
  private:
   friend class Store;
