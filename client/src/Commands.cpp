@@ -806,12 +806,17 @@ void printJobsTable(Context& ctx, const json::object& body, bool pendingOnly) {
 }
 
 /// One fit line: "a=0.91 ± 0.02  b=...  beta=..."; the error from the fit's stderr block (a
-/// job) or from the aggregate over seeds (a study's {mean, stderr}).
+/// job) or from the aggregate over seeds (a study's {mean, stderr}); "skipped: why" for a job's
+/// fit that was not tried.
 void printFit(const char* name, const json::object& stats) {
   const json::object* block = objectAt(stats, name);
   if (block == nullptr) return;
   const json::object* fit = objectAt(*block, "fit");
-  if (fit == nullptr) return;
+  if (fit == nullptr) {
+    const std::string skipped = stringAt(*block, "fit_skipped");
+    if (!skipped.empty()) std::printf("  %-12s skipped: %s\n", name, skipped.c_str());
+    return;
+  }
   const json::object* errors = objectAt(*fit, "stderr");
   auto parameter = [&](const char* p) {
     const json::value* v = fit->if_contains(p);

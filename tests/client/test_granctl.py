@@ -750,6 +750,8 @@ class Polish(DaemonTestCase):
         self.assertIsNone(pfn["fit"])
         self.assertRegex(pfn["fit_skipped"], r"^\d+ samples in the fit range, at least 100 needed$")
         self.assertIn("pfn fit skipped: " + pfn["fit_skipped"], tiny["warnings"])
+        table = self.granctl("fetch", "results", self.job_ids[0], "-o", "table").stdout.decode()
+        self.assertIn("  pfn          skipped: " + pfn["fit_skipped"] + "\n", table)
         fitted = json.loads(self.granctl("fetch", "results", self.fitted_job).stdout)
         self.assertEqual(fitted["statistics"]["pfn"]["fit"]["method"], "poisson")
         partial = fitted["statistics"]["pfn_partial"]["partial"]
