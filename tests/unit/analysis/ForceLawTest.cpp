@@ -64,6 +64,14 @@ TEST(ForceLaw, MethodNames) {
   EXPECT_EQ(fitMethodFromName("chi2"), FitMethod::ChiSquare);
   EXPECT_FALSE(fitMethodFromName("least_squares").has_value());
   EXPECT_EQ(AnalysisConfig{}.fitMethod, FitMethod::Poisson);
+  AnalysisConfig bad;
+  bad.fitMinSamples = 0;
+  try {
+    bad.validate();
+    ADD_FAILURE() << "accepted fitMinSamples = 0";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("fitMinSamples = 0"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ForceLaw, ChiSquareFitRecoversKnownParametersFromSamples) {
