@@ -5,8 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <utility>
 #include <unsupported/Eigen/NonLinearOptimization>
+#include <utility>
 
 namespace granular::analysis {
 
@@ -196,7 +196,9 @@ std::pair<std::size_t, std::size_t> rangeBins(const schema::ForceDistribution& h
   return {first, last};
 }
 
-ForceLawFitAttempt skip(std::string why) { return ForceLawFitAttempt{std::nullopt, std::move(why)}; }
+ForceLawFitAttempt skip(std::string why) {
+  return ForceLawFitAttempt{std::nullopt, std::move(why)};
+}
 
 ForceLawFitAttempt fitChiSquare(const schema::ForceDistribution& histogram,
                                 const ForceLawFitOptions& options, std::size_t first,
@@ -292,8 +294,7 @@ ForceLawFitAttempt fitPoisson(const schema::ForceDistribution& histogram, std::s
     shape += mk;
   }
   Eigen::VectorXd u(3);
-  u << std::log(residuals.n.sum() / (residuals.scale * shape)), std::log(1.0 - b0),
-      std::log(beta0);
+  u << std::log(residuals.n.sum() / (residuals.scale * shape)), std::log(1.0 - b0), std::log(beta0);
   Eigen::LevenbergMarquardt<PoissonResiduals> solver(residuals);
   solver.parameters.maxfev = 2000;
   solver.parameters.xtol = 1e-12;

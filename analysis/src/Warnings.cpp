@@ -12,12 +12,14 @@ std::vector<std::string> statisticsWarnings(const schema::Statistics& stats) {
     out.emplace_back("bulk region is empty: phi_bulk, z_mean and the bulk statistics are null");
   } else if (bulk < kMinReliableBulkParticles) {
     out.push_back("bulk holds " + std::to_string(bulk) + " particles (fewer than " +
-                  std::to_string(kMinReliableBulkParticles) +
-                  "): phi_bulk and z_mean unreliable");
+                  std::to_string(kMinReliableBulkParticles) + "): phi_bulk and z_mean unreliable");
   }
   const std::pair<const char*, const std::optional<schema::ForceDistribution>*> sets[] = {
-      {"pfn", &stats.pfn},           {"pfn_partial", &stats.pfnPartial}, {"pft", &stats.pft},
-      {"pfn_base", &stats.pfnBase}, {"pfn_wall", &stats.pfnWall}};
+      {"pfn", &stats.pfn},
+      {"pfn_partial", &stats.pfnPartial},
+      {"pft", &stats.pft},
+      {"pfn_base", &stats.pfnBase},
+      {"pfn_wall", &stats.pfnWall}};
   for (const auto& [name, slot] : sets) {
     if (!slot->has_value()) continue;
     const schema::ForceDistribution& d = **slot;

@@ -654,9 +654,10 @@ void printStudyTable(const json::object& study,
       const std::string id = stringAt(o, "id");
       const auto it = notes.find(id);
       ids.push_back(id);
-      table.addRow({id, labelOf(objectAt(o, "sweep")),
-                    stateWithSettle(stringAt(o, "state"), it == notes.end() ? nullptr : &it->second),
-                    progress});
+      table.addRow(
+          {id, labelOf(objectAt(o, "sweep")),
+           stateWithSettle(stringAt(o, "state"), it == notes.end() ? nullptr : &it->second),
+           progress});
     }
   }
   std::printf("\n");

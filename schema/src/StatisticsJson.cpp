@@ -130,10 +130,9 @@ json::object toJson(const ForceDistribution& d) {
   o["mean_normalised"] = number(d.meanNormalised);
   o["normalisation"] = d.normalisation;
   if (d.partial) {
-    o["partial"] = json::object{
-        {"excluded", static_cast<std::uint64_t>(d.partial->excluded)},
-        {"excluded_fraction", number(d.partial->excludedFraction)},
-        {"bulk_mean_force", number(d.partial->bulkMeanForce)}};
+    o["partial"] = json::object{{"excluded", static_cast<std::uint64_t>(d.partial->excluded)},
+                                {"excluded_fraction", number(d.partial->excludedFraction)},
+                                {"bulk_mean_force", number(d.partial->bulkMeanForce)}};
   }
   return o;
 }

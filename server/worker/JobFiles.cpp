@@ -23,11 +23,11 @@ analysis::AnalysisConfig analysisConfigFromJson(const json::value& value) {
   for (const auto& [key, v] : value.get_object()) {
     const std::string field = "analysis." + std::string(key);
     if (key == "fit_method") {
-      const auto method = v.is_string() ? analysis::fitMethodFromName(std::string(v.get_string()))
-                                        : std::nullopt;
+      const auto method =
+          v.is_string() ? analysis::fitMethodFromName(std::string(v.get_string())) : std::nullopt;
       if (!method)
-        throw schema::ConfigError(field, field + " = " + json::serialize(v) +
-                                             " must be \"poisson\" or \"chi2\"");
+        throw schema::ConfigError(
+            field, field + " = " + json::serialize(v) + " must be \"poisson\" or \"chi2\"");
       config.fitMethod = *method;
       continue;
     }

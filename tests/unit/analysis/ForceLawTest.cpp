@@ -168,18 +168,17 @@ void checkEnsemble(std::size_t n, int draws, std::uint64_t seed) {
   } parameters[] = {{"a", law.a, a}, {"b", law.b, b}, {"beta", law.beta, beta}};
   for (const auto& p : parameters) {
     const double bias = p.e.mean() - p.truth, sd = p.e.sd(), ratio = p.e.meanError() / sd;
-    std::printf("[ensemble n=%zu, %d draws] %-4s true %.4f bias %+.5f sd %.5f bias/sd %+.3f "
-                "stderr/sd %.3f\n",
-                n, draws, p.name, p.truth, bias, sd, bias / sd, ratio);
+    std::printf(
+        "[ensemble n=%zu, %d draws] %-4s true %.4f bias %+.5f sd %.5f bias/sd %+.3f "
+        "stderr/sd %.3f\n",
+        n, draws, p.name, p.truth, bias, sd, bias / sd, ratio);
     EXPECT_LT(std::abs(bias), sd / 3.0) << p.name << " at n = " << n;
     EXPECT_GT(ratio, 1.0 / 1.5) << p.name << " at n = " << n;
     EXPECT_LT(ratio, 1.5) << p.name << " at n = " << n;
   }
 }
 
-TEST(ForceLaw, PoissonFitIsUnbiasedWithHonestErrorsAt2000Samples) {
-  checkEnsemble(2000, 60, 1998);
-}
+TEST(ForceLaw, PoissonFitIsUnbiasedWithHonestErrorsAt2000Samples) { checkEnsemble(2000, 60, 1998); }
 
 TEST(ForceLaw, PoissonFitIsUnbiasedWithHonestErrorsAt40000Samples) {
   checkEnsemble(40000, 50, 2002);
@@ -233,9 +232,10 @@ TEST(ForceLaw, PoissonBetaDoesNotMoveWithTheNumberOfContacts) {
   for (std::size_t size : {2000u, 5000u, 12000u, 20000u}) {
     const SubsampleBeta poisson = subsampleBeta(pool, size, 20, ForceLawFitOptions{}, rng);
     const SubsampleBeta chi2 = subsampleBeta(pool, size, 20, chiSquare(), rng);
-    std::printf("[subsets of 40000] n=%5zu poisson beta %.4f +- %.4f (whole %.4f); chi2 beta "
-                "%.4f +- %.4f\n",
-                size, poisson.beta, poisson.stderrBeta, whole->beta, chi2.beta, chi2.stderrBeta);
+    std::printf(
+        "[subsets of 40000] n=%5zu poisson beta %.4f +- %.4f (whole %.4f); chi2 beta "
+        "%.4f +- %.4f\n",
+        size, poisson.beta, poisson.stderrBeta, whole->beta, chi2.beta, chi2.stderrBeta);
     EXPECT_LT(std::abs(poisson.beta - whole->beta), poisson.stderrBeta) << "n = " << size;
   }
   // random halves, one by one

@@ -365,8 +365,8 @@ TEST(Api, HandlersWithoutSockets) {
     EXPECT_EQ(errorField(bad), "base.mu");
     // the fit method by name only
     for (const char* method : {R"("least_squares")", "1", "null"}) {
-      post.body = std::string(R"({"base":{"n":100,"box":[6,6]},"analysis":{"fit_method":)") +
-                  method + "}}";
+      post.body =
+          std::string(R"({"base":{"n":100,"box":[6,6]},"analysis":{"fit_method":)") + method + "}}";
       const auto badMethod = api.handle(post, route);
       EXPECT_EQ(badMethod.status, 400) << method;
       EXPECT_EQ(errorField(badMethod), "analysis.fit_method") << method;

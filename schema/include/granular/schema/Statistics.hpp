@@ -43,9 +43,9 @@ struct ForceLawFit {
 
 /// What the partial set (F_n < m g dropped) left out of the bulk pp/pf contacts.
 struct PartialCut {
-  std::size_t excluded = 0;                 ///< bulk contacts with F_n < m g
-  double excludedFraction = kNotANumber;    ///< excluded / all bulk pp/pf contacts
-  double bulkMeanForce = kNotANumber;       ///< mean F_n of all bulk pp/pf contacts [m g]
+  std::size_t excluded = 0;               ///< bulk contacts with F_n < m g
+  double excludedFraction = kNotANumber;  ///< excluded / all bulk pp/pf contacts
+  double bulkMeanForce = kNotANumber;     ///< mean F_n of all bulk pp/pf contacts [m g]
 };
 
 /// Probability density P(f) of a normalised contact force on linear bins:

@@ -10,8 +10,8 @@ namespace granular::analysis {
 
 /// Parameters of a P(f) histogram and its fit.
 struct HistogramConfig {
-  double binWidth = 0.1;  ///< forceBinWidth [f]
-  double fMax = 8.0;      ///< forceMax [f]
+  double binWidth = 0.1;   ///< forceBinWidth [f]
+  double fMax = 8.0;       ///< forceMax [f]
   ForceLawFitOptions fit;  ///< fitMethod, fitMin, fitMax, fitMinCount, fitMinSamples
   /// Reads and validates forceBinWidth, forceMax, fitMethod, fitMin, fitMax, fitMinCount,
   /// fitMinSamples; throws StatisticConfigError naming the field and value.
