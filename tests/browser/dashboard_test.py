@@ -288,6 +288,9 @@ def test_dashboard(args, tmp, browser, report):
         time.sleep(0.3)
         browser.shot("job-3d-network")
         check(len(browser.find("#downloads a")) == 8, "downloads missing")
+        warnings = daemon.json("GET", "/v1/jobs/%s/results" % finished)["warnings"]
+        check(warnings and browser.texts("#warnings li") == warnings,
+              "the job's warnings %r are not listed: %r" % (warnings, browser.texts("#warnings li")))
         record = daemon.json("GET", "/v1/jobs/" + finished)
         provenance = browser.texts("#provenance")[0]
         check(record["hash"] in provenance and "local" in provenance and '"mu"' in provenance,

@@ -135,6 +135,9 @@ export async function jobPage(ctx, id) {
       ['z without rattlers', num(pk.z_mean_no_rattlers)],
       ['beta of P(f_n)', num(results.statistics?.pfn?.fit?.beta)],
       ['contacts', pk.contacts],
+      ['warnings', (results.warnings ?? []).length
+        ? h('ul', { id: 'warnings' }, results.warnings.map((w) => h('li', {}, w)))
+        : h('span', { id: 'warnings', class: 'muted' }, 'none')],
     ]) : h('p', { class: 'muted' }, job.state === 'succeeded' ? 'no stored result' : `the job is ${job.state}`));
     showProvenance(results);
     if (job.state !== 'succeeded') return;
