@@ -366,6 +366,8 @@ BAD_STUDIES = [
     ({"name": 5}, 400, "invalid_spec", "name"),
     ({"base": 3}, 400, "invalid_spec", "base"),
     ({"analysis": []}, 400, "invalid_spec", "analysis"),
+    ({"analysis": {"fit_method": "lsq"}}, 400, "invalid_spec", "analysis.fit_method"),
+    ({"analysis": {"fit_method": 2}}, 400, "invalid_spec", "analysis.fit_method"),
     ({"base": {"mu": -0.1}}, 400, "invalid_spec", "base.mu"),
     ({"base": {"n": 0}}, 400, "invalid_spec", "base.n"),
     ({"base": {"n": "many"}}, 400, "invalid_spec", "base.n"),
