@@ -1,5 +1,7 @@
 #include "granular/schema/AtomicFile.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -38,6 +40,14 @@ bool isNoSpaceError(const std::exception& error) {
            (code.category() == std::system_category() && code.value() == EDQUOT);
   }
   return false;
+}
+
+std::string noSpaceMessage(const std::string& what) {
+  std::string lower = what;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (lower.find("no space left on device") != std::string::npos) return what;
+  return "no space left on device: " + what;
 }
 
 AtomicFile::AtomicFile(fs::path path, mode_t mode) : m_path(std::move(path)) {

@@ -66,19 +66,9 @@ std::optional<double> optionalNumber(const json::object& o, const char* key) {
   return v->to_number<double>();
 }
 
-/// The message of a disk-full error: `what`, with "no space left on device" in front unless it
-/// says so already.
-std::string noSpaceMessage(const std::string& what) {
-  std::string lower = what;
-  std::transform(lower.begin(), lower.end(), lower.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (lower.find("no space left on device") != std::string::npos) return what;
-  return "no space left on device: " + what;
-}
-
 /// The error object of a job that failed on `e`: disk_full when the disk was full, else `code`.
 std::string errorFor(const std::exception& e, const std::string& code) {
-  if (isDiskFull(e)) return errorJson("disk_full", noSpaceMessage(e.what()));
+  if (isDiskFull(e)) return errorJson("disk_full", schema::noSpaceMessage(e.what()));
   return errorJson(code, e.what());
 }
 
@@ -722,7 +712,7 @@ void JobManager::startWorker(Active& active, const JobRecord& job, const LaunchS
       const bool full = ec == std::errc::no_space_on_device || ec.value() == EDQUOT;
       const std::string error =
           full ? errorJson("disk_full",
-                           noSpaceMessage("could not start " + m_config.worker.string() + " in " +
+                           schema::noSpaceMessage("could not start " + m_config.worker.string() + " in " +
                                           dir.string() + ": " + what))
                : errorJson("worker_start_failed", "could not start " + m_config.worker.string() +
                                                       " on " + executor.name() + ": " + what);
@@ -848,7 +838,7 @@ void JobManager::finishRun(Active& active, const JobRecord& job, const fs::path&
       const std::string tail = fileTail(dir / "worker.log", kErrorTailBytes);
       const std::string error =
           diskFull
-              ? errorJson("disk_full", noSpaceMessage("the worker stopped in " + dir.string() +
+              ? errorJson("disk_full", schema::noSpaceMessage("the worker stopped in " + dir.string() +
                                                       (tail.empty() ? std::string(" (exit code 4)")
                                                                     : ": " + lastLine(tail))))
               : errorJson("run_failed", tail);
@@ -925,7 +915,7 @@ void JobManager::ingestOnce(const JobRecord& job, const fs::path& dir) {
   } else if (!outcome.stale) {
     logLine("job " + job.id + ": ingest failed: " + outcome.error);
     m_store.markFailed(job.id,
-                       outcome.diskFull ? errorJson("disk_full", noSpaceMessage(outcome.error))
+                       outcome.diskFull ? errorJson("disk_full", schema::noSpaceMessage(outcome.error))
                                         : errorJson("ingest_failed", outcome.error),
                        false);
   }

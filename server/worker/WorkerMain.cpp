@@ -63,16 +63,6 @@ constexpr int kExitBadSpec = 2;
 constexpr int kExitInterrupted = 3;
 constexpr int kExitDiskFull = 4;  ///< no space left on device (result.json written if it fitted)
 
-/// The message of a run that found the disk full: `what` (strerror says "No space left on
-/// device"), with "no space left on device" in front where it does not say so.
-std::string noSpaceMessage(const std::string& what) {
-  std::string lower = what;
-  std::transform(lower.begin(), lower.end(), lower.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (lower.find("no space left on device") != std::string::npos) return what;
-  return "no space left on device: " + what;
-}
-
 void emit(const json::object& event) { std::cout << json::serialize(event) << '\n' << std::flush; }
 
 /// Least interval between two writes of status.json while the run progresses [s].
@@ -286,7 +276,7 @@ class JobRunner {
     } catch (const std::exception& e) {
       // a write that found the disk full (the errno survives in the message): disk_full
       if (schema::isNoSpaceError(e)) {
-        return fail("disk_full", noSpaceMessage(e.what()), std::nullopt, std::nullopt);
+        return fail("disk_full", schema::noSpaceMessage(e.what()), std::nullopt, std::nullopt);
       }
       return fail("internal_error", e.what(), std::nullopt, std::nullopt);
     }
@@ -487,7 +477,7 @@ int runJob(const std::string& specPath, const std::string& outDir, const std::st
   try {
     fs::create_directories(outDir);
   } catch (const fs::filesystem_error& e) {
-    std::cerr << "granular-worker: " << noSpaceMessage(e.what()) << '\n';
+    std::cerr << "granular-worker: " << schema::noSpaceMessage(e.what()) << '\n';
     return schema::isNoSpaceError(e) ? kExitDiskFull : kExitFailed;
   }
   std::signal(SIGTERM, onSignal);

@@ -31,6 +31,8 @@ import time
 import urllib.error
 import urllib.request
 import zlib
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import testing  # noqa: E402
 
 try:
     from selenium import webdriver
@@ -110,13 +112,7 @@ class Daemon:
         return json.loads(data)
 
     def stop(self):
-        if self.proc.poll() is None:
-            os.kill(self.proc.pid, signal.SIGTERM)
-            try:
-                self.proc.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                os.kill(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(timeout=10)
+        testing.stop_process(self.proc, timeout=60)
         self.log.close()
 
 

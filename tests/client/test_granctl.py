@@ -28,6 +28,8 @@ import unittest
 import urllib.error
 import urllib.parse
 import urllib.request
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import testing  # noqa: E402
 
 GRANCTL = os.environ.get("GRANCTL", "granctl")
 # the examples use the granular package, which needs NumPy: the system's Python has it
@@ -156,13 +158,7 @@ class Daemon:
             return ""
 
     def stop(self):
-        if self.proc.poll() is None:
-            os.kill(self.proc.pid, signal.SIGTERM)
-            try:
-                self.proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                os.kill(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
+        testing.stop_process(self.proc, timeout=30)
         self.log.close()
         if self.owns_root:
             shutil.rmtree(self.root, ignore_errors=True)
@@ -504,7 +500,7 @@ class ExitCodes(DaemonTestCase):
         self.assertEqual(ok["state"], "succeeded")
         # soft springs: the pile sinks into itself and the worker stops with an overlap diagnostic
         spec = {"name": "exit-fail",
-                "base": dict(SMALL_BASE, kn=20, n=200, box=[4, 4], settle={"max_time": 10})}
+                "base": dict(SMALL_BASE, kn=20, dt=2e-3, n=200, box=[4, 4], settle={"max_time": 10})}
         failed, result = self.submit(spec, "--wait")
         stderr = result.stderr.decode()
         self.assertEqual(result.returncode, 1, stderr + self.daemon.tail())
@@ -931,11 +927,9 @@ class Daemons(unittest.TestCase):
         self.assertEqual(second.stdout, b"")
 
     def test_unknown_config_key_and_versions(self):
-        root = tempfile.mkdtemp(prefix="granctl-config-")
-        self.addCleanup(shutil.rmtree, root, True)
-        config = os.path.join(root, "granulard.toml")
-        with open(config, "w") as f:
-            f.write("jobs = 2\njobz = 3\n")
+        config = testing.file_in_temporary_directory(self, "granctl-config-", "granulard.toml",
+                                                     "jobs = 2\njobz = 3\n")
+        root = os.path.dirname(config)
         result = subprocess.run([GRANULARD, "--config", config, "--data-dir",
                                  os.path.join(root, "data"), "--listen", "127.0.0.1:0"],
                                 capture_output=True, timeout=30)
@@ -949,11 +943,7 @@ class Daemons(unittest.TestCase):
             self.assertRegex(version.stdout, name + rb" \d+\.\d+\.\d+")
 
     def test_healthz_is_open_and_the_rest_needs_the_token(self):
-        root = tempfile.mkdtemp(prefix="granctl-token-")
-        self.addCleanup(shutil.rmtree, root, True)
-        token_file = os.path.join(root, "token")
-        with open(token_file, "w") as f:
-            f.write("s3cret\n")
+        token_file = testing.file_in_temporary_directory(self, "granctl-token-", "token", "s3cret\n")
         daemon = self.start(extra=["--token-file", token_file])
         status, body, _ = http_request(daemon.url + "/healthz")
         self.assertEqual(status, 200)

@@ -19,6 +19,8 @@ import sys
 import tempfile
 import time
 import unittest
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import testing  # noqa: E402
 
 WORKER = sys.argv.pop(1) if len(sys.argv) > 1 else "granular-worker"
 TINY = {"scene": "periodic-flat", "n": 150, "box": [5, 5], "mu": 0.5, "seed": 2, "fill": 0.35,
@@ -42,13 +44,8 @@ def norm(v):
     return math.sqrt(sum(x * x for x in v))
 
 
-class LammpsBackendTest(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="granular-lammps-")
-        self.dir = self.tmp.name
-
-    def tearDown(self):
-        self.tmp.cleanup()
+class LammpsBackendTest(testing.TemporaryDirectoryTest):
+    PREFIX = "granular-lammps-"
 
     def test_tiny_pour_gives_a_packing_with_sound_contacts(self):
         out = os.path.join(self.dir, "job")
@@ -155,7 +152,7 @@ class LammpsBackendTest(unittest.TestCase):
     def test_blow_up_is_caught_by_the_guard(self):
         # springs far too soft for the load: the overlap guard stops LAMMPS' run
         out = os.path.join(self.dir, "soft")
-        r = run_worker(dict(TINY, kn=20, gamma_n=1), out)
+        r = run_worker(dict(TINY, kn=20, gamma_n=1, dt=2e-3), out)
         self.assertEqual(r.returncode, 1, r.stderr)
         with open(os.path.join(out, "result.json")) as f:
             error = json.load(f)["error"]

@@ -17,6 +17,8 @@ import sys
 import tempfile
 import unittest
 import urllib.request
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import testing  # noqa: E402
 
 SOURCE_DIR = os.environ.get(
     "GRANULAR_SOURCE_DIR",
@@ -144,7 +146,7 @@ class Package(unittest.TestCase):
         with self.assertRaises(granular.ConnectionFailed):
             granular.Client(f"http://127.0.0.1:{free_port()}").health()
         # soft springs: the pile sinks into itself and the job fails
-        failing = {"name": "fails", "base": dict(SMALL_BASE, kn=20, box=[4, 4],
+        failing = {"name": "fails", "base": dict(SMALL_BASE, kn=20, dt=2e-3, box=[4, 4],
                                                  settle={"max_time": 10})}
         with self.assertRaises(granular.JobFailed):
             self.client.submit(failing).wait(progress=False, interval=0.2)
@@ -159,11 +161,7 @@ class Package(unittest.TestCase):
             self.assertTrue(issubclass(kind, granular.GranularError))
 
     def test_unauthorized_without_the_token(self):
-        root = tempfile.mkdtemp(prefix="granular-token-")
-        self.addCleanup(shutil.rmtree, root, True)
-        token = os.path.join(root, "token")
-        with open(token, "w") as f:
-            f.write("t0ken\n")
+        token = testing.file_in_temporary_directory(self, "granular-token-", "token", "t0ken\n")
         daemon = Daemon(extra=["--token-file", token])
         self.addCleanup(daemon.stop)
         with self.assertRaises(granular.Unauthorized) as caught:

@@ -11,6 +11,8 @@ import sys
 import tempfile
 import time
 import unittest
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import testing  # noqa: E402
 
 WORKER = sys.argv.pop(1) if len(sys.argv) > 1 else "granular-worker"
 SMALL = {"scene": "periodic-rough", "n": 200, "box": [5, 5], "mu": 0.5, "seed": 3,
@@ -26,13 +28,8 @@ def run_worker(spec, out, extra=(), timeout=300):
                           capture_output=True, text=True, timeout=timeout)
 
 
-class WorkerTest(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="granular-worker-")
-        self.dir = self.tmp.name
-
-    def tearDown(self):
-        self.tmp.cleanup()
+class WorkerTest(testing.TemporaryDirectoryTest):
+    PREFIX = "granular-worker-"
 
     def test_small_job_writes_every_result(self):
         out = os.path.join(self.dir, "job")

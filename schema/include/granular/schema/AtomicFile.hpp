@@ -56,6 +56,10 @@ class AtomicFile {
 /// std::system_error (std::filesystem::filesystem_error among them) with either code.
 bool isNoSpaceError(const std::exception& error);
 
+/// The message of a disk-full error: `what` (strerror says "No space left on device"), with
+/// "no space left on device: " in front unless it says so already, in any case.
+std::string noSpaceMessage(const std::string& what);
+
 /// Writes `bytes` to `path` atomically (AtomicFile). Throws FileWriteError.
 void writeFileAtomically(const std::filesystem::path& path, std::string_view bytes,
                          mode_t mode = 0644);
