@@ -47,6 +47,8 @@ json::object runToJson(const RunRecord& r) {
     o["fused_steps"] = r.fusedSteps;
   }
   o["model"] = modelToJson(r.model);
+  o["peak_memory_bytes"] = r.peakMemoryBytes;
+  o["bytes_per_particle"] = r.bytesPerParticle;
   return o;
 }
 
@@ -155,6 +157,10 @@ RunRecord runFromJson(const json::object& o) {
     r.fusedSteps = integerAt(o, "fused_steps", at);
   }
   r.model = modelFromJson(objectAt(o, "model", at));
+  // absent from the results of older workers
+  if (o.contains("peak_memory_bytes")) r.peakMemoryBytes = integerAt(o, "peak_memory_bytes", at);
+  if (const json::value* b = o.if_contains("bytes_per_particle"); b && b->is_number())
+    r.bytesPerParticle = b->to_number<double>();
   return r;
 }
 

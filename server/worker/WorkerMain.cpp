@@ -12,6 +12,7 @@
 // writeStatus): the daemon's source of truth when the worker ran where it could not watch it
 // (Slurm) and the scheduler has forgotten the job.
 
+#include <sys/resource.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
@@ -139,6 +140,14 @@ schema::RunModel runModel(const engine::ModelDescription& m, const schema::Stati
     model.statistics.emplace_back(name);
   }
   return model;
+}
+
+/// Peak resident memory [bytes] of this process, or of its largest waited-for child (LAMMPS
+/// runs as one), from getrusage; 0 when unavailable.
+std::int64_t peakResidentBytes(bool children) {
+  struct rusage usage {};
+  if (::getrusage(children ? RUSAGE_CHILDREN : RUSAGE_SELF, &usage) != 0) return 0;
+  return static_cast<std::int64_t>(usage.ru_maxrss) * 1024;  // Linux reports KiB
 }
 
 /// The run block of our engine's run (its model is added with the statistics).
@@ -407,6 +416,12 @@ class JobRunner {
   /// The results: tables, statistics, pictures; result.json last.
   int writeResults(const schema::Packing& packing, const schema::SettleOutcome& settle,
                    schema::RunRecord run, const engine::ModelDescription& model) {
+    // measured before the analysis: what holding and stepping the particles took
+    run.peakMemoryBytes = peakResidentBytes(run.engine == schema::EngineKind::Lammps);
+    if (run.peakMemoryBytes > 0 && !packing.particles.empty()) {
+      run.bytesPerParticle =
+          static_cast<double>(run.peakMemoryBytes) / static_cast<double>(packing.particles.size());
+    }
     emit({{"event", "analysing"}, {"contacts", packing.contacts.size()}});
     schema::JobResult result;
     result.succeeded = true;

@@ -3,8 +3,9 @@
 
 Each spec in specs/ is run by the worker (with --lammps); its particle and contact tables,
 and its result.json are compared byte for byte with golden/NAME/, the LAMMPS files and the
-plots by SHA-256 (golden/NAME/files.sha256). The run's wall-clock fields (run.wall_s,
-run.particle_steps_per_s) are the only bytes masked. A refactor that is meant to change no
+plots by SHA-256 (golden/NAME/files.sha256). The run's wall-clock and memory fields
+(run.wall_s, run.particle_steps_per_s, run.peak_memory_bytes, run.bytes_per_particle) are the
+only bytes masked. A refactor that is meant to change no
 result must pass unchanged.
 
 Usage:
@@ -26,7 +27,7 @@ SPECS = os.path.join(HERE, "specs")
 GOLDEN = os.path.join(HERE, "golden")
 TABLES = ["particles.csv", "contacts.csv"]
 HASHED = ["packing.data", "particles.dump", "contacts.dump"]
-TIMED = re.compile(r'"(wall_s|particle_steps_per_s)":[^,}]+')
+TIMED = re.compile(r'"(wall_s|particle_steps_per_s|peak_memory_bytes|bytes_per_particle)":[^,}]+')
 
 
 def masked_result(path):

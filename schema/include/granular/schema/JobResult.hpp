@@ -71,6 +71,11 @@ struct RunRecord {
   std::int64_t fusedSteps = 0;       ///< engine "granular" only
   LammpsRunInfo lammps;              ///< engine "lammps" only
   RunModel model;
+  /// Peak resident memory of the process that held the particles (the worker; LAMMPS' largest
+  /// rank for engine "lammps") when the run ended [bytes]; 0 when unknown (older results).
+  std::int64_t peakMemoryBytes = 0;
+  /// peakMemoryBytes over the particles, mobile and frozen [bytes]; NaN when unknown.
+  double bytesPerParticle = kNotANumber;
 };
 
 /// Why a run failed: a code ("simulation_error", "internal_error", a LAMMPS code), a
