@@ -47,7 +47,8 @@ json::object runToJson(const RunRecord& r) {
     o["fused_steps"] = r.fusedSteps;
   }
   o["model"] = modelToJson(r.model);
-  o["peak_memory_bytes"] = r.peakMemoryBytes;
+  o["peak_memory_bytes"] =
+      r.peakMemoryBytes ? json::value(*r.peakMemoryBytes) : json::value(nullptr);
   o["bytes_per_particle"] = r.bytesPerParticle;
   return o;
 }
@@ -158,7 +159,8 @@ RunRecord runFromJson(const json::object& o) {
   }
   r.model = modelFromJson(objectAt(o, "model", at));
   // absent from the results of older workers
-  if (o.contains("peak_memory_bytes")) r.peakMemoryBytes = integerAt(o, "peak_memory_bytes", at);
+  if (const json::value* m = o.if_contains("peak_memory_bytes"); m && !m->is_null())
+    r.peakMemoryBytes = integerAt(o, "peak_memory_bytes", at);
   if (const json::value* b = o.if_contains("bytes_per_particle"); b && b->is_number())
     r.bytesPerParticle = b->to_number<double>();
   return r;

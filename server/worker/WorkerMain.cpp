@@ -417,10 +417,13 @@ class JobRunner {
   int writeResults(const schema::Packing& packing, const schema::SettleOutcome& settle,
                    schema::RunRecord run, const engine::ModelDescription& model) {
     // measured before the analysis: what holding and stepping the particles took
-    run.peakMemoryBytes = peakResidentBytes(run.engine == schema::EngineKind::Lammps);
-    if (run.peakMemoryBytes > 0 && !packing.particles.empty()) {
-      run.bytesPerParticle =
-          static_cast<double>(run.peakMemoryBytes) / static_cast<double>(packing.particles.size());
+    const std::int64_t peak = peakResidentBytes(run.engine == schema::EngineKind::Lammps);
+    if (peak > 0) {
+      run.peakMemoryBytes = peak;
+      if (!packing.particles.empty()) {
+        run.bytesPerParticle =
+            static_cast<double>(peak) / static_cast<double>(packing.particles.size());
+      }
     }
     emit({{"event", "analysing"}, {"contacts", packing.contacts.size()}});
     schema::JobResult result;

@@ -710,13 +710,16 @@ std::string goldenFile(const std::string& job, const std::string& name) {
 
 TEST(JobResult, ResultJsonOfTheGoldenPackingsRoundTripsByteForByte) {
   for (const char* job : {"cylinder", "flat-hertz-frictionless", "rough-hooke"}) {
-    // the golden copies mask the wall-clock numbers; any number stands in for them
+    // the golden copies mask the wall-clock and memory numbers; any number stands in for them
     std::string text = goldenFile(job, "result.json");
     ASSERT_FALSE(text.empty()) << job;
-    for (const std::string key : {"\"wall_s\":", "\"particle_steps_per_s\":"}) {
+    for (const auto& [key, number] : {std::pair<std::string, std::string>{"\"wall_s\":", "1.25E3"},
+                                      {"\"particle_steps_per_s\":", "1.25E3"},
+                                      {"\"peak_memory_bytes\":", "7585792"},
+                                      {"\"bytes_per_particle\":", "3.792896E3"}}) {
       const auto at = text.find(key + "null");
       ASSERT_NE(at, std::string::npos) << job << " " << key;
-      text.replace(at + key.size(), 4, "1.25E3");
+      text.replace(at + key.size(), 4, number);
     }
     const json::value parsed = json::parse(text);
     const schema::JobResult result = schema::jobResultFromJson(parsed);

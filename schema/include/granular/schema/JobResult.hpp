@@ -72,8 +72,8 @@ struct RunRecord {
   LammpsRunInfo lammps;              ///< engine "lammps" only
   RunModel model;
   /// Peak resident memory of the process that held the particles (the worker; LAMMPS' largest
-  /// rank for engine "lammps") when the run ended [bytes]; 0 when unknown (older results).
-  std::int64_t peakMemoryBytes = 0;
+  /// rank for engine "lammps") when the run ended [bytes]; empty when unknown (JSON null).
+  std::optional<std::int64_t> peakMemoryBytes;
   /// peakMemoryBytes over the particles, mobile and frozen [bytes]; NaN when unknown.
   double bytesPerParticle = kNotANumber;
 };
