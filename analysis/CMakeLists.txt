@@ -13,7 +13,9 @@ add_library(granular_analysis
   src/PairStatistics.cpp
   src/Networks.cpp
   src/Aggregate.cpp
-  src/Plots.cpp)
+  src/Plots.cpp
+  src/PaperFigures.cpp
+  src/PaperClaims.cpp)
 target_include_directories(granular_analysis PUBLIC include)
 target_link_libraries(granular_analysis
   PUBLIC granular_schema

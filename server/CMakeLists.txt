@@ -6,6 +6,7 @@ add_library(granular_server STATIC
   http/Router.cpp
   common/Metrics.cpp
   http/Api.cpp
+  http/Report.cpp
   http/StaticFiles.cpp
   http/HttpServer.cpp
   jobs/Sha256.cpp

@@ -1112,6 +1112,24 @@ int fetchPlotCommand(Context& ctx, const FetchPlotOptions& options) {
   return kExitSuccess;
 }
 
+int fetchReportCommand(Context& ctx, const FetchReportOptions& options) {
+  if (ctx.requested) {
+    throw usageError("fetch report takes no -o/--output (an HTML page); a file is -O/--out");
+  }
+  const std::string id = resolveId(ctx, options.id, IdKind::Study).id;
+  const std::string path = options.outFile.empty()
+                               ? "report-" + id + (options.json ? ".json" : ".html")
+                               : options.outFile;
+  OutputFile out(path, options.force);
+  const HttpResult response = ctx.http.getStreamed(
+      "/v1/studies/" + pathSegment(id) + (options.json ? "/report.json" : "/report"),
+      [&out](std::string_view piece) { out.write(piece); });
+  if (!response.ok()) throwHttpError(response, "report of study " + id);
+  out.commit();
+  if (!out.toStdout()) std::fprintf(stderr, "wrote %s (%zu bytes)\n", path.c_str(), out.bytes());
+  return kExitSuccess;
+}
+
 int cancelCommand(Context& ctx, const std::string& givenId) {
   const OutputMode mode = ctx.mode(OutputMode::Table);
   std::string id = givenId;

@@ -171,10 +171,10 @@ int run(int argc, char** argv) {
   statusApp->callback([&] { verb = [&](Context& c) { return statusCommand(c, status); }; });
 
   // fetch
-  auto* fetchApp =
-      withExample(app.add_subcommand("fetch", "fetch results, contacts, particles or plots"),
-                  "  granctl fetch results JOB_OR_STUDY_ID | jq .statistics.pfn\n"
-                  "  granctl fetch contacts JOB_ID -O contacts.csv");
+  auto* fetchApp = withExample(
+      app.add_subcommand("fetch", "fetch results, contacts, particles, plots or a report"),
+      "  granctl fetch results JOB_OR_STUDY_ID | jq .statistics.pfn\n"
+      "  granctl fetch contacts JOB_ID -O contacts.csv");
   fetchApp->require_subcommand(1);
 
   FetchResultsOptions results;
@@ -249,6 +249,19 @@ int run(int argc, char** argv) {
     if (plotStudy) plot.kind = IdKind::Study;
     verb = [&](Context& c) { return fetchPlotCommand(c, plot); };
   });
+
+  FetchReportOptions report;
+  auto* reportApp =
+      withExample(fetchApp->add_subcommand(
+                      "report", "a study's reproduction report of the paper (HTML; --json)"),
+                  "  granctl fetch report STUDY_ID -O silbert2002.html\n"
+                  "  granctl fetch report STUDY_ID --json -O - | jq '.claims[] | [.id, .verdict]'");
+  reportApp->add_option("ID", report.id, "study ID")->required();
+  reportApp->add_option("-O,--out", report.outFile,
+                        "write to FILE (default report-ID.html; - for stdout)");
+  reportApp->add_flag("--force", report.force, "overwrite the file if it exists");
+  reportApp->add_flag("--json", report.json, "the report as JSON (report.json)");
+  reportApp->callback([&] { verb = [&](Context& c) { return fetchReportCommand(c, report); }; });
 
   // cancel
   std::string cancelId;

@@ -14,6 +14,7 @@
 #include <set>
 
 #include "JobFiles.hpp"
+#include "Report.hpp"
 #include "StaticFiles.hpp"
 #include "common/Log.hpp"
 #include "granular/analysis/Aggregate.hpp"
@@ -266,6 +267,10 @@ Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig con
         [this](const R&, const P& p) { return studyPlotList(p.at("id")); });
   r.add("GET", "/v1/studies/{id}/plots/{name}.svg",
         [this](const R&, const P& p) { return studyPlot(p.at("id"), p.at("name")); });
+  r.add("GET", "/v1/studies/{id}/report.json",
+        [this](const R&, const P& p) { return studyReport(p.at("id"), false); });
+  r.add("GET", "/v1/studies/{id}/report",
+        [this](const R&, const P& p) { return studyReport(p.at("id"), true); });
   r.add("GET", "/v1/jobs", [this](const R& q, const P&) { return listJobs(q); });
   r.add("GET", "/v1/jobs/{id}", [this](const R&, const P& p) { return getJob(p.at("id")); });
   r.add("POST", "/v1/jobs/{id}/cancel",
@@ -461,32 +466,30 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
   for (const auto& member : m_store.studyMembers(id)) {
     const auto job = m_store.job(member.jobId);
     if (!job) continue;
-    json::value sweep = parseStored(member.sweep);
-    json::object params = sweep.is_object() ? sweep.get_object() : json::object{};
-    // a speed-accuracy study's probe job measures the settings; it is not a sample
-    if (const auto* series = params.if_contains("series"); series && *series == kProbeSeries)
-      continue;
-    params.erase("seed");
-    for (const auto& [k, v] : params) groupBy.insert(std::string(k));
-    const std::string key = schema::canonicalText(params);
-    if (!groups.contains(key)) {
-      order.push_back(key);
-      groups[key].params = params;
-    }
-    StudyGroup& g = groups[key];
-    g.jobs.emplace_back(job->id);
-    g.seeds.emplace_back(job->seed);
-    ++g.counts[schema::jobStateName(job->state)];
-    if (job->state != JobState::Succeeded) continue;
-    const auto result = m_store.result(job->id);
-    if (!result) continue;
-    json::object stats;
-    for (const auto& [name, value] : result->statistics) stats[name] = parseStored(value);
-    try {
-      g.samples.push_back(schema::statisticsFromJson(json::object{
-          {"packing", parseStored(result->packing)}, {"statistics", std::move(stats)}}));
-    } catch (const std::invalid_argument& e) {
-      logLine("study " + id + ": the results of job " + job->id + " are not readable: " + e.what());
+    // a job several series of the study hold is a member of each (membershipsOf)
+    std::optional<schema::Statistics> sample;
+    bool read = false;
+    for (json::object params : membershipsOf(member.sweep)) {
+      // a speed-accuracy study's probe job measures the settings; it is not a sample
+      if (const auto* series = params.if_contains("series"); series && *series == kProbeSeries)
+        continue;
+      params.erase("seed");
+      for (const auto& [k, v] : params) groupBy.insert(std::string(k));
+      const std::string key = schema::canonicalText(params);
+      if (!groups.contains(key)) {
+        order.push_back(key);
+        groups[key].params = params;
+      }
+      StudyGroup& g = groups[key];
+      g.jobs.emplace_back(job->id);
+      g.seeds.emplace_back(job->seed);
+      ++g.counts[schema::jobStateName(job->state)];
+      if (job->state != JobState::Succeeded) continue;
+      if (!read) {
+        read = true;
+        sample = storedSample(m_store, id, job->id);
+      }
+      if (sample) g.samples.push_back(*sample);
     }
   }
   std::vector<StudyGroup> out;
@@ -543,7 +546,14 @@ HttpResponse Api::studyPlotList(const std::string& id) const {
   if (studyKind(*study) == kStudyKindSpeedAccuracy) {
     for (const auto& n : kSpeedAccuracyPlots) names.emplace_back(n);
   }
+  for (const auto& n : availablePaperFigures(*study)) names.emplace_back(n);
   return jsonResponse(200, jsonText(json::object{{"study", id}, {"plots", names}}));
+}
+
+HttpResponse Api::studyReport(const std::string& id, bool html) const {
+  const auto study = m_store.study(id);
+  if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
+  return html ? studyReportHtml(m_store, *study) : studyReportJson(m_store, *study);
 }
 
 HttpResponse Api::studyPlot(const std::string& id, const std::string& name) const {
@@ -554,6 +564,7 @@ HttpResponse Api::studyPlot(const std::string& id, const std::string& name) cons
           kSpeedAccuracyPlots.end()) {
     return speedAccuracyPlot(*study, name);
   }
+  if (analysis::paperFigure(name) != nullptr) return paperFigurePlot(m_store, *study, name);
   if (std::find(kStudyPlots.begin(), kStudyPlots.end(), name) == kStudyPlots.end()) {
     return errorResponse(404, "not_found", "a study has no plot " + name.substr(0, kMaxPlotName));
   }

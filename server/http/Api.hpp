@@ -80,6 +80,9 @@ class Api {
   /// the aggregate over seeds (pfn_small_force: P(f_n) at small f across the swept parameter).
   HttpResponse studyPlotList(const std::string& id) const;
   HttpResponse studyPlot(const std::string& id, const std::string& name) const;
+  /// GET /v1/studies/{id}/report.json and /report (html): the paper's figures and claims
+  /// beside ours (Report.hpp).
+  HttpResponse studyReport(const std::string& id, bool html) const;
   /// A speed-accuracy study's "stability" (the probe job's stored picture) or "speed-accuracy"
   /// (drawn in memory from the stored runs); 409 until there is something to draw.
   HttpResponse speedAccuracyPlot(const schema::StudyRecord& study, const std::string& name) const;

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <boost/json.hpp>
+#include <cctype>
 #include <cmath>
+#include <map>
+#include <set>
 
 #include "Sha256.hpp"
 #include "executors/SlurmExecutor.hpp"
@@ -354,6 +357,7 @@ struct StudyFields {
   std::string executorRequest;
   std::string kind = kStudyKindSweep;
   const json::value* speedAccuracy = nullptr;
+  const json::array* series = nullptr;  ///< a study of several scenes; null: base + sweep
 };
 
 StudyFields studyFields(const json::object& root, const PlannerConfig& config) {
@@ -383,9 +387,21 @@ StudyFields studyFields(const json::object& root, const PlannerConfig& config) {
     } else if (key == "speed_accuracy") {
       requireObject(value, "speed_accuracy");
       f.speedAccuracy = &value;
+    } else if (key == "series") {
+      if (!value.is_array() || value.get_array().empty()) {
+        throw ConfigError("series", "series must be a non-empty array of {name, base, sweep}");
+      }
+      f.series = &value.get_array();
     } else {
       throw ConfigError(std::string(key), "unknown field " + std::string(key));
     }
+  }
+  if (f.series != nullptr) {
+    if (root.contains("base") || root.contains("sweep")) {
+      throw ConfigError(root.contains("base") ? "base" : "sweep",
+                        "a study with series takes its base and sweep in each series");
+    }
+    return f;
   }
   if (!f.base.contains("threads") && !f.sweep.contains("threads")) {
     f.base["threads"] = config.defaultThreads;
@@ -395,78 +411,75 @@ StudyFields studyFields(const json::object& root, const PlannerConfig& config) {
 
 /// The sweep's axes in key order (plan.sweptKeys gets their names); throws when the product
 /// exceeds StudyLimits::kMaxJobs.
-std::vector<const json::array*> sweepAxes(const json::object& sweep, StudyPlan& plan) {
+std::vector<const json::array*> sweepAxes(const json::object& sweep,
+                                          std::vector<std::string>& sweptKeys,
+                                          const std::string& prefix) {
   std::size_t combinations = 1;
   std::vector<const json::array*> axes;
   for (const auto& [key, values] : sweep) {
-    const std::string field = "sweep." + std::string(key);
+    const std::string field = prefix + "sweep." + std::string(key);
     if (!values.is_array() || values.get_array().empty()) {
       throw ConfigError(field, field + " must be a non-empty array of values");
     }
     combinations *= values.get_array().size();
     if (combinations > StudyLimits::kMaxJobs) {
-      throw ConfigError("sweep", "the sweep expands to more than " +
-                                     std::to_string(StudyLimits::kMaxJobs) + " jobs");
+      throw ConfigError(prefix + "sweep", "the sweep expands to more than " +
+                                              std::to_string(StudyLimits::kMaxJobs) + " jobs");
     }
-    plan.sweptKeys.emplace_back(key);
+    sweptKeys.emplace_back(key);
     axes.push_back(&values.get_array());
   }
   return axes;
 }
 
 /// A job's configuration error named from the study's root ("sweep.mu" for a swept key,
-/// "base.mu" otherwise).
+/// "base.mu" otherwise; under a series, "series[2].sweep.mu": `prefix` = "series[2].").
 [[noreturn]] void rethrowFromStudyRoot(const ConfigError& e,
-                                       const std::vector<std::string>& sweptKeys) {
+                                       const std::vector<std::string>& sweptKeys,
+                                       const std::string& prefix = "") {
   const std::string key = topKey(e.field());
   const bool isSwept = std::find(sweptKeys.begin(), sweptKeys.end(), key) != sweptKeys.end();
-  const std::string prefix = isSwept ? "sweep." : "base.";
-  throw ConfigError(e.field().empty() ? "base" : prefix + e.field(), e.what());
+  const std::string block = isSwept ? "sweep." : "base.";
+  throw ConfigError(e.field().empty() ? prefix + "base" : prefix + block + e.field(), e.what());
 }
 
 /// One job of a sweep: its fields parsed and checked by schema (the engine's checks follow for
 /// all jobs at once).
-schema::JobSpec sweepJob(const json::object& fields, const std::vector<std::string>& sweptKeys) {
+schema::JobSpec sweepJob(const json::object& fields, const std::vector<std::string>& sweptKeys,
+                         const std::string& prefix) {
   try {
     return schema::jobSpecFromJson(fields);
   } catch (const ConfigError& e) {
-    rethrowFromStudyRoot(e, sweptKeys);
+    rethrowFromStudyRoot(e, sweptKeys, prefix);
   }
 }
 
-}  // namespace
-
-StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
-  if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
-  const StudyFields f = studyFields(spec.get_object(), config);
-  if (f.kind == kStudyKindSpeedAccuracy) {
-    if (!f.sweep.empty()) throw ConfigError("sweep", "a speed-accuracy study takes no sweep");
-    StudyPlan plan = planSpeedAccuracy(f.name, f.base, f.analysis, f.speedAccuracy, spec, config);
-    for (schema::NewJob& job : plan.jobs) job.executorRequest = f.executorRequest;
-    return plan;
-  }
-  if (f.speedAccuracy != nullptr) {
-    throw ConfigError("speed_accuracy", "speed_accuracy needs \"kind\": \"speed-accuracy\"");
-  }
-
-  StudyPlan plan;
-  const std::vector<const json::array*> axes = sweepAxes(f.sweep, plan);
-  const std::string canonicalAnalysis = schema::canonicalText(f.analysis);
-  std::string identity = "granular-study\n" + f.name + "\n" + canonicalAnalysis + "\n";
+/// The jobs of one base + sweep: the Cartesian product (the last key varying fastest), each
+/// checked by schema, with the engine check it still needs and the swept values it records.
+struct SweepExpansion {
+  std::vector<std::string> sweptKeys;
+  std::vector<schema::NewJob> jobs;
   std::vector<EngineJobCheck> checks;
+};
+
+SweepExpansion expandSweep(const json::object& base, const json::object& sweep,
+                           const std::string& canonicalAnalysis, const std::string& executorRequest,
+                           const PlannerConfig& config, const std::string& prefix) {
+  SweepExpansion out;
+  const std::vector<const json::array*> axes = sweepAxes(sweep, out.sweptKeys, prefix);
   std::vector<std::size_t> index(axes.size(), 0);
   bool more = true;
   while (more) {
-    json::object fields = f.base;
-    for (std::size_t a = 0; a < axes.size(); ++a) fields[plan.sweptKeys[a]] = (*axes[a])[index[a]];
-    const schema::JobSpec job = sweepJob(fields, plan.sweptKeys);
+    json::object fields = base;
+    for (std::size_t a = 0; a < axes.size(); ++a) fields[out.sweptKeys[a]] = (*axes[a])[index[a]];
+    const schema::JobSpec job = sweepJob(fields, out.sweptKeys, prefix);
     // a scene LAMMPS cannot model identically is a 400 now, not a failed job later
-    checks.push_back({schema::canonicalJson(job), false, true});
+    out.checks.push_back({schema::canonicalJson(job), false, true});
     schema::NewJob record;
     record.params = schema::canonicalJson(job);
     const json::value params = schema::toJson(job);
     json::object swept;
-    for (const auto& key : plan.sweptKeys) {
+    for (const auto& key : out.sweptKeys) {
       const json::value* v = params.get_object().if_contains(key);
       swept[key] = v != nullptr ? *v : fields[key];
     }
@@ -476,9 +489,12 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
     record.hash = jobHash(record.params, config.engineVersion, canonicalAnalysis);
     record.id = record.hash.substr(0, kIdLength);
     record.sweep = schema::canonicalText(swept);
-    record.executorRequest = f.executorRequest;
-    identity += record.hash + "\n";
-    plan.jobs.push_back(std::move(record));
+    record.executorRequest = executorRequest;
+    out.jobs.push_back(std::move(record));
+    if (out.jobs.size() > StudyLimits::kMaxJobs) {
+      throw ConfigError(prefix + "sweep", "the sweep expands to more than " +
+                                              std::to_string(StudyLimits::kMaxJobs) + " jobs");
+    }
     // next combination: the last sweep key varies fastest
     more = false;
     for (std::size_t a = axes.size(); a-- > 0;) {
@@ -489,6 +505,139 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
       index[a] = 0;
     }
   }
+  return out;
+}
+
+bool isSeriesName(const std::string& name) {
+  return !name.empty() && name.size() <= StudyLimits::kMaxSeriesNameLength &&
+         std::all_of(name.begin(), name.end(), [](char c) {
+           return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+         });
+}
+
+/// A study of several scenes: each series planned as a base + sweep of its own, every job's
+/// membership recording {"series": name, swept values}. A job that an earlier series already
+/// holds is one job of the study: its first membership lists the later ones under "also".
+StudyPlan planSeries(const StudyFields& f, const json::value& spec, const PlannerConfig& config) {
+  StudyPlan plan;
+  const std::string canonicalAnalysis = schema::canonicalText(f.analysis);
+  std::string identity = "granular-study\n" + f.name + "\n" + canonicalAnalysis + "\nseries\n";
+  std::vector<EngineJobCheck> checks;
+  std::vector<std::string> checkPrefix;
+  std::vector<std::vector<std::string>> checkKeys;
+  std::map<std::string, std::size_t> jobIndex;  // hash -> index in plan.jobs
+  std::set<std::string> names;
+  std::set<std::string> keys{"series"};
+  plan.sweptKeys.push_back("series");
+  if (f.series->size() > StudyLimits::kMaxSeries) {
+    throw ConfigError(
+        "series", "a study holds at most " + std::to_string(StudyLimits::kMaxSeries) + " series");
+  }
+  for (std::size_t s = 0; s < f.series->size(); ++s) {
+    const std::string prefix = "series[" + std::to_string(s) + "].";
+    const json::value& entry = (*f.series)[s];
+    if (!entry.is_object()) {
+      throw ConfigError("series[" + std::to_string(s) + "]",
+                        "series[" + std::to_string(s) + "] must be an object {name, base, sweep}");
+    }
+    std::string name;
+    json::object base, sweep;
+    for (const auto& [key, value] : entry.get_object()) {
+      if (key == "name") {
+        if (!value.is_string() || !isSeriesName(std::string(value.get_string()))) {
+          throw ConfigError(prefix + "name", prefix + "name must be 1 to " +
+                                                 std::to_string(StudyLimits::kMaxSeriesNameLength) +
+                                                 " letters, digits, '_' or '-'");
+        }
+        name = std::string(value.get_string());
+      } else if (key == "base") {
+        base = requireObject(value, prefix + "base");
+      } else if (key == "sweep") {
+        sweep = requireObject(value, prefix + "sweep");
+      } else {
+        throw ConfigError(prefix + std::string(key), "unknown field " + prefix + std::string(key));
+      }
+    }
+    if (name.empty()) throw ConfigError(prefix + "name", prefix + "name is required");
+    if (!names.insert(name).second) {
+      throw ConfigError(prefix + "name", prefix + "name = \"" + name + "\" is used twice");
+    }
+    if (sweep.contains("series")) {
+      throw ConfigError(prefix + "sweep.series",
+                        prefix + "sweep.series: \"series\" is no job field");
+    }
+    if (!base.contains("threads") && !sweep.contains("threads")) {
+      base["threads"] = config.defaultThreads;
+    }
+    SweepExpansion expansion =
+        expandSweep(base, sweep, canonicalAnalysis, f.executorRequest, config, prefix);
+    identity += "series " + name + "\n";
+    for (std::size_t k = 0; k < expansion.jobs.size(); ++k) {
+      schema::NewJob& job = expansion.jobs[k];
+      json::object swept = json::parse(job.sweep).as_object();
+      json::object membership{{"series", name}};
+      for (const auto& [key, value] : swept) {
+        membership[key] = value;
+        if (keys.insert(std::string(key)).second) plan.sweptKeys.emplace_back(key);
+      }
+      identity += job.hash + "\n";
+      if (const auto seen = jobIndex.find(job.hash); seen != jobIndex.end()) {
+        schema::NewJob& first = plan.jobs[seen->second];
+        json::object record = json::parse(first.sweep).as_object();
+        if (!record.contains("also")) record["also"] = json::array{};
+        record["also"].as_array().push_back(membership);
+        first.sweep = schema::canonicalText(record);
+        continue;
+      }
+      job.sweep = schema::canonicalText(membership);
+      jobIndex[job.hash] = plan.jobs.size();
+      checks.push_back(expansion.checks[k]);
+      checkPrefix.push_back(prefix);
+      checkKeys.push_back(expansion.sweptKeys);
+      plan.jobs.push_back(std::move(job));
+      if (plan.jobs.size() > StudyLimits::kMaxJobs) {
+        throw ConfigError("series", "the series expand to more than " +
+                                        std::to_string(StudyLimits::kMaxJobs) + " jobs");
+      }
+    }
+  }
+  const auto refusals = askEngine(config.worker, checks, std::nullopt).refusals;
+  for (std::size_t k = 0; k < refusals.size(); ++k) {
+    if (refusals[k]) rethrowFromStudyRoot(*refusals[k], checkKeys[k], checkPrefix[k]);
+  }
+  plan.study.id = sha256Hex(identity).substr(0, kIdLength);
+  plan.study.name = f.name;
+  plan.study.spec = schema::canonicalText(spec);
+  return plan;
+}
+
+}  // namespace
+
+StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
+  if (!spec.is_object()) throw ConfigError("", "a study spec must be a JSON object");
+  const StudyFields f = studyFields(spec.get_object(), config);
+  if (f.kind == kStudyKindSpeedAccuracy) {
+    if (f.series != nullptr) throw ConfigError("series", "a speed-accuracy study takes no series");
+    if (!f.sweep.empty()) throw ConfigError("sweep", "a speed-accuracy study takes no sweep");
+    StudyPlan plan = planSpeedAccuracy(f.name, f.base, f.analysis, f.speedAccuracy, spec, config);
+    for (schema::NewJob& job : plan.jobs) job.executorRequest = f.executorRequest;
+    return plan;
+  }
+  if (f.speedAccuracy != nullptr) {
+    throw ConfigError("speed_accuracy", "speed_accuracy needs \"kind\": \"speed-accuracy\"");
+  }
+
+  if (f.series != nullptr) return planSeries(f, spec, config);
+
+  StudyPlan plan;
+  const std::string canonicalAnalysis = schema::canonicalText(f.analysis);
+  SweepExpansion expansion =
+      expandSweep(f.base, f.sweep, canonicalAnalysis, f.executorRequest, config, "");
+  plan.sweptKeys = std::move(expansion.sweptKeys);
+  plan.jobs = std::move(expansion.jobs);
+  std::vector<EngineJobCheck> checks = std::move(expansion.checks);
+  std::string identity = "granular-study\n" + f.name + "\n" + canonicalAnalysis + "\n";
+  for (const schema::NewJob& job : plan.jobs) identity += job.hash + "\n";
   for (const auto& refusal : askEngine(config.worker, checks, std::nullopt).refusals) {
     if (refusal) rethrowFromStudyRoot(*refusal, plan.sweptKeys);
   }

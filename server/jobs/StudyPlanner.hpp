@@ -27,6 +27,8 @@ struct StudyLimits {
   static constexpr std::size_t kMaxJobs = 1000;
   static constexpr std::size_t kMaxNameLength = 200;
   static constexpr int kMaxJsonDepth = 16;
+  static constexpr std::size_t kMaxSeries = 32;            ///< entries of "series"
+  static constexpr std::size_t kMaxSeriesNameLength = 64;  ///< a series' "name"
 };
 
 /// What the planner needs from the daemon's configuration.
@@ -97,7 +99,12 @@ StudyPlan planSpeedAccuracy(const std::string& name, const boost::json::object& 
                             const boost::json::value& spec, const PlannerConfig& config);
 
 /// Plans a study from its JSON spec. Throws schema::ConfigError naming the field as a dotted
-/// path from the study's root ("base.mu", "sweep.seed", "analysis", "name", "executor.kind").
+/// path from the study's root ("base.mu", "sweep.seed", "analysis", "name", "executor.kind",
+/// "series[2].base.n"). A spec with "series" (a list of {"name", "base", "sweep"}, instead of
+/// a top-level base and sweep) plans each series like a base + sweep under the shared analysis
+/// and executor; each job's membership records {"series": name, its swept values}, and a job
+/// that several series hold is one job whose first membership lists the others under "also"
+/// (each {"series", swept values}).
 /// The executor block does not enter a job's identity: the same job gives the same contacts
 /// wherever it runs.
 StudyPlan planStudy(const boost::json::value& spec, const PlannerConfig& config);

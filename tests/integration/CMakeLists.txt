@@ -42,3 +42,11 @@ add_test(NAME integration.systemd_unit
           $<TARGET_FILE:granulard> $<TARGET_FILE:granular-worker>)
 set_tests_properties(integration.systemd_unit PROPERTIES LABELS integration TIMEOUT 60
                      SKIP_RETURN_CODE 77)
+
+# The reproduction report of the paper: a scaled-down copy of the quick study of
+# client/examples/silbert2002-quick.json through the daemon and granctl (report_it.py).
+add_test(NAME integration.granular_report
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/report_it.py silbert2002
+          --granulard $<TARGET_FILE:granulard> --worker $<TARGET_FILE:granular-worker>
+          --granctl $<TARGET_FILE:granctl>)
+set_tests_properties(integration.granular_report PROPERTIES LABELS integration TIMEOUT 600)

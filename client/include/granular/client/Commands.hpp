@@ -81,6 +81,17 @@ struct FetchPlotOptions {
 };
 int fetchPlotCommand(Context& ctx, const FetchPlotOptions& options);
 
+/// Options of `granctl fetch report STUDY_ID [-O FILE] [--force] [--json]`.
+struct FetchReportOptions {
+  std::string id;
+  std::string outFile;  ///< empty: report-STUDY_ID.html (.json with json); "-": stdout
+  bool force = false;   ///< overwrite an existing file
+  bool json = false;    ///< the report as JSON (report.json) instead of the HTML page
+};
+/// `granctl fetch report`: a study's reproduction report of the paper (GET
+/// /v1/studies/{id}/report or report.json), written to a file as `fetch plot` writes one.
+int fetchReportCommand(Context& ctx, const FetchReportOptions& options);
+
 /// `granctl cancel ID` (a job, or every unfinished job of a study).
 int cancelCommand(Context& ctx, const std::string& id);
 
