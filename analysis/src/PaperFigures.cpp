@@ -3,6 +3,7 @@
 // or scene. Drawn in memory under plplotMutex(), as every picture.
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <mutex>
 #include <optional>
@@ -220,6 +221,7 @@ Panel logForcePanel(const std::string& title, const std::string& xlabel) {
   p.ymin = -4.0;
   p.ymax = 0.5;
   p.logY = true;
+  p.legendPosition = PL_POSITION_BOTTOM | PL_POSITION_LEFT | PL_POSITION_INSIDE;
   return p;
 }
 
@@ -227,8 +229,8 @@ const double kMus[] = {0.0, 0.1, 0.5};
 
 std::string fig1(const ReproductionData& d) {
   Figure fig(1300, 540, 2);
-  Panel a =
-      logForcePanel("(a) Hertz 20d#(2217)20d against Hooke 40d#(2217)40d", "normal force f#dn#u");
+  Panel a = logForcePanel("(a) Hertz 20d#[0x00d7]20d against Hooke 40d#[0x00d7]40d",
+                          "normal force f#dn#u");
   const SeriesPoint* hertz = findPoint(d, kSeriesHertz, nullptr, 0.0);
   const SeriesPoint* flat = findPoint(d, kSeriesFlat, nullptr, 0.0);
   add(a, curveOf(hertz, "pfn.p", hertz ? hertz->scene : "hertz", a.missing), kRed, 0, 17);
@@ -249,15 +251,15 @@ std::string fig1(const ReproductionData& d) {
 
 std::string fig2(const ReproductionData& d) {
   Figure fig(760, 560);
-  Panel p = logForcePanel("P(f#dn#u): full (filled) and partial (open, shifted #(2217)10)",
+  Panel p = logForcePanel("P(f#dn#u): full (filled) and partial (open, shifted #[0x00d7]10)",
                           "normal force f#dn#u");
   p.ymax = 1.5;
   const SeriesPoint* flat = findPoint(d, kSeriesFlat, nullptr, 0.0);
   const std::string l = flat ? flat->scene : "flat";
   add(p, curveOf(flat, "pfn.p", "full, " + l, p.missing), kBlue, 0, 17);
   add(p, fitCurveOf(flat, "pfn", p.xmax, 1.0), kBlue, 1, 0, 1.5);
-  add(p, curveOf(flat, "pfn_partial.p", "partial (F#dn#u > mg), #(2217)10", p.missing, 10.0), kRed,
-      0, 4);
+  add(p, curveOf(flat, "pfn_partial.p", "partial (F#dn#u > mg), #[0x00d7]10", p.missing, 10.0),
+      kRed, 0, 4);
   add(p, fitCurveOf(flat, "pfn_partial", p.xmax, 10.0), kRed, 1, 0, 1.5);
   drawPanel(fig, p);
   return fig.svg();
@@ -396,9 +398,12 @@ std::string fig9(const ReproductionData& d) {
       const PLFLT ax[] = {x}, ay[] = {share};
       fig->col0(kBlack);
       fig->poin(1, ax, ay, 30);
+      fig->schr(0.0, 0.7);
       fig->ptex(
-          x + 0.1, 0.5 * (0.5 + share), 1.0, 0.0, 0.0,
-          ("50 % of the contacts: " + format("%.0f", 100.0 * share) + " % of the force").c_str());
+          2.3, 0.27, 1.0, 0.0, 0.0,
+          ("arrow: 50 % of the contacts, " + format("%.0f", 100.0 * share) + " % of the force")
+              .c_str());
+      fig->schr(0.0, 0.85);
       break;
     }
   }
@@ -428,19 +433,14 @@ std::string fig12(const ReproductionData& d) {
   return fig.svg();
 }
 
-/// An SVG document without its XML declaration, to nest inside another.
-std::string nestable(const std::string& svg) {
-  const auto start = svg.find("<svg");
-  return start == std::string::npos ? std::string() : svg.substr(start);
-}
-
-/// The width and height attributes of an SVG's root element (0 when absent).
+/// The width and height of an SVG's root element in user units (0 when absent).
 std::pair<double, double> svgSize(const std::string& svg) {
+  const std::string root = svg.substr(0, svg.find('>', svg.find("<svg")));
   auto attribute = [&](const char* name) {
     const std::string key = std::string(" ") + name + "=\"";
-    const auto at = svg.find(key);
+    const auto at = root.find(key);
     if (at == std::string::npos) return 0.0;
-    return std::atof(svg.c_str() + at + key.size());
+    return std::atof(root.c_str() + at + key.size());
   };
   return {attribute("width"), attribute("height")};
 }
@@ -453,8 +453,10 @@ std::string fig13(const ReproductionData& d) {
     drawPanel(fig, p);
     return fig.svg();
   }
-  const auto [w1, h1] = svgSize(d.networkAbsoluteSvg);
-  const auto [w2, h2] = svgSize(d.networkNormalisedSvg);
+  const std::string left = embeddableSvg(d.networkAbsoluteSvg, "absolute");
+  const std::string right = embeddableSvg(d.networkNormalisedSvg, "normalised");
+  const auto [w1, h1] = svgSize(left);
+  const auto [w2, h2] = svgSize(right);
   const double width = w1 + w2, height = std::max(h1, h2) + 30.0;
   std::string out =
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" "
@@ -464,13 +466,41 @@ std::string fig13(const ReproductionData& d) {
       "\">\n<text x=\"10\" y=\"20\" font-family=\"sans-serif\" font-size=\"16\">"
       "Fig. 13, job " +
       d.networkJob + ": (left) F > 2 F&#772;, (right) f > 2</text>\n";
-  out += "<g transform=\"translate(0,30)\">" + nestable(d.networkAbsoluteSvg) + "</g>\n";
-  out += "<g transform=\"translate(" + format("%.0f", w1) + ",30)\">" +
-         nestable(d.networkNormalisedSvg) + "</g>\n</svg>\n";
+  out += "<g transform=\"translate(0,30)\">" + left + "</g>\n";
+  out += "<g transform=\"translate(" + format("%.0f", w1) + ",30)\">" + right + "</g>\n</svg>\n";
   return out;
 }
 
 }  // namespace
+
+std::string embeddableSvg(const std::string& svg, const std::string& idPrefix) {
+  const auto start = svg.find("<svg");
+  if (start == std::string::npos) return std::string();
+  std::string out = svg.substr(start);
+  // the root's width and height in user units
+  const auto rootEnd = out.find('>');
+  for (const char* name : {" width=\"", " height=\""}) {
+    const auto at = out.find(name);
+    if (at == std::string::npos || at > rootEnd) continue;
+    const auto close = out.find('"', at + std::char_traits<char>::length(name));
+    if (close != std::string::npos && close >= 2 && out.compare(close - 2, 2, "pt") == 0)
+      out.erase(close - 2, 2);
+  }
+  // the ids, and the references to them, made unique in the document
+  for (const std::string& from :
+       {std::string("id=\""), std::string("url(#"), std::string("href=\"#")}) {
+    const std::string to = from + idPrefix + "-";
+    std::size_t at = out.find(from);
+    while (at != std::string::npos) {
+      // "id=" as an attribute of its own, not the end of another attribute's name
+      const bool attribute =
+          from != "id=\"" || (at > 0 && std::isspace(static_cast<unsigned char>(out[at - 1])));
+      if (attribute) out.replace(at, from.size(), to);
+      at = out.find(from, at + (attribute ? to.size() : from.size()));
+    }
+  }
+  return out;
+}
 
 const std::vector<PaperFigure>& paperFigures() { return kFigures; }
 

@@ -30,7 +30,8 @@ json::value number(double x) { return std::isfinite(x) ? json::value(x) : json::
 
 std::string numberText(double x) { return schema::formatNumber(x); }
 
-/// The scene of a job in words, from its canonical params.
+/// The scene of a job in words, from its canonical params: "hooke rough 20x20, N = 20000"
+/// ("flat" for periodic-flat, "cylinder D = 20").
 std::string sceneWords(const json::value& params) {
   if (!params.is_object()) return "";
   const json::object& p = params.get_object();
@@ -42,15 +43,19 @@ std::string sceneWords(const json::value& params) {
     const json::value* v = p.if_contains(key);
     return v && v->is_number() ? numberText(v->to_number<double>()) : std::string("?");
   };
-  std::string out = text("law") + ", " + text("scene");
-  if (text("scene") == "cylinder") {
-    out += " D = " + num("diameter");
-  } else if (const json::value* box = p.if_contains("box");
-             box && box->is_array() && box->get_array().size() == 2) {
-    out += " " + numberText(box->get_array()[0].to_number<double>()) + "x" +
-           numberText(box->get_array()[1].to_number<double>());
+  const std::string scene = text("scene");
+  std::string out = text("law") + " ";
+  if (scene == "cylinder") {
+    out += "cylinder D = " + num("diameter");
+  } else {
+    out += scene == "periodic-flat" ? "flat" : "rough";
+    if (const json::value* box = p.if_contains("box");
+        box && box->is_array() && box->get_array().size() == 2) {
+      out += " " + numberText(box->get_array()[0].to_number<double>()) + "x" +
+             numberText(box->get_array()[1].to_number<double>());
+    }
   }
-  return out + ", N = " + num("n") + ", mu = " + num("mu");
+  return out + ", N = " + num("n");
 }
 
 std::string seriesNameOf(const json::object& membership) {
@@ -79,12 +84,6 @@ std::string htmlEscape(const std::string& text) {
     }
   }
   return out;
-}
-
-/// An SVG document without its XML declaration and doctype, to inline into HTML.
-std::string inlineSvg(const std::string& svg) {
-  const auto start = svg.find("<svg");
-  return start == std::string::npos ? std::string() : svg.substr(start);
 }
 
 }  // namespace
@@ -430,7 +429,8 @@ HttpResponse studyReportHtml(schema::Store& store, const schema::StudyRecord& st
             (n == 0 ? std::string("Sec. II") : "Fig. " + std::to_string(n)) + ": " +
             htmlEscape(str(f.at("title"))) + "</h2>\n";
     if (f.at("svg").is_string()) {
-      html += "<div class=\"figure\">" + inlineSvg(str(f.at("svg"))) + "</div>\n";
+      html += "<div class=\"figure\">" +
+              analysis::embeddableSvg(str(f.at("svg")), str(f.at("name"))) + "</div>\n";
     } else {
       html += "<p><em>" + htmlEscape(str(f.at("reason"))) + "</em></p>\n";
     }

@@ -21,6 +21,7 @@ import copy
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -181,6 +182,9 @@ def test_silbert2002(tmp):
             check('<section id="%s">' % name in html, "the HTML report lacks %s" % name)
         check(html.count("<svg") >= len(FIGURES) + 2, "the HTML report has %d svgs"
               % html.count("<svg"))
+        ids = re.findall(r'\sid="([^"]*)"', html)
+        check(len(ids) == len(set(ids)), "the HTML report repeats ids: %s"
+              % sorted({i for i in ids if ids.count(i) > 1})[:5])
         lowered = html.lower()
         check("<script" not in lowered and "src=" not in lowered and "href=" not in lowered and
               "<link" not in lowered, "the HTML report links or runs something")

@@ -32,3 +32,12 @@ target_compile_definitions(granular_static_files_tests PRIVATE
 add_dependencies(granular_static_files_tests granular-worker)
 granular_warnings(granular_static_files_tests)
 gtest_discover_tests(granular_static_files_tests PROPERTIES LABELS unit)
+
+# Studies of several series: planning and the memberships the report reads back.
+add_executable(granular_series_tests SeriesPlannerTest.cpp)
+target_link_libraries(granular_series_tests PRIVATE granular_server GTest::gtest_main)
+target_compile_definitions(granular_series_tests PRIVATE
+  GRANULAR_TEST_WORKER="$<TARGET_FILE:granular-worker>")
+add_dependencies(granular_series_tests granular-worker)
+granular_warnings(granular_series_tests)
+gtest_discover_tests(granular_series_tests PROPERTIES LABELS unit)

@@ -32,8 +32,7 @@ inline constexpr const char* kSeriesCylinder = "cylinder";
 struct SeriesPoint {
   std::map<std::string, double> values;     ///< swept numeric fields, e.g. {"mu": 0.5}
   std::string label;                        ///< "mu = 0.5", "n = 20000" or the series name
-  std::string scene;                        ///< the scene in words: "hertz, periodic-rough 20x20,
-                                            ///< N = 20000, mu = 0.5"
+  std::string scene;                        ///< the scene in words: "hertz rough 20x20, N = 20000"
   std::vector<schema::Statistics> samples;  ///< one per succeeded seed
   std::size_t jobs = 0;                     ///< jobs of the point
   std::size_t failed = 0;                   ///< failed or cancelled
@@ -159,5 +158,11 @@ bool hasSeriesFor(const PaperFigure& figure, const std::vector<std::string>& ser
 /// bars, the paper's axes, one curve per mu, N, law or scene. Curves of points without samples
 /// are left out and named under the plot. Throws std::invalid_argument for an unknown name.
 std::string drawPaperFigure(const std::string& name, const ReproductionData& data);
+
+/// An SVG document made ready to inline into another document (an HTML page, another SVG):
+/// no XML declaration, the root's width and height in user units (PLplot writes points), and
+/// every id, with the url(#...) and href="#..." that refer to it, prefixed by idPrefix + "-" so
+/// that several pictures in one document do not share ids.
+std::string embeddableSvg(const std::string& svg, const std::string& idPrefix);
 
 }  // namespace granular::analysis
