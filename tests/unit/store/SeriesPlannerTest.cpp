@@ -2,13 +2,22 @@
 /// of an error) and the memberships the report reads back.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <boost/json.hpp>
+#include <filesystem>
+#include <map>
 #include <string>
 
+#include "common/Metrics.hpp"
+#include "executors/Executor.hpp"
 #include "granular/schema/ConfigError.hpp"
+#include "http/Api.hpp"
 #include "http/Report.hpp"
+#include "jobs/JobManager.hpp"
 #include "jobs/StudyPlanner.hpp"
+
+namespace fs = std::filesystem;
 
 namespace json = boost::json;
 using namespace granular;
@@ -112,4 +121,128 @@ TEST(SeriesPlanner, MembershipsOfAPlainRecordAreItself) {
   EXPECT_EQ(one[0].at("mu"), 0.5);
   EXPECT_EQ(membershipsOf("").size(), 1u);
   EXPECT_TRUE(membershipsOf("not json")[0].empty());
+}
+
+namespace {
+
+/// The API over a store in a temporary directory; no job ever starts (no worker).
+struct ReportRig {
+  explicit ReportRig(const fs::path& dir)
+      : store((dir / "db.sqlite").string()),
+        jobs(store, executor, metrics, jobConfig(dir)),
+        api(store, jobs, metrics, apiConfig()) {}
+  static JobManagerConfig jobConfig(const fs::path& dir) {
+    JobManagerConfig c;
+    c.dataDir = dir;
+    c.worker = "/nonexistent";
+    return c;
+  }
+  static ApiConfig apiConfig() {
+    ApiConfig c;
+    c.planner = config();
+    return c;
+  }
+  HttpResponse get(const std::string& path) {
+    HttpRequest r;
+    r.method = "GET";
+    r.path = path;
+    std::string route;
+    return api.handle(r, route);
+  }
+  /// Stores a succeeded result whose packing block has this phi_bulk.
+  void succeed(const std::string& job, double phi) {
+    ASSERT_TRUE(store.markRunning(job, "local", 1));
+    auto ingest = store.beginIngest(job);
+    ASSERT_TRUE(ingest->commit(
+        "succeeded", "{}", schema::jsonText(json::object{{"n", 100}, {"phi_bulk", phi}}), "{}"));
+  }
+  schema::Store store;
+  Metrics metrics;
+  LocalExecutor executor;
+  JobManager jobs;
+  Api api;
+};
+
+}  // namespace
+
+TEST(ReportApi, FiguresAndReportOfAStudyWithSeries) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("granular-report-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    ReportRig rig(dir);
+    HttpRequest post;
+    post.method = "POST";
+    post.path = "/v1/studies";
+    post.body = kTwoSeries;
+    std::string route;
+    const HttpResponse created = rig.api.handle(post, route);
+    ASSERT_EQ(created.status, 202) << created.body;
+    const json::object study = json::parse(created.body).as_object();
+    const std::string id(study.at("id").as_string());
+    const json::array& jobs = study.at("jobs").as_array();
+    ASSERT_EQ(jobs.size(), 6u);
+    // friction mu = 0: two seeds with phi 0.60 and 0.62
+    rig.succeed(std::string(jobs[0].at("id").as_string()), 0.60);
+    rig.succeed(std::string(jobs[1].at("id").as_string()), 0.62);
+
+    // the figures of the friction series are listed; Fig. 1 needs series this study lacks
+    const json::value plots = json::parse(rig.get("/v1/studies/" + id + "/plots").body);
+    const json::array& names = plots.at("plots").as_array();
+    EXPECT_NE(std::find(names.begin(), names.end(), json::value("fig4")), names.end());
+    EXPECT_NE(std::find(names.begin(), names.end(), json::value("fig3")), names.end());
+    EXPECT_EQ(std::find(names.begin(), names.end(), json::value("fig1")), names.end());
+    const HttpResponse fig4 = rig.get("/v1/studies/" + id + "/plots/fig4.svg");
+    EXPECT_EQ(fig4.status, 200);
+    EXPECT_EQ(fig4.contentType, "image/svg+xml");
+    const HttpResponse fig1 = rig.get("/v1/studies/" + id + "/plots/fig1.svg");
+    EXPECT_EQ(fig1.status, 409);
+    EXPECT_NE(fig1.body.find("missing_series"), std::string::npos);
+    EXPECT_NE(fig1.body.find("hertz, flat, cylinder"), std::string::npos) << fig1.body;
+    EXPECT_EQ(rig.get("/v1/studies/" + id + "/plots/fig10.svg").status, 404);
+
+    // the results group by series; the shared jobs count in both series
+    const json::value results = json::parse(rig.get("/v1/studies/" + id + "/results").body);
+    std::size_t sizeGroups = 0;
+    for (const auto& g : results.at("groups").as_array()) {
+      if (g.at("params").at("series") == "size") {
+        ++sizeGroups;
+        EXPECT_EQ(g.at("jobs").as_array().size(), 2u);
+      }
+    }
+    EXPECT_EQ(sizeGroups, 2u);
+
+    const HttpResponse report = rig.get("/v1/studies/" + id + "/report.json");
+    ASSERT_EQ(report.status, 200) << report.body;
+    const json::object r = json::parse(report.body).as_object();
+    std::map<std::string, json::object> claims;
+    for (const auto& c : r.at("claims").as_array())
+      claims[std::string(c.at("id").as_string())] = c.as_object();
+    // phi 0.61 +- 0.01 against the paper's 0.60
+    const json::object& phi = claims.at("sec2.phi.mu0");
+    EXPECT_EQ(phi.at("verdict"), "agrees");
+    EXPECT_NEAR(phi.at("ours").at("mean").as_double(), 0.61, 1e-12);
+    EXPECT_NEAR(phi.at("ours").at("standard_error").as_double(), 0.01, 1e-12);
+    EXPECT_NE(std::string(claims.at("sec2.phi.mu0.5").at("reason").as_string()).find("not run yet"),
+              std::string::npos);
+    EXPECT_NE(std::string(claims.at("fig2.full.beta").at("reason").as_string()).find("\"flat\""),
+              std::string::npos);
+    for (const auto& f : r.at("figures").as_array()) {
+      const std::string name(f.at("name").as_string());
+      if (name == "fig1" || name == "fig2" || name == "fig13") {
+        EXPECT_TRUE(f.at("svg").is_null()) << name;
+        EXPECT_TRUE(f.at("reason").is_string()) << name;
+      } else if (name == "fig4") {
+        EXPECT_TRUE(f.at("svg").is_string());
+      }
+    }
+    const HttpResponse html = rig.get("/v1/studies/" + id + "/report");
+    EXPECT_EQ(html.status, 200);
+    EXPECT_EQ(html.contentType, "text/html; charset=utf-8");
+    EXPECT_NE(html.body.find("<section id=\"fig4\">"), std::string::npos);
+    EXPECT_EQ(html.body.find("<script"), std::string::npos);
+    EXPECT_EQ(rig.get("/v1/studies/0000000000000000/report").status, 404);
+  }
+  fs::remove_all(dir);
 }
