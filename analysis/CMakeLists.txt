@@ -14,7 +14,9 @@ add_library(granular_analysis
   src/Networks.cpp
   src/Aggregate.cpp
   src/Warnings.cpp
-  src/Plots.cpp)
+  src/Plots.cpp
+  src/PaperFigures.cpp
+  src/PaperClaims.cpp)
 target_include_directories(granular_analysis PUBLIC include)
 target_link_libraries(granular_analysis
   PUBLIC granular_schema

@@ -9,6 +9,7 @@ add_library(granular_server STATIC
   http/StudyCache.cpp
   http/Access.cpp
   common/TokenFile.cpp
+  http/Report.cpp
   http/StaticFiles.cpp
   http/HttpServer.cpp
   jobs/Sha256.cpp

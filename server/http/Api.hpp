@@ -100,6 +100,9 @@ class Api {
   /// make() under key, or the response it made before at the study's current fingerprint.
   template <class Make>
   HttpResponse cachedForStudy(const std::string& id, const std::string& key, Make make) const;
+  /// GET /v1/studies/{id}/report.json and /report (html): the paper's figures and claims
+  /// beside ours (Report.hpp).
+  HttpResponse studyReport(const std::string& id, bool html) const;
   /// A speed-accuracy study's "stability" (the probe job's stored picture) or "speed-accuracy"
   /// (drawn in memory from the stored runs); 409 until there is something to draw.
   HttpResponse speedAccuracyPlot(const schema::StudyRecord& study, const std::string& name) const;

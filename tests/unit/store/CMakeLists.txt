@@ -42,3 +42,12 @@ target_compile_definitions(granular_jobmanager_tests PRIVATE
                            GRANULAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 granular_warnings(granular_jobmanager_tests)
 gtest_discover_tests(granular_jobmanager_tests PROPERTIES LABELS unit)
+
+# Studies of several series: planning and the memberships the report reads back.
+add_executable(granular_series_tests SeriesPlannerTest.cpp)
+target_link_libraries(granular_series_tests PRIVATE granular_server GTest::gtest_main)
+target_compile_definitions(granular_series_tests PRIVATE
+  GRANULAR_TEST_WORKER="$<TARGET_FILE:granular-worker>")
+add_dependencies(granular_series_tests granular-worker)
+granular_warnings(granular_series_tests)
+gtest_discover_tests(granular_series_tests PROPERTIES LABELS unit)
