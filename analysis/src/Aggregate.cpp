@@ -16,13 +16,50 @@ namespace {
 
 using Curve = FlatSample::Curve;
 
-/// Scalars and curves of one sample: the packing scalars and every registered statistic's.
-FlatSample flatten(const schema::Statistics& s) {
-  FlatSample out;
-  PackingScalarsStatistic::flatten(s.packing, out);
-  for (const StatisticEntry* entry : statisticEntries()) entry->flatten(s, out);
+/// The numbers of a list (Missing ones NaN).
+std::vector<double> listNumbers(const SampleField& list) {
+  std::vector<double> out;
+  out.reserve(list.items.size());
+  for (const SampleField& item : list.items) out.push_back(item.value);
   return out;
 }
+
+/// Adds field, at dotted path, to out: a number (or a Missing one, NaN) is a scalar, an
+/// object's members recurse, a list marked along() is a curve over its sibling list.
+void flattenInto(const std::string& path, const SampleField& field, FlatSample& out) {
+  using K = SampleField::Kind;
+  if (field.kind == K::Number || field.kind == K::Missing) {
+    out.scalars[path] = field.value;
+    return;
+  }
+  if (field.kind != K::Object) return;
+  for (const auto& [key, member] : field.members) {
+    const std::string at = path.empty() ? key : path + "." + key;
+    if (member.kind != K::List) {
+      flattenInto(at, member, out);
+      continue;
+    }
+    if (member.axis.empty()) continue;
+    for (const auto& [xKey, x] : field.members) {
+      if (xKey == member.axis && x.kind == K::List) {
+        out.curves[at] = Curve{member.axis, listNumbers(x), listNumbers(member)};
+      }
+    }
+  }
+}
+
+}  // namespace
+
+FlatSample flattenSample(const schema::Statistics& s) {
+  FlatSample out;
+  flattenInto("packing", PackingScalarsStatistic::sample(s.packing), out);
+  SampleField block = SampleField::object();
+  for (const StatisticEntry* entry : statisticEntries()) entry->sample(s, block);
+  flattenInto("", block, out);
+  return out;
+}
+
+namespace {
 
 /// Mean and standard error of values by the seed aggregation, NaN skipped.
 schema::AggregatedScalar meanAndError(const std::vector<double>& values) {
@@ -132,6 +169,11 @@ SampleField SampleField::object() {
   return out;
 }
 
+SampleField SampleField::along(std::string abscissa) && {
+  axis = std::move(abscissa);
+  return std::move(*this);
+}
+
 SampleField& SampleField::add(std::string key, SampleField field) {
   members.emplace_back(std::move(key), std::move(field));
   return members.back().second;
@@ -233,7 +275,7 @@ schema::StatisticsAggregate aggregate(const std::vector<schema::Statistics>& sam
   out.samples = samples.size();
   std::vector<FlatSample> flat;
   flat.reserve(samples.size());
-  for (const schema::Statistics& s : samples) flat.push_back(flatten(s));
+  for (const schema::Statistics& s : samples) flat.push_back(flattenSample(s));
 
   std::map<std::string, std::vector<double>> scalarValues;
   for (const FlatSample& f : flat) {

@@ -42,11 +42,6 @@ void ContactAnglesStatistic::plot(const Result& a, const PlotContext&, std::vect
   out.push_back({kName, plotAngles(a)});
 }
 
-void ContactAnglesStatistic::flatten(const Result& a, FlatSample& sample) {
-  sample.curves["contact_angles.all"] = FlatSample::Curve{"theta_deg", a.thetaDeg, a.all};
-  sample.curves["contact_angles.strong"] = FlatSample::Curve{"theta_deg", a.thetaDeg, a.strong};
-}
-
 NetworksStatistic::NetworksStatistic(const AnalysisConfig& config)
     : Statistic(config), m_fcutGrid(config.fcutGrid) {
   if (m_fcutGrid.empty()) rejectConfig("fcutGrid.size", 0, ">= 1");
@@ -69,18 +64,6 @@ void NetworksStatistic::plot(const Result& n, const PlotContext&, std::vector<Pi
   out.push_back({kName, plotNetworks(n)});
 }
 
-void NetworksStatistic::flatten(const Result& n, FlatSample& sample) {
-  auto& c = sample.curves;
-  c["networks.contacts_above"] = FlatSample::Curve{"fcut", n.fcut, n.contactsAbove};
-  c["networks.contacts_below"] = FlatSample::Curve{"fcut", n.fcut, n.contactsBelow};
-  c["networks.force_above"] = FlatSample::Curve{"fcut", n.fcut, n.forceAbove};
-  c["networks.force_below"] = FlatSample::Curve{"fcut", n.fcut, n.forceBelow};
-  c["networks.coordination"] = FlatSample::Curve{"fcut", n.fcut, n.coordination};
-  c["networks.mean_cluster_size"] = FlatSample::Curve{"fcut", n.fcut, n.meanClusterSize};
-  c["networks.largest_cluster"] = FlatSample::Curve{
-      "fcut", n.fcut, std::vector<double>(n.largestCluster.begin(), n.largestCluster.end())};
-}
-
 const StatisticEntry& contactAnglesStatistic() {
   static const StatisticEntry entry = entryOf<ContactAnglesStatistic>();
   return entry;
@@ -93,8 +76,8 @@ const StatisticEntry& networksStatistic() {
 SampleField ContactAnglesStatistic::sample(const Result& a) {
   SampleField o = SampleField::object();
   o.add("theta_deg", SampleField::numbers(a.thetaDeg));
-  o.add("all", SampleField::numbers(a.all));
-  o.add("strong", SampleField::numbers(a.strong));
+  o.add("all", SampleField::numbers(a.all).along("theta_deg"));
+  o.add("strong", SampleField::numbers(a.strong).along("theta_deg"));
   o.add("fcut", SampleField::number(a.fcut));
   o.add("bin_width_deg", SampleField::number(a.binWidthDeg));
   o.add("all_count", SampleField::count(a.allCount));
@@ -105,13 +88,13 @@ SampleField ContactAnglesStatistic::sample(const Result& a) {
 SampleField NetworksStatistic::sample(const Result& n) {
   SampleField o = SampleField::object();
   o.add("fcut", SampleField::numbers(n.fcut));
-  o.add("contacts_above", SampleField::numbers(n.contactsAbove));
-  o.add("force_above", SampleField::numbers(n.forceAbove));
-  o.add("coordination", SampleField::numbers(n.coordination));
-  o.add("mean_cluster_size", SampleField::numbers(n.meanClusterSize));
-  o.add("contacts_below", SampleField::numbers(n.contactsBelow));
-  o.add("force_below", SampleField::numbers(n.forceBelow));
-  o.add("largest_cluster", SampleField::counts(n.largestCluster));
+  o.add("contacts_above", SampleField::numbers(n.contactsAbove).along("fcut"));
+  o.add("force_above", SampleField::numbers(n.forceAbove).along("fcut"));
+  o.add("coordination", SampleField::numbers(n.coordination).along("fcut"));
+  o.add("mean_cluster_size", SampleField::numbers(n.meanClusterSize).along("fcut"));
+  o.add("contacts_below", SampleField::numbers(n.contactsBelow).along("fcut"));
+  o.add("force_below", SampleField::numbers(n.forceBelow).along("fcut"));
+  o.add("largest_cluster", SampleField::counts(n.largestCluster).along("fcut"));
   o.add("clusters", SampleField::counts(n.clusters));
   o.add("particles", SampleField::counts(n.particles));
   return o;

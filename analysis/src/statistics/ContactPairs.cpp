@@ -28,11 +28,6 @@ void ForceCorrelationStatistic::plot(const Result& fc, const PlotContext&,
   out.push_back({kName, plotForceCorrelation(fc)});
 }
 
-void ForceCorrelationStatistic::flatten(const Result& fc, FlatSample& sample) {
-  sample.curves["force_correlation.normal"] = FlatSample::Curve{"r", fc.r, fc.normal};
-  sample.curves["force_correlation.tangential"] = FlatSample::Curve{"r", fc.r, fc.tangential};
-}
-
 ContactRdfStatistic::ContactRdfStatistic(const AnalysisConfig& config) : Statistic(config) {
   PairConfig::from(config);
 }
@@ -44,10 +39,6 @@ std::optional<schema::ContactRdf> ContactRdfStatistic::compute(
 
 void ContactRdfStatistic::plot(const Result& rdf, const PlotContext&, std::vector<Picture>& out) {
   out.push_back({kName, plotRdf(rdf)});
-}
-
-void ContactRdfStatistic::flatten(const Result& rdf, FlatSample& sample) {
-  sample.curves["contact_rdf.g"] = FlatSample::Curve{"r", rdf.r, rdf.g};
 }
 
 const StatisticEntry& forceCorrelationStatistic() {
@@ -62,8 +53,8 @@ const StatisticEntry& contactRdfStatistic() {
 SampleField ForceCorrelationStatistic::sample(const Result& fc) {
   SampleField o = SampleField::object();
   o.add("r", SampleField::numbers(fc.r));
-  o.add("normal", SampleField::numbers(fc.normal));
-  o.add("tangential", SampleField::numbers(fc.tangential));
+  o.add("normal", SampleField::numbers(fc.normal).along("r"));
+  o.add("tangential", SampleField::numbers(fc.tangential).along("r"));
   o.add("pairs", SampleField::counts(fc.pairs));
   o.add("bin_width", SampleField::number(fc.binWidth));
   return o;
@@ -72,7 +63,7 @@ SampleField ForceCorrelationStatistic::sample(const Result& fc) {
 SampleField ContactRdfStatistic::sample(const Result& rdf) {
   SampleField o = SampleField::object();
   o.add("r", SampleField::numbers(rdf.r));
-  o.add("g", SampleField::numbers(rdf.g));
+  o.add("g", SampleField::numbers(rdf.g).along("r"));
   o.add("bin_width", SampleField::number(rdf.binWidth));
   o.add("points", SampleField::count(rdf.points));
   o.add("density", SampleField::number(rdf.density));

@@ -66,24 +66,6 @@ HistogramConfig HistogramConfig::from(const AnalysisConfig& config) {
   return h;
 }
 
-void flattenDistribution(const std::string& name, const schema::ForceDistribution& d,
-                         FlatSample& out) {
-  out.curves[name + ".p"] = FlatSample::Curve{"f", d.f, d.p};
-  out.scalars[name + ".samples"] = static_cast<double>(d.samples);
-  out.scalars[name + ".mean_force"] = d.meanForce;
-  if (d.fit) {
-    out.scalars[name + ".fit.a"] = d.fit->a;
-    out.scalars[name + ".fit.b"] = d.fit->b;
-    out.scalars[name + ".fit.beta"] = d.fit->beta;
-    out.scalars[name + ".fit.deviance_per_dof"] = d.fit->deviancePerDof;
-    out.scalars[name + ".fit.reduced_chi_square"] = d.fit->reducedChiSquare;
-  }
-  if (d.partial) {
-    out.scalars[name + ".partial.excluded_fraction"] = d.partial->excludedFraction;
-    out.scalars[name + ".partial.bulk_mean_force"] = d.partial->bulkMeanForce;
-  }
-}
-
 std::optional<schema::ForceDistribution> PfnStatistic::compute(const PackingContext& c) const {
   return distribution(bulkValues(c.pp, c.pp.fn), c.pp.meanFn, c.pp.normalisation, m_histogram);
 }
@@ -189,7 +171,7 @@ const StatisticEntry& pfnWallStatistic() {
 SampleField sampleDistribution(const schema::ForceDistribution& d) {
   SampleField o = SampleField::object();
   o.add("f", SampleField::numbers(d.f));
-  o.add("p", SampleField::numbers(d.p));
+  o.add("p", SampleField::numbers(d.p).along("f"));
   if (d.fit) {
     const schema::ForceLawFit& fit = *d.fit;
     SampleField f = SampleField::object();

@@ -81,11 +81,6 @@ void ForceProfileStatistic::plot(const Result& profile, const PlotContext&,
   out.push_back({kName, fig.svg()});
 }
 
-void ForceProfileStatistic::flatten(const Result& profile, FlatSample& sample) {
-  sample.curves["force_profile.f_mean"] = FlatSample::Curve{"z", profile.z, profile.fMean};
-  sample.scalars["force_profile.mean_force"] = profile.meanForce;
-}
-
 const StatisticEntry& forceProfileStatistic() {
   static const StatisticEntry entry = entryOf<ForceProfileStatistic>();
   return entry;
@@ -94,7 +89,7 @@ const StatisticEntry& forceProfileStatistic() {
 SampleField ForceProfileStatistic::sample(const Result& profile) {
   SampleField o = SampleField::object();
   o.add("z", SampleField::numbers(profile.z));
-  o.add("f_mean", SampleField::numbers(profile.fMean));
+  o.add("f_mean", SampleField::numbers(profile.fMean).along("z"));
   o.add("f_stderr", SampleField::numbers(profile.fStderr));
   o.add("counts", SampleField::counts(profile.counts));
   o.add("slab_width", SampleField::number(profile.slabWidth));

@@ -149,21 +149,6 @@ std::optional<schema::PackingScalars> PackingScalarsStatistic::compute(
   return packingScalars(context);
 }
 
-void PackingScalarsStatistic::flatten(const Result& p, FlatSample& sample) {
-  auto& s = sample.scalars;
-  s["packing.n"] = static_cast<double>(p.n);
-  s["packing.phi_bulk"] = p.phiBulk;
-  s["packing.z_mean"] = p.zMean;
-  s["packing.z_mean_no_rattlers"] = p.zMeanNoRattlers;
-  s["packing.rattler_fraction"] = p.rattlerFraction;
-  s["packing.height"] = p.height;
-  s["packing.contacts"] = static_cast<double>(p.contacts);
-  s["packing.wall_contacts"] = static_cast<double>(p.wallContacts);
-  s["packing.coulomb_fraction"] = p.coulombFraction;
-  s["packing.bulk_particles"] = static_cast<double>(p.bulkParticles);
-  s["packing.bulk_contacts"] = static_cast<double>(p.bulkContacts);
-}
-
 SampleField PackingScalarsStatistic::sample(const Result& p) {
   SampleField o = SampleField::object();
   o.add("n", SampleField::count(p.n));

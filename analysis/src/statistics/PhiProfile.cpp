@@ -18,10 +18,6 @@ void PhiProfileStatistic::plot(const Result& profile, const PlotContext& context
   out.push_back({kName, plotProfile(profile, context.stats.packing)});
 }
 
-void PhiProfileStatistic::flatten(const Result& profile, FlatSample& sample) {
-  sample.curves["phi_profile.phi"] = FlatSample::Curve{"z", profile.z, profile.phi};
-}
-
 const StatisticEntry& phiProfileStatistic() {
   static const StatisticEntry entry = entryOf<PhiProfileStatistic>();
   return entry;
@@ -30,7 +26,7 @@ const StatisticEntry& phiProfileStatistic() {
 SampleField PhiProfileStatistic::sample(const Result& profile) {
   SampleField o = SampleField::object();
   o.add("z", SampleField::numbers(profile.z));
-  o.add("phi", SampleField::numbers(profile.phi));
+  o.add("phi", SampleField::numbers(profile.phi).along("z"));
   o.add("bin_width", SampleField::number(profile.binWidth));
   return o;
 }

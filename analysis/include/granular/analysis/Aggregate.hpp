@@ -1,8 +1,9 @@
 #pragma once
 /// Study-level statistics: mean and standard error over seeds, and side by side across a
-/// swept parameter. What each statistic contributes is its sample() (aggregateSeeds, the
-/// study results) and its flatten() (aggregate, the study plots) (Statistic.hpp). Both take
-/// the standard error as sqrt(sum (x - mean)^2 / (n - 1)) / sqrt(n).
+/// swept parameter. What each statistic contributes is its sample() (Statistic.hpp), read as
+/// it is by aggregateSeeds (the study results) and through flattenSample by aggregate (the
+/// study plots); both take the mean and the standard error sqrt(sum (x - mean)^2 / (n - 1)) /
+/// sqrt(n) of aggregateFields.
 
 #include <utility>
 #include <vector>
@@ -19,6 +20,12 @@ namespace granular::analysis {
 /// points inside its own range. NaN values are skipped. Keys are dotted result paths
 /// ("packing.phi_bulk", "pfn.fit.beta", "pfn.p", "networks.coordination").
 schema::StatisticsAggregate aggregate(const std::vector<schema::Statistics>& samples);
+
+/// The scalars and curves of one sample for the study plots, from the same sample() fields the
+/// study results aggregate: every number under its dotted result path ("packing.phi_bulk",
+/// "pfn.fit.beta"; null ones NaN), every list a statistic marks along() a curve over its
+/// sibling abscissa ("pfn.p" over "f").
+FlatSample flattenSample(const schema::Statistics& s);
 
 /// The seed aggregate of the job results of one parameter point, field by field in the order of
 /// the first sample: a number (counts and yes/no flags too, the latter as 0/1) present and

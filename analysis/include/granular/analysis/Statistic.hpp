@@ -74,7 +74,8 @@ struct PlotContext {
 };
 
 /// One sample's scalars and curves under their dotted result paths ("packing.phi_bulk",
-/// "pfn.p"), the input of the seed aggregation.
+/// "pfn.p"), as the study plots read them: made from the sample() fields by flattenSample
+/// (Aggregate.hpp), every number a scalar, every list marked along() a curve.
 struct FlatSample {
   /// A curve: its abscissa's name and values.
   struct Curve {
@@ -96,6 +97,9 @@ struct SampleField {
   std::string text;                                          ///< Text
   std::vector<SampleField> items;                            ///< List
   std::vector<std::pair<std::string, SampleField>> members;  ///< Object, in order
+  /// List: the sibling list of the same object that is its abscissa, so that the study plots
+  /// see a curve (e.g. "f" for pfn.p); "" for a list that is no curve.
+  std::string axis;
 
   /// A number; Missing when v is not finite.
   static SampleField number(double v);
@@ -113,6 +117,8 @@ struct SampleField {
   static SampleField object();
   /// Appends the member key (an Object's) and returns it.
   SampleField& add(std::string key, SampleField field);
+  /// This list as a curve over its sibling list `abscissa` (see axis).
+  SampleField along(std::string abscissa) &&;
 };
 
 /// A registered statistic, type-erased (see entryOf).
@@ -125,8 +131,6 @@ struct StatisticEntry {
   void (*compute)(const PackingContext& context, schema::Statistics& stats);
   /// Appends its pictures when context.stats holds it.
   void (*draw)(const PlotContext& context, std::vector<Picture>& pictures);
-  /// Adds its scalars and curves when stats holds it.
-  void (*flatten)(const schema::Statistics& stats, FlatSample& sample);
   /// Adds block[name] = its fields, named and ordered as in the job results, when stats holds
   /// it (the input of aggregateSeeds).
   void (*sample)(const schema::Statistics& stats, SampleField& block);
@@ -154,8 +158,9 @@ class Statistic {
 /// AnalysisConfig that validates (StatisticConfigError), std::optional<Result>
 /// compute(const PackingContext&) const, static slot(Statistics&) / slot(const Statistics&)
 /// (where its result lives), static plot(const Result&, const PlotContext&,
-/// std::vector<Picture>&), static flatten(const Result&, FlatSample&) and static
-/// sample(const Result&) -> SampleField (its fields as its JSON mapping writes them).
+/// std::vector<Picture>&) and static sample(const Result&) -> SampleField (its fields as its
+/// JSON mapping writes them, its curves marked with along(); the one view of it that the seed
+/// aggregation reads, for the study results and the study plots alike).
 template <class S>
 StatisticEntry entryOf() {
   return StatisticEntry{S::kName,
@@ -167,9 +172,6 @@ StatisticEntry entryOf() {
                         [](const PlotContext& context, std::vector<Picture>& pictures) {
                           if (const auto& result = S::slot(context.stats))
                             S::plot(*result, context, pictures);
-                        },
-                        [](const schema::Statistics& stats, FlatSample& sample) {
-                          if (const auto& result = S::slot(stats)) S::flatten(*result, sample);
                         },
                         [](const schema::Statistics& stats, SampleField& block) {
                           if (const auto& result = S::slot(stats))

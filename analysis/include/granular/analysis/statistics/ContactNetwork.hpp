@@ -20,8 +20,6 @@ class ContactAnglesStatistic : public Statistic<ContactAnglesStatistic, schema::
   static const std::optional<Result>& slot(const schema::Statistics& s) { return s.contactAngles; }
   /// contact_angles.svg.
   static void plot(const Result& a, const PlotContext& context, std::vector<Picture>& out);
-  /// Curves contact_angles.all and .strong (x "theta_deg").
-  static void flatten(const Result& a, FlatSample& sample);
   /// Its fields as its JSON mapping writes them (the seed aggregation's input).
   static SampleField sample(const Result& a);
 
@@ -44,9 +42,6 @@ class NetworksStatistic : public Statistic<NetworksStatistic, schema::ForceNetwo
   static const std::optional<Result>& slot(const schema::Statistics& s) { return s.networks; }
   /// networks.svg.
   static void plot(const Result& n, const PlotContext& context, std::vector<Picture>& out);
-  /// Curves networks.{contacts,force}_{above,below}, .coordination, .mean_cluster_size,
-  /// .largest_cluster (x "fcut").
-  static void flatten(const Result& n, FlatSample& sample);
   /// Its fields as its JSON mapping writes them (the seed aggregation's input).
   static SampleField sample(const Result& n);
 

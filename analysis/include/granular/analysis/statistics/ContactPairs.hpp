@@ -31,8 +31,6 @@ class ForceCorrelationStatistic
   }
   /// force_correlation.svg.
   static void plot(const Result& fc, const PlotContext& context, std::vector<Picture>& out);
-  /// Curves force_correlation.normal and .tangential (x "r").
-  static void flatten(const Result& fc, FlatSample& sample);
   /// Its fields as its JSON mapping writes them (the seed aggregation's input).
   static SampleField sample(const Result& fc);
 };
@@ -51,8 +49,6 @@ class ContactRdfStatistic : public Statistic<ContactRdfStatistic, schema::Contac
   static const std::optional<Result>& slot(const schema::Statistics& s) { return s.contactRdf; }
   /// contact_rdf.svg.
   static void plot(const Result& rdf, const PlotContext& context, std::vector<Picture>& out);
-  /// Curve contact_rdf.g (x "r").
-  static void flatten(const Result& rdf, FlatSample& sample);
   /// Its fields as its JSON mapping writes them (the seed aggregation's input).
   static SampleField sample(const Result& rdf);
 };

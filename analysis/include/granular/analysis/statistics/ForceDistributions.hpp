@@ -21,12 +21,6 @@ struct HistogramConfig {
 /// The fields of a P(f) as its JSON mapping writes them (the seed aggregation's input).
 SampleField sampleDistribution(const schema::ForceDistribution& d);
 
-/// Curve NAME.p and scalars NAME.samples, NAME.mean_force, NAME.fit.{a, b, beta,
-/// deviance_per_dof, reduced_chi_square} (and NAME.partial.{excluded_fraction,
-/// bulk_mean_force}) of the seed aggregation.
-void flattenDistribution(const std::string& name, const schema::ForceDistribution& d,
-                         FlatSample& sample);
-
 /// A P(f) statistic: Which picks the contact set and component (see the classes below).
 template <class Which>
 class ForceDistributionStatistic : public Statistic<Which, schema::ForceDistribution> {
@@ -36,10 +30,6 @@ class ForceDistributionStatistic : public Statistic<Which, schema::ForceDistribu
   explicit ForceDistributionStatistic(const AnalysisConfig& config)
       : Statistic<Which, schema::ForceDistribution>(config),
         m_histogram(HistogramConfig::from(config)) {}
-  /// flattenDistribution under the statistic's name.
-  static void flatten(const schema::ForceDistribution& d, FlatSample& sample) {
-    flattenDistribution(Which::kName, d, sample);
-  }
   /// sampleDistribution.
   static SampleField sample(const schema::ForceDistribution& d) { return sampleDistribution(d); }
 

@@ -25,8 +25,6 @@ class ForceProfileStatistic : public Statistic<ForceProfileStatistic, schema::Fo
   }
   /// force_profile.svg: mean f_n against height with its error bars.
   static void plot(const Result& profile, const PlotContext& context, std::vector<Picture>& out);
-  /// Curve force_profile.f_mean (x "z") and scalar force_profile.mean_force.
-  static void flatten(const Result& profile, FlatSample& sample);
   /// Its fields as its JSON mapping writes them (the seed aggregation's input).
   static SampleField sample(const Result& profile);
 

@@ -24,8 +24,6 @@ class PackingScalarsStatistic : public Statistic<PackingScalarsStatistic, schema
   using Statistic::compute;
   /// packingScalars(context); never empty.
   std::optional<Result> compute(const PackingContext& context) const;
-  /// Scalars "packing.NAME" of the seed aggregation.
-  static void flatten(const Result& scalars, FlatSample& sample);
   /// Its fields as its JSON mapping writes them (the seed aggregation's input).
   static SampleField sample(const Result& scalars);
 };

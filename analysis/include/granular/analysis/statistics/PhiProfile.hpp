@@ -20,8 +20,6 @@ class PhiProfileStatistic : public Statistic<PhiProfileStatistic, schema::PhiPro
   static const std::optional<Result>& slot(const schema::Statistics& s) { return s.phiProfile; }
   /// phi_profile.svg (with the bulk bounds of the packing scalars).
   static void plot(const Result& profile, const PlotContext& context, std::vector<Picture>& out);
-  /// Curve phi_profile.phi (x "z").
-  static void flatten(const Result& profile, FlatSample& sample);
   /// Its fields as its JSON mapping writes them (the seed aggregation's input).
   static SampleField sample(const Result& profile);
 };
