@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include "Sha256.hpp"
 #include "executors/SlurmExecutor.hpp"
@@ -515,6 +516,35 @@ bool isSeriesName(const std::string& name) {
          });
 }
 
+/// One entry of "series": its name (checked), base and sweep objects; the field named from
+/// the study root (prefix "series[K].") on error.
+std::tuple<std::string, json::object, json::object> seriesEntry(const json::object& entry,
+                                                                const std::string& prefix) {
+  std::string name;
+  json::object base, sweep;
+  for (const auto& [key, value] : entry) {
+    if (key == "name") {
+      if (!value.is_string() || !isSeriesName(std::string(value.get_string()))) {
+        throw ConfigError(prefix + "name", prefix + "name must be 1 to " +
+                                               std::to_string(StudyLimits::kMaxSeriesNameLength) +
+                                               " letters, digits, '_' or '-'");
+      }
+      name = std::string(value.get_string());
+    } else if (key == "base") {
+      base = requireObject(value, prefix + "base");
+    } else if (key == "sweep") {
+      sweep = requireObject(value, prefix + "sweep");
+    } else {
+      throw ConfigError(prefix + std::string(key), "unknown field " + prefix + std::string(key));
+    }
+  }
+  if (name.empty()) throw ConfigError(prefix + "name", prefix + "name is required");
+  if (sweep.contains("series")) {
+    throw ConfigError(prefix + "sweep.series", prefix + "sweep.series: \"series\" is no job field");
+  }
+  return {name, base, sweep};
+}
+
 /// A study of several scenes: each series planned as a base + sweep of its own, every job's
 /// membership recording {"series": name, swept values}. A job that an earlier series already
 /// holds is one job of the study: its first membership lists the later ones under "also".
@@ -540,31 +570,9 @@ StudyPlan planSeries(const StudyFields& f, const json::value& spec, const Planne
       throw ConfigError("series[" + std::to_string(s) + "]",
                         "series[" + std::to_string(s) + "] must be an object {name, base, sweep}");
     }
-    std::string name;
-    json::object base, sweep;
-    for (const auto& [key, value] : entry.get_object()) {
-      if (key == "name") {
-        if (!value.is_string() || !isSeriesName(std::string(value.get_string()))) {
-          throw ConfigError(prefix + "name", prefix + "name must be 1 to " +
-                                                 std::to_string(StudyLimits::kMaxSeriesNameLength) +
-                                                 " letters, digits, '_' or '-'");
-        }
-        name = std::string(value.get_string());
-      } else if (key == "base") {
-        base = requireObject(value, prefix + "base");
-      } else if (key == "sweep") {
-        sweep = requireObject(value, prefix + "sweep");
-      } else {
-        throw ConfigError(prefix + std::string(key), "unknown field " + prefix + std::string(key));
-      }
-    }
-    if (name.empty()) throw ConfigError(prefix + "name", prefix + "name is required");
+    auto [name, base, sweep] = seriesEntry(entry.get_object(), prefix);
     if (!names.insert(name).second) {
       throw ConfigError(prefix + "name", prefix + "name = \"" + name + "\" is used twice");
-    }
-    if (sweep.contains("series")) {
-      throw ConfigError(prefix + "sweep.series",
-                        prefix + "sweep.series: \"series\" is no job field");
     }
     if (!base.contains("threads") && !sweep.contains("threads")) {
       base["threads"] = config.defaultThreads;
