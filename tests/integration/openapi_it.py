@@ -7,20 +7,27 @@ For each code of the document's ErrorCode enum (server/http/openapi.json) a reci
 request that provokes it and checks the status and the code; a code without a recipe, or a
 recipe for a code the document does not list, fails the test. Every response passes the
 document's checks as well (granular_it's Daemon.request; the raw-socket ones here by hand),
-and GET /v1/openapi.json serves the source file byte for byte. Two daemons on 127.0.0.1:0 with
-temporary data directories: one behind a token with small limits, one whose worker cannot run
-the engine's checks (500 internal).
+and GET /v1/openapi.json serves the source file byte for byte. Three daemons on 127.0.0.1:0
+with temporary data directories: one behind a token with small limits and a small quota of
+queued particle-steps; one whose worker cannot run the engine's checks (500 internal), with a
+long query time limit (400 result_too_large); one whose data directory is an 8 MiB tmpfs,
+filled to the last byte (507 disk_full). Where no tmpfs can be mounted (not root) the disk_full
+recipe alone is skipped, saying so; the code is then still produced, and its response checked
+against the document, by durable_it.py disk_full (CTest integration.durable_disk_full) wherever
+that can mount one.
 """
 
 import json
 import os
 import socket
+import subprocess
 import sys
 import threading
 import time
 from urllib.parse import quote
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import durable_it  # noqa: E402
 import granular_it  # noqa: E402
 import openapi_check  # noqa: E402
 from granular_it import LONG, Daemon, check  # noqa: E402
@@ -31,6 +38,9 @@ QUERY_TIMEOUT = 1.5  # --query-timeout [s]
 RUNAWAY = ("WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) "
            "SELECT COUNT(*) FROM c")
 UNKNOWN_ID = "0123456789abcdef"
+# --max-queued-particle-steps of the main daemon: room for the long study (300 particles for
+# 120 tau at dt = 1e-4, 3.6e8), not for a study of 2000 particles for 100 tau (2e9)
+MAX_QUEUED_PARTICLE_STEPS = 1e9
 
 
 def call(d, method, path, body=None, headers=None, auth=True):
@@ -70,11 +80,13 @@ def raw(d, method, path, data):
 class Recipes:
     """One method per error code: provokes it and returns (status, body)."""
 
-    def __init__(self, d, broken, long_study):
-        self.d, self.broken, self.long_study = d, broken, long_study
+    def __init__(self, d, broken, full, long_study):
+        """`full`: the daemon on a tmpfs, or the reason there is none (a string)."""
+        self.d, self.broken, self.full, self.long_study = d, broken, full, long_study
 
-    def q(self, sql):
-        return call(self.d, "GET", "/v1/query?sql=" + quote(sql))
+    def q(self, sql, d=None):
+        return call(d or self.d, "GET", "/v1/query?sql=" + quote(sql),
+                    headers=None if d is None else d.auth(), auth=d is None)
 
     def malformed_request(self):
         return raw(self.d, "GET", "/v1/jobs", b"GET /v1/jobs HTTP/1.1\r\nHost: x\r\n"
@@ -103,13 +115,39 @@ class Recipes:
 
     def result_too_large(self):
         # 80 rows of a 512 KiB string (doubled from 8 characters; a value may hold 1 MiB): more
-        # JSON than the 32 MiB a result may hold
+        # JSON than the 32 MiB a result may hold. On the daemon with the long --query-timeout:
+        # the query workers run niced, and on a loaded machine 40 MiB of rows can take longer
+        # than the main daemon's 1.5 s
         return self.q("WITH RECURSIVE s(x) AS (SELECT 'abcdefgh' UNION ALL SELECT x || x FROM s "
                       "WHERE length(x) < 500000), c(k) AS (SELECT 1 UNION ALL SELECT k + 1 FROM c "
-                      "LIMIT 80) SELECT x FROM s, c WHERE length(x) >= 500000")
+                      "LIMIT 80) SELECT x FROM s, c WHERE length(x) >= 500000", self.broken)
 
     def unauthorized(self):
         return call(self.d, "GET", "/v1/studies", auth=False)
+
+    def bad_host(self):
+        # DNS rebinding: a name that is neither the listen address, a loopback name nor an
+        # --allowed-host, with the daemon's port
+        return call(self.d, "GET", "/v1/jobs",
+                    headers={"Host": "rebound.evil.example:%d" % self.d.port})
+
+    def forbidden_origin(self):
+        # another site's page calling the daemon from a browser
+        return call(self.d, "GET", "/v1/jobs", headers={"Origin": "http://evil.example"})
+
+    def quota_exceeded(self):
+        # 2000 x 100 / 1e-4 = 2e9 particle-steps on top of the long job's 3.6e8: above the quota
+        return call(self.d, "POST", "/v1/studies",
+                    {"name": "too-much", "base": {"scene": "periodic-flat", "n": 2000,
+                                                  "settle": {"max_time": 100}}})
+
+    def disk_full(self):
+        if isinstance(self.full, str):
+            return None  # skipped, with the reason printed by test_errors
+        durable_it.fill(os.path.join(self.full.data_dir, "filler"))
+        return call(self.full, "POST", "/v1/studies",
+                    {"name": "no-room", "base": granular_it.SMALL}, headers=self.full.auth(),
+                    auth=False)
 
     def forbidden_sql(self):
         return self.q("DELETE FROM jobs")
@@ -139,32 +177,50 @@ class Recipes:
         return call(self.d, "GET", "/v1/studies", headers={"X-Padding": "p" * 20000})
 
     def internal(self):
-        # the engine's checks at submission cannot run: the daemon's worker is /bin/false
+        # the engine's checks at submission cannot run: the daemon's worker is /bin/false (its
+        # token is the one it created in its DATA/token)
         return call(self.broken, "POST", "/v1/studies", {"name": "no-worker", "base": {"n": 10}},
-                    auth=False)
+                    headers=self.broken.auth(), auth=False)
 
     def query_busy(self):
-        # --http-threads 2: one query worker and no queue; a runaway holds the worker
-        runaway = threading.Thread(target=self.q, args=(RUNAWAY,))
-        runaway.start()
-        try:
-            deadline = time.time() + QUERY_TIMEOUT * 0.8
-            while True:
-                status, body = self.q("SELECT 1")
-                if status == 503 or time.time() > deadline:
-                    return status, body
-                time.sleep(0.02)
-        finally:
-            runaway.join(timeout=QUERY_TIMEOUT + 30)
+        # --http-threads 2: one query worker and no queue; a runaway holds the worker. A
+        # SELECT 1 that reaches the worker first makes the runaway itself the busy one: then
+        # the runaway is sent again (at most 5 times)
+        status, body = None, None
+        for _ in range(5):
+            runaway = threading.Thread(target=self.q, args=(RUNAWAY,))
+            runaway.start()
+            try:
+                deadline = time.time() + QUERY_TIMEOUT * 0.8
+                while runaway.is_alive() and time.time() < deadline:
+                    status, body = self.q("SELECT 1")
+                    if status == 503:
+                        return status, body
+                    time.sleep(0.02)
+            finally:
+                runaway.join(timeout=QUERY_TIMEOUT + 30)
+        return status, body
 
 
 # the status of each code (docs/http-api.md, Errors)
 STATUS = {"malformed_request": 400, "invalid_json": 400, "invalid_spec": 400,
           "unknown_parameter": 400, "invalid_parameter": 400, "missing_parameter": 400,
           "invalid_sql": 400, "query_timeout": 400, "result_too_large": 400, "unauthorized": 401,
-          "forbidden_sql": 403, "not_found": 404, "method_not_allowed": 405, "not_ready": 409,
-          "job_finished": 409, "not_finished": 409, "body_too_large": 413,
-          "header_too_large": 431, "internal": 500, "query_busy": 503}
+          "bad_host": 403, "forbidden_origin": 403, "forbidden_sql": 403, "not_found": 404,
+          "method_not_allowed": 405, "not_ready": 409, "job_finished": 409, "not_finished": 409,
+          "body_too_large": 413, "quota_exceeded": 429, "header_too_large": 431,
+          "internal": 500, "query_busy": 503, "disk_full": 507}
+
+
+def mount_tmpfs(mount):
+    """An 8 MiB tmpfs at `mount`: None, or why it could not be mounted."""
+    os.makedirs(mount)
+    result = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8m", "tmpfs", mount],
+                            capture_output=True, text=True)
+    if result.returncode == 0:
+        return None
+    os.rmdir(mount)
+    return "cannot mount a tmpfs (%s)" % (result.stderr.strip() or "not root?")
 
 
 def test_errors(tmp):
@@ -178,21 +234,34 @@ def test_errors(tmp):
     with open(token, "w") as f:
         f.write(TOKEN + "\n")
     d = Daemon(os.path.join(tmp, "data"), "--token-file", token, "--max-body-bytes", "1024",
-               "--query-timeout", str(QUERY_TIMEOUT), "--http-threads", "2", "--jobs", "1")
-    broken = None
+               "--query-timeout", str(QUERY_TIMEOUT), "--http-threads", "2", "--jobs", "1",
+               "--max-queued-particle-steps", "%g" % MAX_QUEUED_PARTICLE_STEPS)
+    broken = full = None
+    mount = os.path.join(tmp, "mnt")
+    no_mount = mount_tmpfs(mount)
     try:
-        broken = Daemon(os.path.join(tmp, "broken"), worker="/bin/false")
+        broken = Daemon(os.path.join(tmp, "broken"), "--query-timeout", "60", worker="/bin/false")
+        full = no_mount or Daemon(mount)
         status, _, served = d.request("GET", "/v1/openapi.json", headers=AUTH)
         with open(openapi_check.DOCUMENT_PATH, "rb") as f:
             check(status == 200 and served == f.read(),
                   "GET /v1/openapi.json: %d, not the bytes of server/http/openapi.json" % status)
         status, long_study = call(d, "POST", "/v1/studies", {"name": "long", "base": LONG})
         check(status == 202, "long study: %d %s" % (status, long_study))
-        r = Recipes(d, broken, long_study)
+        r = Recipes(d, broken, full, long_study)
         failures = []
-        # job_finished cancels the long job, which not_ready and not_finished need running
+        skipped = []
+        # job_finished cancels the long job, which not_ready, not_finished and quota_exceeded
+        # need queued or running
         for code in sorted(codes, key=lambda c: c == "job_finished"):
-            status, body = getattr(r, code)()
+            produced = getattr(r, code)()
+            if produced is None:
+                print("SKIP %-20s %s; integration.durable_disk_full produces it (and checks its "
+                      "response against the document) where a tmpfs can be mounted"
+                      % (code, no_mount))
+                skipped.append(code)
+                continue
+            status, body = produced
             got = body.get("error", {}).get("code") if isinstance(body, dict) else None
             ok = status == STATUS[code] and got == code
             print("%-4s %-20s %d %s" % ("ok" if ok else "FAIL", code, status,
@@ -200,12 +269,18 @@ def test_errors(tmp):
             if not ok:
                 failures.append("%s: %d %s" % (code, status, got))
         check(not failures, "codes not produced as documented: %s" % failures)
-        check(d.alive() and broken.alive(), "a daemon died")
-        print("all %d documented error codes produced" % len(codes))
+        check(d.alive() and broken.alive() and (no_mount or full.alive()), "a daemon died")
+        print("%d of the %d documented error codes produced%s"
+              % (len(codes) - len(skipped), len(codes),
+                 "; skipped: %s" % skipped if skipped else ""))
     finally:
         d.stop()
         if broken is not None:
             broken.stop()
+        if isinstance(full, Daemon):
+            full.stop()
+        if not no_mount:
+            subprocess.run(["umount", "-l", mount], capture_output=True)
 
 
 TESTS = {"errors": test_errors}
