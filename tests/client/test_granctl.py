@@ -503,8 +503,10 @@ class ExitCodes(DaemonTestCase):
         self.assertEqual(result.returncode, 0, result.stderr.decode())
         self.assertEqual(ok["state"], "succeeded")
         # soft springs: the pile sinks into itself and the worker stops with an overlap diagnostic
+        # (dt 1e-3: the step may not be below 1/1000 of their collision time, 0.5 tau)
         spec = {"name": "exit-fail",
-                "base": dict(SMALL_BASE, kn=20, n=200, box=[4, 4], settle={"max_time": 10})}
+                "base": dict(SMALL_BASE, kn=20, dt=1e-3, n=200, box=[4, 4],
+                             settle={"max_time": 10})}
         failed, result = self.submit(spec, "--wait")
         stderr = result.stderr.decode()
         self.assertEqual(result.returncode, 1, stderr + self.daemon.tail())

@@ -153,9 +153,10 @@ class LammpsBackendTest(unittest.TestCase):
         self.assertFalse(os.path.exists(os.path.join(out, "contacts.csv")))
 
     def test_blow_up_is_caught_by_the_guard(self):
-        # springs far too soft for the load: the overlap guard stops LAMMPS' run
+        # springs far too soft for the load: the overlap guard stops LAMMPS' run (dt 1e-3: the
+        # step may not be below 1/1000 of their collision time, 0.5 tau)
         out = os.path.join(self.dir, "soft")
-        r = run_worker(dict(TINY, kn=20, gamma_n=1), out)
+        r = run_worker(dict(TINY, kn=20, gamma_n=1, dt=1e-3), out)
         self.assertEqual(r.returncode, 1, r.stderr)
         with open(os.path.join(out, "result.json")) as f:
             error = json.load(f)["error"]

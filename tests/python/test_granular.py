@@ -143,8 +143,9 @@ class Package(unittest.TestCase):
         self.assertEqual(caught.exception.status, 409)
         with self.assertRaises(granular.ConnectionFailed):
             granular.Client(f"http://127.0.0.1:{free_port()}").health()
-        # soft springs: the pile sinks into itself and the job fails
-        failing = {"name": "fails", "base": dict(SMALL_BASE, kn=20, box=[4, 4],
+        # soft springs: the pile sinks into itself and the job fails (dt 1e-3: the step may not
+        # be below 1/1000 of their collision time, 0.5 tau)
+        failing = {"name": "fails", "base": dict(SMALL_BASE, kn=20, dt=1e-3, box=[4, 4],
                                                  settle={"max_time": 10})}
         with self.assertRaises(granular.JobFailed):
             self.client.submit(failing).wait(progress=False, interval=0.2)
