@@ -171,12 +171,12 @@ ContactProbe sustainedContact(const SceneSpec& model, double overlap, std::int64
 
 double collisionTime(const SceneSpec& model, double speed) {
   // a first estimate from the elastic law (m_eff = 1/2, d = 1), then a measurement at 2000
-  // steps per collision
+  // steps per collision, or at the finest step validation accepts where that is coarser
   const double estimate = std::visit(
       [&]<class Law>(Law) { return Law::elasticCollisionTime(model.kn, 0.5, 1.0, speed); },
       contactLawModel(model.law));
   SceneSpec fine = model;
-  fine.dt = estimate / 2000.0;
+  fine.dt = std::max(estimate / 2000.0, smallestTimeStep(fine));
   const CollisionProbe c = binaryCollision(fine, speed, 1'000'000);
   return c.separated ? c.duration : estimate;
 }
@@ -229,7 +229,8 @@ bool refusedAt(const StabilityMapOptions& o, const LawSetup& law, double x, doub
 
 /// The restitution a collision of the setting should have: for the linear spring the damped
 /// oscillator's exp(-gamma t_col / 2) in closed form; for any other law the same collision
-/// measured at dt = 0.002 (2/omega).
+/// measured at dt = 0.002 (2/omega), or at the finest step validation accepts
+/// (smallestTimeStep) where that is coarser.
 double referenceRestitution(const StabilityMapOptions& o, const LawSetup& law, double x, double y) {
   const double dt = x * law.dtUnit;
   const double gamma = y / dt;
@@ -241,6 +242,7 @@ double referenceRestitution(const StabilityMapOptions& o, const LawSetup& law, d
     return std::exp(-0.5 * gamma * std::numbers::pi / std::sqrt(omega2));
   }
   SceneSpec fine = probeModel(o, law, 0.002, 0.0);
+  fine.dt = std::max(fine.dt, smallestTimeStep(fine));
   fine.gammaN = gamma;
   fine.allowUnstableTimeStep = true;
   return restitution(fine, law.speed, 1, 2'000'000).restitution;

@@ -98,6 +98,13 @@ std::string str(double v) {
 }
 }  // namespace
 
+double smallestTimeStep(const SceneSpec& s) {
+  const double collision =
+      std::visit([&]<class Law>(Law) { return Law::elasticCollisionTime(s.kn, 0.5, 1.0, 1.0); },
+                 contactLawModel(s.law));
+  return collision / kMaxStepsPerCollision;
+}
+
 void validateScene(const SceneSpec& s) {
   // the ranges of the physical parameters are JobSpec::validate's; these are the engine's own
   // invariants: the neighbour skin, a box that fits the cell grid, and a stable time step
@@ -123,18 +130,15 @@ void validateScene(const SceneSpec& s) {
                              contactLawModel(s.law)) +
                   ", kn = " + str(s.kn) + "); choose dt < " + str(dtc));
   }
-  // and a step that resolves something: at least kMinStepsPerCollision^-1 of the binary
+  // and a step that resolves something: at least kMaxStepsPerCollision^-1 of the binary
   // collision time (elastic estimate, m_eff = 1/2, d = 1, impact at 1 sqrt(g d)), and a run
   // whose step count fits an int64 with room to spare
-  const double collision =
-      std::visit([&]<class Law>(Law) { return Law::elasticCollisionTime(s.kn, 0.5, 1.0, 1.0); },
-                 contactLawModel(s.law));
-  const double dtMin = collision / kMaxStepsPerCollision;
+  const double dtMin = smallestTimeStep(s);
   if (s.dt < dtMin) {
     throw schema::ConfigError(
         "dt", "dt = " + str(s.dt) + " is below the smallest time step of this job, " + str(dtMin) +
                   " tau (1/" + str(kMaxStepsPerCollision) + " of the binary collision time " +
-                  str(collision) + " tau); choose dt >= " + str(dtMin));
+                  str(dtMin * kMaxStepsPerCollision) + " tau); choose dt >= " + str(dtMin));
   }
   const double steps = s.settle.maxTime / s.dt;
   need(std::isfinite(steps) && steps <= kMaxRunSteps, "settle.max_time",

@@ -38,7 +38,7 @@ TEST(Collision, HertzDurationScalesAsSpeedToMinusOneFifth) {
   SceneSpec spec = freeSpace(schema::ContactLaw::Hertz);
   spec.gammaN = 0.0;
   spec.gammaT = 0.0;
-  spec.dt = 1e-5;
+  spec.dt = 2e-5;  // just above the floor, 1/1000 of the collision at 1 d/tau: 1.85e-5
   std::vector<double> logV, logT;
   for (double speed = 0.1; speed <= 10.0 * 1.0001; speed *= std::pow(10.0, 0.25)) {
     const Collision c = headOn(spec, speed);
@@ -66,7 +66,7 @@ TEST(Collision, HertzDurationScalesAsSpeedToMinusOneFifth) {
 TEST(Collision, DampedHertzDurationExponentIsReported) {
   // with the paper's damping f(delta) m_eff gamma_n v_n the law is only approximately v^{-1/5}
   SceneSpec spec = freeSpace(schema::ContactLaw::Hertz);
-  spec.dt = 1e-5;
+  spec.dt = 2e-5;  // just above the floor, 1.85e-5
   const Collision slow = headOn(spec, 0.1), fast = headOn(spec, 10.0);
   const double slope = std::log(fast.duration / slow.duration) / std::log(100.0);
   std::printf("damped hertz: exponent %.4f, e(0.1) = %.4f, e(10) = %.4f\n", slope, slow.restitution,

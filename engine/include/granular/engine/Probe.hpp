@@ -82,14 +82,15 @@ struct StabilityMapOptions {
 /// The stability map for every contact law (ContactLawModel; Hooke and Hertz): for each (dt /
 /// (2/omega), gamma_n dt) the restitution of a binary collision against its reference (Hooke: the
 /// damped oscillator exp(-gamma t_col/2); any other law: the same collision at dt = 0.002
-/// (2/omega)), the energy growth and guard outcome of a sustained contact, and whether validation
-/// refuses the dt; and per gamma_n dt row the dt where each first happens (bisected between grid
-/// points), with sqrt(1 - gamma_eff dt / 2), the exact limit of velocity Verlet with the half-step
-/// velocity in the damping, beside them.
+/// (2/omega), or at smallestTimeStep where that is coarser), the energy growth and guard outcome
+/// of a sustained contact, and whether validation refuses the dt; and per gamma_n dt row the dt
+/// where each first happens (bisected between grid points), with sqrt(1 - gamma_eff dt / 2), the
+/// exact limit of velocity Verlet with the half-step velocity in the damping, beside them.
 schema::StabilityMap stabilityMap(const StabilityMapOptions& options = {});
 
 /// The contact time of a head-on collision at `speed` under model's law, kn and gamma_n,
-/// measured at dt = t/2000 of the Hooke estimate [tau]. Used to put dt in steps per collision.
+/// measured at dt = t/2000 of the elastic estimate, or at smallestTimeStep where that is coarser
+/// [tau]. Used to put dt in steps per collision.
 double collisionTime(const SceneSpec& model, double speed = 1.0);
 
 }  // namespace granular::engine

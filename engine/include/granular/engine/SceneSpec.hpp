@@ -68,6 +68,11 @@ inline constexpr double kMaxStepsPerCollision = 1000.0;
 /// The most steps a run may take (settle.max_time / dt); far inside an int64.
 inline constexpr double kMaxRunSteps = 1e12;
 
+/// The finest time step validateScene accepts [tau]: the elastic binary collision time of the
+/// scene's law (m_eff = 1/2, d = 1, impact at 1 sqrt(g d); ContactLaws.hpp) over
+/// kMaxStepsPerCollision.
+double smallestTimeStep(const SceneSpec& spec);
+
 /// Checks the engine's own invariants: the skin in (0, 0.3], periodic lengths of at least three
 /// neighbour cells, kn > 0, 0 < dt < criticalTimeStep, dt at least 1/kMaxStepsPerCollision of
 /// the binary collision time and at most kMaxRunSteps steps (each message gives the limit). The
