@@ -75,10 +75,15 @@ def main():
                                                "req/s", "non-2xx"))
         for name, url in (("GET /v1/studies/{id}", base),
                           ("GET /v1/studies/{id}/results", base + "/results")):
+            headers = []
+            for key, value in d.auth().items():  # the daemon's token (DATA/token)
+                headers += ["-H", "%s: %s" % (key, value)]
             run = subprocess.run([args.wrk, "-c", str(args.connections), "-d",
-                                  "%ds" % args.seconds, "-t", "2", "--latency", url],
+                                  "%ds" % args.seconds, "-t", "2", "--latency", *headers, url],
                                  capture_output=True, text=True, timeout=args.seconds + 60)
             p = percentiles(run.stdout)
+            if p["non_2xx"]:
+                print("note: %d responses were not 2xx" % p["non_2xx"])
             print("%-34s %9.2f %9.2f %9.2f %9.0f %10d" % (name, p.get("50%", float("nan")),
                                                           p.get("90%", float("nan")),
                                                           p.get("99%", float("nan")),
