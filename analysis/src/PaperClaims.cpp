@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -18,30 +19,19 @@ namespace granular::analysis {
 using schema::kNotANumber;
 using schema::Statistics;
 
+// both indexed by the enumerator's value, in declaration order
 const char* claimKindName(ClaimKind kind) {
-  switch (kind) {
-    case ClaimKind::Value:
-      return "value";
-    case ClaimKind::Greater:
-      return "greater";
-    case ClaimKind::Less:
-      return "less";
-    case ClaimKind::Range:
-      return "range";
-  }
-  return "value";
+  static constexpr const char* kNames[] = {"value", "greater", "less", "range"};
+  static_assert(std::size(kNames) == static_cast<std::size_t>(ClaimKind::Range) + 1);
+  const auto k = static_cast<std::size_t>(kind);
+  return k < std::size(kNames) ? kNames[k] : "value";
 }
 
 const char* verdictName(Verdict verdict) {
-  switch (verdict) {
-    case Verdict::Agrees:
-      return "agrees";
-    case Verdict::Differs:
-      return "differs";
-    case Verdict::NotComputed:
-      return "not_computed";
-  }
-  return "not_computed";
+  static constexpr const char* kNames[] = {"agrees", "differs", "not_computed"};
+  static_assert(std::size(kNames) == static_cast<std::size_t>(Verdict::NotComputed) + 1);
+  const auto k = static_cast<std::size_t>(verdict);
+  return k < std::size(kNames) ? kNames[k] : "not_computed";
 }
 
 Judgement judgeClaim(ClaimKind kind, double value, double upper, double tolerance,
