@@ -13,9 +13,13 @@ pipeline, not a 1 % bias. The acceptance study uses K = 2 and no floor.
 Prints both engines' values, mean +- standard error and the wall times. Exits 77 (CTest:
 skipped) when lmp is not installed, 1 when they disagree.
 
+With --fits the three parameters a, b, beta of the Eq. (1) fit of the bulk P(f_n) are held to
+the same rule (no floor); a seed whose packing has no fit makes the comparison fail.
+
   engine_comparison.py --worker build/server/worker/granular-worker \\
       [--n 300] [--box 5] [--mu 0.5] [--seeds 1,2,3] [--ranks 1] [--threads 1] [--k 3] \\
-      [--max-time 40] [--margin 2] [--floor-phi 0] [--floor-z 0] [--workdir DIR] [--json FILE]
+      [--max-time 40] [--margin 2] [--floor-phi 0] [--floor-z 0] [--fits] [--workdir DIR]
+      [--json FILE]
 """
 import argparse
 import json
@@ -45,9 +49,17 @@ def run_job(worker, spec, analysis, out):
     with open(os.path.join(out, "result.json")) as f:
         result = json.load(f)
     p = result["packing"]
-    return {"phi": p["phi_bulk"], "z": p["z_mean"], "z_nr": p["z_mean_no_rattlers"],
-            "criterion": p["settle_criterion"], "steps": result["run"]["steps"],
-            "run_wall_s": result["run"]["wall_s"], "job_wall_s": wall}
+    row = {"phi": p["phi_bulk"], "z": p["z_mean"], "z_nr": p["z_mean_no_rattlers"],
+           "criterion": p["settle_criterion"], "steps": result["run"]["steps"],
+           "run_wall_s": result["run"]["wall_s"], "job_wall_s": wall}
+    # the Eq. (1) fit of the bulk P(f_n): null (with fit_skipped) on too small a packing
+    fit = result.get("statistics", {}).get("pfn", {}).get("fit")
+    for key in FIT_KEYS:
+        row[key] = fit[key] if fit and fit.get(key) is not None else None
+    return row
+
+
+FIT_KEYS = ("a", "b", "beta")
 
 
 def mean_se(values):
@@ -71,6 +83,8 @@ def main():
     p.add_argument("--margin", type=float, default=2.0, help="bulk margins at base and top [d]")
     p.add_argument("--floor-phi", type=float, default=0.0, help="smallest limit for phi")
     p.add_argument("--floor-z", type=float, default=0.0, help="smallest limit for z")
+    p.add_argument("--fits", action="store_true",
+                   help="also compare the P(f_n) fit parameters a, b, beta")
     p.add_argument("--workdir")
     p.add_argument("--json", help="write the numbers here")
     args = p.parse_args()
@@ -89,23 +103,28 @@ def main():
             r = run_job(args.worker, spec, analysis, os.path.join(workdir, "%s-%d" % (engine, seed)))
             r["seed"] = seed
             rows[engine].append(r)
-            print("%-8s seed %-3d phi %.4f  z %.3f  z(no rattlers) %.3f  %-10s %8d steps  %6.1f s" %
-                  (engine, seed, r["phi"], r["z"], r["z_nr"], r["criterion"], r["steps"], r["job_wall_s"]),
-                  flush=True)
+            fit = "  ".join("%s %s" % (k, "—" if r[k] is None else "%.3f" % r[k]) for k in FIT_KEYS)
+            print("%-8s seed %-3d phi %.4f  z %.3f  z(no rattlers) %.3f  %-10s %8d steps  %6.1f s  %s" %
+                  (engine, seed, r["phi"], r["z"], r["z_nr"], r["criterion"], r["steps"], r["job_wall_s"],
+                   fit), flush=True)
     summary, ok = {}, True
-    compared = ("phi", "z") if len(seeds) > 1 else ()
+    compared = (("phi", "z") + (FIT_KEYS if args.fits else ())) if len(seeds) > 1 else ()
     if not compared:
         # one seed has no spread to judge a difference by: report the values only
         print("one seed: no standard error, so no agreement test (use --seeds 1,2,3 for one)")
     for key in compared:
+        if any(r[key] is None for engine in rows for r in rows[engine]):
+            print("%-4s missing in some packing (no fit): DISAGREE" % key)
+            ok = False
+            continue
         (mg, sg), (ml, sl) = mean_se([r[key] for r in rows["granular"]]), mean_se([r[key] for r in rows["lammps"]])
-        floor = args.floor_phi if key == "phi" else args.floor_z
+        floor = {"phi": args.floor_phi, "z": args.floor_z}.get(key, 0.0)
         limit = max(args.k * math.sqrt(sg * sg + sl * sl), floor)
         agree = abs(ml - mg) <= limit
         ok = ok and agree
         summary[key] = {"granular": [mg, sg], "lammps": [ml, sl], "difference": ml - mg, "limit": limit,
                         "agree": agree}
-        print("%-3s granular %.4f +- %.4f   lammps %.4f +- %.4f   |diff| %.4f  limit (%g se, floor %g) %.4f  %s" %
+        print("%-4s granular %.4f +- %.4f   lammps %.4f +- %.4f   |diff| %.4f  limit (%g se, floor %g) %.4f  %s" %
               (key, mg, sg, ml, sl, abs(ml - mg), args.k, floor, limit, "agree" if agree else "DISAGREE"))
     for engine in rows:
         walls = [r["job_wall_s"] for r in rows[engine]]
