@@ -161,6 +161,11 @@ class Recipes:
     def not_ready(self):
         return call(self.d, "GET", "/v1/jobs/%s/results" % self.long_study["jobs"][0]["id"])
 
+    def missing_series(self):
+        # a paper figure of a study without series: the long study is one base, so it has none
+        # of the series Fig. 1 needs
+        return call(self.d, "GET", "/v1/studies/%s/plots/fig1.svg" % self.long_study["id"])
+
     def not_finished(self):
         return call(self.d, "DELETE", "/v1/studies/" + self.long_study["id"])
 
@@ -208,6 +213,7 @@ STATUS = {"malformed_request": 400, "invalid_json": 400, "invalid_spec": 400,
           "invalid_sql": 400, "query_timeout": 400, "result_too_large": 400, "unauthorized": 401,
           "bad_host": 403, "forbidden_origin": 403, "forbidden_sql": 403, "not_found": 404,
           "method_not_allowed": 405, "not_ready": 409, "job_finished": 409, "not_finished": 409,
+          "missing_series": 409,
           "body_too_large": 413, "quota_exceeded": 429, "header_too_large": 431,
           "internal": 500, "query_busy": 503, "disk_full": 507}
 
