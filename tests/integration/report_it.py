@@ -204,8 +204,9 @@ def test_silbert2002(tmp):
         # granctl fetch report: -O, no silent overwrite, --force
         server = "http://%s:%d" % (d.host, d.port)
         out = os.path.join(tmp, "report.html")
-        cmd = [granular_it.ARGS.granctl, "--server", server, "fetch", "report", created["id"],
-               "-O", out]
+        # the daemon's token from its DATA/token, as a user on the same machine gives it
+        cmd = [granular_it.ARGS.granctl, "--server", server, "--data-dir", d.data_dir, "fetch",
+               "report", created["id"], "-O", out]
         first = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
         check(first.returncode == 0 and open(out).read().startswith("<!DOCTYPE html>"),
               "granctl fetch report: %d %s" % (first.returncode, first.stderr))
