@@ -1,6 +1,7 @@
 #include "granular/schema/JobResultJson.hpp"
 
 #include <boost/json.hpp>
+#include <cmath>
 #include <stdexcept>
 
 #include "granular/schema/JobSpecJson.hpp"
@@ -49,7 +50,9 @@ json::object runToJson(const RunRecord& r) {
   o["model"] = modelToJson(r.model);
   o["peak_memory_bytes"] =
       r.peakMemoryBytes ? json::value(*r.peakMemoryBytes) : json::value(nullptr);
-  o["bytes_per_particle"] = r.bytesPerParticle;
+  // JSON has no NaN: an unknown figure is null
+  o["bytes_per_particle"] =
+      std::isfinite(r.bytesPerParticle) ? json::value(r.bytesPerParticle) : json::value(nullptr);
   return o;
 }
 
