@@ -19,7 +19,6 @@ that can mount one.
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -55,18 +54,7 @@ def call(d, method, path, body=None, headers=None, auth=True):
 def raw(d, method, path, data):
     """A request written to the socket as it is; the response's status and body, checked
     against the document for METHOD PATH."""
-    with socket.create_connection((d.host, d.port), timeout=10) as s:
-        s.sendall(data)
-        chunks = []
-        while True:
-            try:
-                c = s.recv(65536)
-            except (ConnectionResetError, socket.timeout):
-                break
-            if not c:
-                break
-            chunks.append(c)
-    reply = b"".join(chunks)
+    reply = granular_it.raw_http(d, data)
     check(reply.startswith(b"HTTP/1.1 "), "not an HTTP response: %r" % reply[:200])
     head, _, body = reply.partition(b"\r\n\r\n")
     lines = head.decode("latin-1").split("\r\n")

@@ -9,6 +9,7 @@
 #include <map>
 #include <string>
 
+#include "ApiRig.hpp"
 #include "common/Metrics.hpp"
 #include "executors/Executor.hpp"
 #include "granular/schema/ConfigError.hpp"
@@ -125,23 +126,9 @@ TEST(SeriesPlanner, MembershipsOfAPlainRecordAreItself) {
 
 namespace {
 
-/// The API over a store in a temporary directory; no job ever starts (no worker).
-struct ReportRig {
-  explicit ReportRig(const fs::path& dir)
-      : store((dir / "db.sqlite").string()),
-        jobs(store, executor, metrics, jobConfig(dir)),
-        api(store, jobs, metrics, apiConfig()) {}
-  static JobManagerConfig jobConfig(const fs::path& dir) {
-    JobManagerConfig c;
-    c.dataDir = dir;
-    c.worker = "/nonexistent";
-    return c;
-  }
-  static ApiConfig apiConfig() {
-    ApiConfig c;
-    c.planner = config();
-    return c;
-  }
+/// ApiRig with requests by path and stored results.
+struct ReportRig : ApiRig {
+  explicit ReportRig(const fs::path& dir) : ApiRig(dir, "test-engine") {}
   HttpResponse get(const std::string& path) {
     HttpRequest r;
     r.method = "GET";
@@ -156,11 +143,6 @@ struct ReportRig {
     ASSERT_TRUE(ingest->commit(
         "succeeded", "{}", schema::jsonText(json::object{{"n", 100}, {"phi_bulk", phi}}), "{}"));
   }
-  schema::Store store;
-  Metrics metrics;
-  LocalExecutor executor;
-  JobManager jobs;
-  Api api;
 };
 
 }  // namespace

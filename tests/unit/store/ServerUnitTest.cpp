@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "ApiRig.hpp"
 #include "executors/Executor.hpp"
 #include "executors/SlurmExecutor.hpp"
 #include "granular/schema/ConfigError.hpp"
@@ -304,30 +305,6 @@ TEST(SpeedAccuracy, KolmogorovSmirnovAndParetoFront) {
 
 /// The API over a store in `dir`, with a job manager that is not started (jobs stay queued)
 /// and the real worker for the planner's engine checks.
-struct ApiRig {
-  explicit ApiRig(const fs::path& dir)
-      : store((dir / "db.sqlite").string()),
-        jobs(store, executor, metrics, jobConfigIn(dir)),
-        api(store, jobs, metrics, apiConfig()) {}
-  static JobManagerConfig jobConfigIn(const fs::path& dir) {
-    JobManagerConfig c;
-    c.dataDir = dir;
-    c.worker = "/nonexistent";
-    return c;
-  }
-  static ApiConfig apiConfig() {
-    ApiConfig c;
-    c.planner.engineVersion = "test";
-    c.planner.worker = GRANULAR_TEST_WORKER;
-    return c;
-  }
-  schema::Store store;
-  Metrics metrics;
-  LocalExecutor executor;
-  JobManager jobs;
-  Api api;
-};
-
 TEST(Api, HandlersWithoutSockets) {
   const fs::path dir = fs::temp_directory_path() / ("granular-api-" + std::to_string(::getpid()));
   fs::remove_all(dir);
