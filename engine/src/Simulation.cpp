@@ -193,8 +193,7 @@ bool Simulation::State::hasLanded() const {
   return static_cast<double>(rattlers) <= 0.2 * static_cast<double>(nMobile) && rattlers < nMobile;
 }
 
-double Simulation::State::settleKineticEnergy() const {
-  const bool landed = hasLanded();
+double Simulation::State::settleKineticEnergy(bool landed) const {
   double all = 0.0, loadBearing = 0.0;
   std::size_t rattlers = 0;
   for (std::size_t i = 0; i < nMobile; ++i) {
@@ -329,9 +328,10 @@ void Simulation::State::updateSettle() {
   const SettleSpec& rule = spec.settle;
   const std::int64_t keEvery = std::clamp<std::int64_t>(rule.holdSteps / 10, 1, 100);
   if (step % keEvery == 0) {
-    const double ke = settleKineticEnergy();
+    const bool landed = hasLanded();  // one pass over the rattler marks per check
+    const double ke = settleKineticEnergy(landed);
     settle.windowMaxKe = std::max(settle.windowMaxKe, ke);
-    if (ke < rule.keRatio && hasLanded()) {
+    if (ke < rule.keRatio && landed) {
       if (settle.keBelowSince < 0) settle.keBelowSince = step;
       if (step - settle.keBelowSince >= rule.holdSteps) {
         end = RunEnd::SettledKinetic;

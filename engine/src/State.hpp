@@ -263,7 +263,8 @@ struct Simulation::State {
   /// Mean kinetic energy per mobile particle [m g d] for the settle criteria: once the pile is
   /// nearly still (below structural_ke_ratio) and at most 20 % of it are rattlers, the rattlers
   /// of the last structural check are left out (a caged particle may rock for ever).
-  double settleKineticEnergy() const;
+  /// `landed` is hasLanded() at this step.
+  double settleKineticEnergy(bool landed) const;
   /// True once the pile has landed: the last structural check has run and found at most 20 %
   /// of the mobile particles rattlers. A column still falling (its particles start at rest) is
   /// never declared settled by the kinetic criterion, whatever the time step.

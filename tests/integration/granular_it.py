@@ -669,11 +669,16 @@ def test_query(tmp):
 # ---------------------------------------------------------------------------------------------
 # Token authentication and the non-loopback rule.
 
-def test_auth(tmp):
+def daemon_with_token(tmp, token="s3cret-token"):
+    """A daemon in TMP/data whose token is `token`, from the file TMP/token."""
     token_file = os.path.join(tmp, "token")
     with open(token_file, "w") as f:
-        f.write("s3cret-token\n")
-    d = Daemon(os.path.join(tmp, "data"), "--token-file", token_file)
+        f.write(token + "\n")
+    return Daemon(os.path.join(tmp, "data"), "--token-file", token_file)
+
+
+def test_auth(tmp):
+    d = daemon_with_token(tmp)
     try:
         for headers, want in [({}, 401), ({"Authorization": "Bearer wrong"}, 401),
                               ({"Authorization": "Bearer s3cret-toke"}, 401),

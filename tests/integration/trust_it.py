@@ -168,10 +168,7 @@ def test_query_guards(tmp):
 
 
 def test_bearer_case(tmp):
-    token_file = os.path.join(tmp, "token")
-    with open(token_file, "w") as f:
-        f.write("s3cret-token\n")
-    d = Daemon(os.path.join(tmp, "data"), "--token-file", token_file)
+    d = granular_it.daemon_with_token(tmp)
     try:
         for header, want in [("bearer s3cret-token", 200), ("BEARER s3cret-token", 200),
                              ("Bearer s3cret-token", 200), ("bEaReR s3cret-token", 200),
