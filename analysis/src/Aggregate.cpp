@@ -175,8 +175,8 @@ SampleField SampleField::along(std::string abscissa) && {
 }
 
 SampleField& SampleField::add(std::string key, SampleField field) {
-  members.emplace_back(std::move(key), std::move(field));
-  return members.back().second;
+  members.push_back({std::move(key), std::move(field)});
+  return members.back().value;
 }
 
 schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& samples,
@@ -195,15 +195,16 @@ schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& s
                                       [](const SampleField* s) { return s->kind == Kind::Object; });
   if (allObjects) {
     out.kind = Out::Kind::Object;
-    for (const auto& [key, value] : first.members) {
+    for (const SampleField::Member& member : first.members) {
+      const std::string& key = member.key;  // a lambda may not capture a structured binding
       std::vector<const SampleField*> sub;
       for (const SampleField* s : samples) {
         const auto it = std::find_if(s->members.begin(), s->members.end(),
-                                     [&](const auto& m) { return m.first == key; });
-        if (it != s->members.end()) sub.push_back(&it->second);
+                                     [&](const auto& m) { return m.key == key; });
+        if (it != s->members.end()) sub.push_back(&it->value);
       }
       if (sub.size() == samples.size())
-        out.members.emplace_back(key, aggregateFields(sub, missing));
+        out.members.push_back({key, aggregateFields(sub, missing)});
     }
     return out;
   }

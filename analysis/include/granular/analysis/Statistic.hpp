@@ -90,13 +90,14 @@ struct FlatSample {
 /// number, a text, a list or an object of fields in the order of the job results; Missing
 /// stands for a value the results hold as null (a non-finite number).
 struct SampleField {
+  struct Member;
   /// What the field holds.
   enum class Kind { Missing, Number, Text, List, Object };
   Kind kind = Kind::Missing;
   double value = schema::kNotANumber;                        ///< Number
   std::string text;                                          ///< Text
   std::vector<SampleField> items;                            ///< List
-  std::vector<std::pair<std::string, SampleField>> members;  ///< Object, in order
+  std::vector<Member> members;                               ///< Object, in order
   /// List: the sibling list of the same object that is its abscissa, so that the study plots
   /// see a curve (e.g. "f" for pfn.p); "" for a list that is no curve.
   std::string axis;
@@ -119,6 +120,13 @@ struct SampleField {
   SampleField& add(std::string key, SampleField field);
   /// This list as a curve over its sibling list `abscissa` (see axis).
   SampleField along(std::string abscissa) &&;
+};
+
+/// One member of an Object field (a struct, not a std::pair: a pair of an incomplete type is
+/// refused by clang's standard-library checks).
+struct SampleField::Member {
+  std::string key;
+  SampleField value;
 };
 
 /// A registered statistic, type-erased (see entryOf).

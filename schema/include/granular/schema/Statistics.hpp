@@ -216,6 +216,7 @@ struct StatisticsAggregate {
 /// aggregated over the samples, a number array aggregated pointwise, a text all samples share,
 /// a list or an object of fields, or null (the samples disagree, or a value is missing).
 struct AggregatedField {
+  struct Member;
   /// What the field holds.
   enum class Kind { Null, Scalar, Series, Text, List, Object };
   Kind kind = Kind::Null;
@@ -226,7 +227,14 @@ struct AggregatedField {
   std::vector<std::optional<double>> standardErrors;             ///< Series, pointwise
   std::string text;                                              ///< Text
   std::vector<AggregatedField> items;                            ///< List
-  std::vector<std::pair<std::string, AggregatedField>> members;  ///< Object, in order
+  std::vector<Member> members;                                   ///< Object, in order
+};
+
+/// One member of an Object field (a struct, not a std::pair: a pair of an incomplete type is
+/// refused by clang's standard-library checks).
+struct AggregatedField::Member {
+  std::string key;
+  AggregatedField value;
 };
 
 /// The seed aggregate of one parameter point as GET /v1/studies/{id}/results serves it.
