@@ -60,8 +60,10 @@ else
   mkdir -p "$data"
   log=$data/granulard.log
   : >"$log"
+  # the whole study queues 1.5e12 particle-steps (14 jobs up to their time limit), above the
+  # default quota of 1e12
   "$granulard" --listen 127.0.0.1:0 --data-dir "$data" --worker "$worker" --jobs "$workers" \
-    --threads "$threads" >>"$log" 2>&1 </dev/null &
+    --threads "$threads" --max-queued-particle-steps 1e13 >>"$log" 2>&1 </dev/null &
   pid=$!
   address=
   for _ in $(seq 1 300); do

@@ -18,7 +18,8 @@ namespace granular::engine {
 namespace {
 
 constexpr char kMagic[8] = {'G', 'R', 'N', 'C', 'K', 'P', 'T', '2'};
-constexpr std::uint32_t kVersion = 4;  // 3: the settle monitor's rattlers; 4: chunks of mobile rows
+constexpr std::uint32_t kVersion = 5;  // 3: the settle monitor's rattlers; 4: chunks of mobile
+                                       // rows; 5: the energy criterion's run
 
 class Writer {
  public:
@@ -134,6 +135,7 @@ void fields(IO& io, S& s, R& rngState) {
   io.pod(s.builds);
   io.pod(rngState);
   io.pod(s.settle.keBelowSince);
+  io.pod(s.settle.peBelowSince);
   io.pod(s.settle.snapshotStep);
   io.vec(s.settle.snapshot);
   io.pod(s.settle.snapshotContacts);

@@ -19,7 +19,7 @@ namespace granular::engine {
 
 const char* runEndName(RunEnd end) {
   // indexed by the enumerator's value, in declaration order
-  static constexpr const char* kNames[] = {"running",    "kinetic",   "structural",
+  static constexpr const char* kNames[] = {"running",    "kinetic",   "structural", "energy",
                                            "time_limit", "cancelled", "step_limit"};
   static_assert(
       sizeof(kNames) / sizeof(kNames[0]) == static_cast<std::size_t>(RunEnd::StepLimit) + 1,
@@ -339,6 +339,17 @@ void Simulation::State::updateSettle() {
       }
     } else {
       settle.keBelowSince = -1;
+    }
+    // the energy criterion: all of the kinetic energy (rattlers included) against the
+    // potential energy above the base
+    if (landed && kineticEnergy() < rule.peRatio * gravitationalEnergy()) {
+      if (settle.peBelowSince < 0) settle.peBelowSince = step;
+      if (step - settle.peBelowSince >= rule.peHoldSteps) {
+        end = RunEnd::SettledEnergy;
+        return;
+      }
+    } else {
+      settle.peBelowSince = -1;
     }
   }
   if (step % rule.windowSteps == 0) {

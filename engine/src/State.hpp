@@ -48,6 +48,7 @@ struct NeighbourList {
 /// checkpointed state.
 struct SettleMonitor {
   std::int64_t keBelowSince = -1;  ///< first step of the current run of low-KE checks
+  std::int64_t peBelowSince = -1;  ///< ... of checks with KE below pe_ratio of the PE
   std::int64_t snapshotStep = -1;  ///< step of the structural snapshot (-1: none)
   std::vector<V3> snapshot;        ///< positions by index at snapshotStep
   std::int64_t snapshotContacts = 0;

@@ -100,6 +100,10 @@ void JobSpec::validate() const {
           settle.maxDisplacement, "must be in (0, 1)");
   require(settle.structuralKeRatio > 0.0 && settle.structuralKeRatio < 1.0,
           "settle.structural_ke_ratio", settle.structuralKeRatio, "must be in (0, 1)");
+  require(settle.peRatio > 0.0 && settle.peRatio < 1.0, "settle.pe_ratio", settle.peRatio,
+          "must be in (0, 1)");
+  require(settle.peHoldSteps >= 1 && settle.peHoldSteps <= 100'000'000, "settle.pe_hold_steps",
+          static_cast<double>(settle.peHoldSteps), "must be in [1, 1e8]");
   require(settle.maxTime > 0.0 && settle.maxTime <= 1e6, "settle.max_time", settle.maxTime,
           "must be in (0, 1e6] (tau)");
   // the dilute column must fit a sensible height: n pi/6 / (fill * base area)

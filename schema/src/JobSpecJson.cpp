@@ -92,6 +92,10 @@ void parseSettle(SettleSpec& s, const json::value& v) {
       s.structuralKeRatio = toDouble(field, val);
     } else if (key == "max_time") {
       s.maxTime = toDouble(field, val);
+    } else if (key == "pe_ratio") {
+      s.peRatio = toDouble(field, val);
+    } else if (key == "pe_hold_steps") {
+      s.peHoldSteps = toInteger(field, val);
     } else {
       throw ConfigError(field, "unknown field " + field);
     }
@@ -210,12 +214,19 @@ std::string canonicalJson(const JobSpec& s) {
   o["n"] = s.n;
   o["scene"] = sceneKindName(s.scene);
   o["seed"] = s.seed;
-  o["settle"] = json::object{{"hold_steps", s.settle.holdSteps},
-                             {"ke_ratio", s.settle.keRatio},
-                             {"max_displacement", s.settle.maxDisplacement},
-                             {"max_time", s.settle.maxTime},
-                             {"structural_ke_ratio", s.settle.structuralKeRatio},
-                             {"window_steps", s.settle.windowSteps}};
+  json::object settle{{"hold_steps", s.settle.holdSteps},
+                      {"ke_ratio", s.settle.keRatio},
+                      {"max_displacement", s.settle.maxDisplacement},
+                      {"max_time", s.settle.maxTime},
+                      {"structural_ke_ratio", s.settle.structuralKeRatio},
+                      {"window_steps", s.settle.windowSteps}};
+  // the energy criterion's fields came later: written where they differ from the defaults, so
+  // that the text (and the identity) of a spec that does not name them stays what it was; the
+  // engine version in the job identity tells the criteria of one release from another's
+  const SettleSpec defaults;
+  if (s.settle.peRatio != defaults.peRatio) settle["pe_ratio"] = s.settle.peRatio;
+  if (s.settle.peHoldSteps != defaults.peHoldSteps) settle["pe_hold_steps"] = s.settle.peHoldSteps;
+  o["settle"] = std::move(settle);
   o["threads"] = static_cast<std::int64_t>(s.threads);
   return canonicalText(o);
 }

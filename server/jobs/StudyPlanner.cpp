@@ -197,6 +197,10 @@ json::object settingFields(const json::object& base, const schema::JobSpec& reso
       1, std::llround(static_cast<double>(resolvedBase.settle.holdSteps) * scale));
   settle["window_steps"] = std::max<std::int64_t>(
       100, std::llround(static_cast<double>(resolvedBase.settle.windowSteps) * scale));
+  if (scale != 1.0) {
+    settle["pe_hold_steps"] = std::max<std::int64_t>(
+        1, std::llround(static_cast<double>(resolvedBase.settle.peHoldSteps) * scale));
+  }
   fields["settle"] = settle;
   return fields;
 }

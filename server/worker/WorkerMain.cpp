@@ -394,7 +394,7 @@ class JobRunner {
 
   static schema::SettleOutcome settleOutcome(engine::RunEnd end, double time, std::size_t frozen) {
     schema::SettleOutcome s;
-    s.settled = end == engine::RunEnd::SettledKinetic || end == engine::RunEnd::SettledStructural;
+    s.settled = engine::isSettled(end);
     s.criterion = engine::runEndName(end);
     s.time = time;
     s.frozen = static_cast<std::int64_t>(frozen);

@@ -11,3 +11,12 @@ find_package(benchmark REQUIRED)
 add_executable(engine_bench EngineBench.cpp)
 target_link_libraries(engine_bench PRIVATE granular_engine benchmark::benchmark)
 granular_warnings(engine_bench)
+
+# granular-settle-trace: how a pour comes to rest, interval by interval (to choose the settle
+# criteria from measurements)
+add_executable(granular-settle-trace SettleTrace.cpp)
+target_link_libraries(granular-settle-trace PRIVATE granular_engine)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(granular-settle-trace PRIVATE CLI11::CLI11)
+endif()
+granular_warnings(granular-settle-trace)

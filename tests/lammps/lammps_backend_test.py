@@ -64,7 +64,7 @@ class LammpsBackendTest(testing.TemporaryDirectoryTest):
         self.assertEqual(run["mpi_ranks"], 1)
         self.assertTrue(run["lammps_version"], run)
         self.assertEqual(result["params"]["engine"], "lammps")
-        self.assertIn(packing["settle_criterion"], ["kinetic", "structural", "time_limit"])
+        self.assertIn(packing["settle_criterion"], ["kinetic", "structural", "energy", "time_limit"])
         self.assertEqual(packing["n"], 150)
         self.assertGreater(run["steps"], 0)
         with open(os.path.join(out, "particles.csv")) as f:
@@ -107,6 +107,27 @@ class LammpsBackendTest(testing.TemporaryDirectoryTest):
         self.assertTrue(os.path.exists(os.path.join(out, "plots", "pfn.svg")))
         print("tiny LAMMPS pour: %d contacts, %s after %d steps, %.1f s" %
               (len(contacts), packing["settle_criterion"], run["steps"], time.time() - t0))
+
+    def test_the_energy_criterion_ends_a_lammps_pour_as_it_ends_the_engines(self):
+        # the kinetic and structural criteria made unreachable: the deck's energy criterion
+        # (kinetic energy below pe_ratio of m g z, held pe_hold_steps) must end the pour
+        spec = dict(TINY, settle={"max_time": 30, "ke_ratio": 1e-300, "max_displacement": 1e-300,
+                                  "pe_hold_steps": 20000})
+        out = os.path.join(self.dir, "job")
+        r = run_worker(spec, out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "result.json")) as f:
+            result = json.load(f)
+        self.assertEqual(result["packing"]["settle_criterion"], "energy", result["packing"])
+        self.assertTrue(result["packing"]["settled"])
+        self.assertLess(result["run"]["steps"], 300000)
+        with open(os.path.join(out, "particles.csv")) as f:
+            particles = list(csv.DictReader(f))
+        ke = sum(0.5 * (float(p["vx"]) ** 2 + float(p["vy"]) ** 2 + float(p["vz"]) ** 2) +
+                 0.05 * (float(p["wx"]) ** 2 + float(p["wy"]) ** 2 + float(p["wz"]) ** 2)
+                 for p in particles)
+        pe = sum(float(p["z"]) for p in particles)
+        self.assertLess(ke, 1e-6 * pe)
 
     def test_a_scene_lammps_cannot_model_is_a_bad_spec(self):
         spec = dict(TINY, scene="cylinder", diameter=6, law="hertz")

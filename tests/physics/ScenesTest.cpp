@@ -228,6 +228,47 @@ TEST(Settling, AColumnStillFallingIsNeverSettledByTheKineticCriterion) {
   EXPECT_NE(end, engine::RunEnd::SettledKinetic);
 }
 
+double gravitationalEnergy(const schema::Packing& p) {
+  double e = 0.0;
+  for (const auto& q : p.particles) {
+    if (!q.frozen) e += q.mass * p.gravity * (q.position[2] - p.cell.baseZ);
+  }
+  return e;
+}
+
+TEST(Settling, TheEnergyCriterionEndsAPileThatTheOtherCriteriaLetRockOn) {
+  // the kinetic and structural criteria made unreachable: only the energy criterion can end
+  // the pour, and it must do so at a state whose kinetic energy is below pe_ratio of its
+  // potential energy, well before the time limit
+  SceneSpec spec = smallRough(0.5);
+  spec.settle.keRatio = 1e-300;
+  spec.settle.maxDisplacement = 1e-300;
+  spec.settle.maxTime = 60.0;
+  Simulation sim = Simulation::pour(spec);
+  const engine::RunEnd end = sim.run();
+  ASSERT_EQ(end, engine::RunEnd::SettledEnergy) << engine::runEndName(end);
+  EXPECT_STREQ(engine::runEndName(end), "energy");
+  EXPECT_TRUE(engine::isSettled(end));
+  EXPECT_LT(sim.time(), 50.0);
+  const schema::Packing p = sim.packing();
+  EXPECT_LT(sim.kineticEnergy(), spec.settle.peRatio * gravitationalEnergy(p));
+  EXPECT_GT(p.contacts.size(), 3 * p.mobileCount() / 2);  // a pile, not a cloud
+}
+
+TEST(Settling, AColumnStillFallingIsNeverSettledByTheEnergyCriterion) {
+  // a ratio that a falling column satisfies from its first step (released at rest, its
+  // kinetic energy is a small fraction of its height's energy): the pile has not landed, so
+  // the criterion must not fire
+  SceneSpec spec = smallRough(0.5);
+  spec.settle.maxTime = 0.5;
+  spec.settle.peRatio = 0.9;
+  spec.settle.peHoldSteps = 100;
+  spec.settle.windowSteps = 500;
+  Simulation sim = Simulation::pour(spec);
+  const engine::RunEnd end = sim.run();
+  EXPECT_EQ(end, engine::RunEnd::TimeLimit) << engine::runEndName(end);
+}
+
 TEST(Stability, BlowUpStopsTheRunWithADiagnostic) {
   // far too soft springs for a head-on impact at 50 d/tau: the overlap bound is crossed
   SceneSpec spec = freeSpace();

@@ -73,6 +73,7 @@ std::string lammpsErrorLine(const fs::path& dir) {
 engine::RunEnd runEndOf(const std::string& criterion) {
   if (criterion == "kinetic") return engine::RunEnd::SettledKinetic;
   if (criterion == "structural") return engine::RunEnd::SettledStructural;
+  if (criterion == "energy") return engine::RunEnd::SettledEnergy;
   if (criterion == "time_limit") return engine::RunEnd::TimeLimit;
   throw LammpsError("lammps_output", "LAMMPS ended with an unknown criterion '" + criterion + "'");
 }

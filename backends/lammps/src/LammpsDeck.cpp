@@ -40,6 +40,9 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "compute ket mobile ke\ncompute ker mobile erotate/sphere\n"
      << "variable ketotal equal c_ket+c_ker\n"
      << "variable keper equal v_ketotal/(" << o.mobileCount << "*" << n(weight) << ")\n"
+     // the energy criterion's potential energy m g z of the mobile particles (the base at z = 0)
+     << "variable mz atom mass*z\ncompute mzsum mobile reduce sum v_mz\n"
+     << "variable pe equal c_mzsum*" << n(weight) << "\n"
      << "compute pd all pair/local dist\ncompute dmin all reduce min c_pd\n"
      << "compute zmin mobile reduce min z\n"
      << "variable ovpair equal " << n(2.0 * kParticleRadius) << "-c_dmin\n"
@@ -61,9 +64,10 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      // displacements over a window: a new compute (new id) at every window start
      << "variable wid equal 0\ncompute disp0 mobile displace/atom\n"
      << "compute dmax0 mobile reduce max c_disp0[4]\nvariable dmaxnow equal c_dmax0\n"
-     << "thermo_style custom step v_keper v_overlap\nthermo 0\n"
+     << "thermo_style custom step v_keper v_overlap v_pe\nthermo 0\n"
      // settle state: below = step since which the kinetic energy stayed below ke_ratio (-1: not)
-     << "variable below equal -1\nvariable wmax equal 0\nvariable hasref equal 0\n"
+     << "variable below equal -1\nvariable pebelow equal -1\nvariable wmax equal 0\n"
+     << "variable hasref equal 0\n"
      << "variable refn equal -1\nvariable refid equal -1\n"
      << "variable pre string yes\nvariable criterion string running\n"
      << "variable stepsmax equal " << deck.stepsMax << '\n'
@@ -88,10 +92,15 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "variable wmax equal $((v_keper>v_wmax)*v_keper+(v_keper<=v_wmax)*v_wmax)\n"
      << "if \"${below} >= 0 && $(step-v_below) >= " << rule.holdSteps
      << "\" then \"variable criterion string kinetic\" \"jump SELF granular_finish\"\n"
+     // energy criterion, on the same samples: the kinetic energy below pe_ratio of the potential
+     << "variable peis equal $(v_ketotal<" << n(rule.peRatio) << "*v_pe)\n"
+     << "variable pebelow equal $(v_peis*((v_pebelow<0)*step+(v_pebelow>=0)*v_pebelow)-(1-v_peis))\n"
+     << "if \"${pebelow} >= 0 && $(step-v_pebelow) >= " << rule.peHoldSteps
+     << "\" then \"variable criterion string energy\" \"jump SELF granular_finish\"\n"
      << "label granular_after_kinetic\n"
      // structural criterion at the end of every window
      << "if \"$(step%" << rule.windowSteps << ") != 0\" then \"jump SELF granular_after_window\"\n"
-     << "thermo_style custom step v_keper v_overlap v_dmaxnow c_csum c_cid\n"
+     << "thermo_style custom step v_keper v_overlap v_pe v_dmaxnow c_csum c_cid\n"
      << "run 0 post no\n"
      << "if \"${hasref} == 1 && ${dmaxnow} < " << n(rule.maxDisplacement)
      << " && $(c_csum) == ${refn} && $(c_cid) == ${refid} && ${wmax} < "
@@ -103,7 +112,7 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "compute dmax${wid} mobile reduce max c_disp${wid}[4]\n"
      << "variable dmaxnow equal c_dmax${wid}\n"
      << "variable hasref equal 1\nvariable wmax equal 0\n"
-     << "thermo_style custom step v_keper v_overlap\nvariable pre string yes\n"
+     << "thermo_style custom step v_keper v_overlap v_pe\nvariable pre string yes\n"
      << "if \"${criterion} == structural\" then \"jump SELF granular_finish\"\n"
      << "label granular_after_window\n"
      << "if \"$(step%" << progressEvery << ") == 0\" then "
@@ -124,7 +133,7 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << " id f_floor[1] f_floor[2] f_floor[3] f_floor[4]"
      << (cylinder ? " f_side[1] f_side[2] f_side[3] f_side[4]" : "") << '\n'
      << "dump_modify walls format float %.17g sort id\n"
-     << "thermo_style custom step v_keper v_overlap\n"
+     << "thermo_style custom step v_keper v_overlap v_pe\n"
      << "run 0\nundump pairs\nundump walls\n"
      << "write_data " << DeckFiles::kFinal << " nocoeff\n"
      << "print 'GRANULAR_WRITTEN step=$(step)'\n"

@@ -33,9 +33,22 @@ struct ParticleState {
 
 /// Why a run ended.
 /// (A new way to end goes before StepLimit, which stays last, and gets its name in runEndName.)
-enum class RunEnd { Running, SettledKinetic, SettledStructural, TimeLimit, Cancelled, StepLimit };
-/// "kinetic", "structural", "time_limit", "cancelled", "step_limit", "running".
+enum class RunEnd {
+  Running,
+  SettledKinetic,
+  SettledStructural,
+  SettledEnergy,
+  TimeLimit,
+  Cancelled,
+  StepLimit
+};
+/// "kinetic", "structural", "energy", "time_limit", "cancelled", "step_limit", "running".
 const char* runEndName(RunEnd end);
+/// True for the ends by a settle criterion (kinetic, structural, energy).
+constexpr bool isSettled(RunEnd end) {
+  return end == RunEnd::SettledKinetic || end == RunEnd::SettledStructural ||
+         end == RunEnd::SettledEnergy;
+}
 
 /// What a progress callback sees.
 struct Progress {

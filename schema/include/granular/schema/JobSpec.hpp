@@ -41,6 +41,14 @@ struct SettleSpec {
   std::int64_t windowSteps = 20000;
   double maxDisplacement = 1e-4;
   double structuralKeRatio = 1e-5;
+  /// Energy criterion (the reference paper's: "until the kinetic energy of the system was much
+  /// smaller than the potential energy"): the kinetic energy of the mobile particles below
+  /// pe_ratio times their potential energy m g (z - z_base) at every kinetic check for
+  /// peHoldSteps consecutive steps, once the pile has landed. Being relative, it scales with
+  /// the depth of the pile and does not depend on N; a large pile that rocks as a whole on its
+  /// undamped tangential springs (gamma_t = 0) settles by it.
+  double peRatio = 1e-6;
+  std::int64_t peHoldSteps = 50000;
   /// Time limit [tau]; a run that reaches it ends unsettled (settled = false).
   double maxTime = 200.0;
 };
