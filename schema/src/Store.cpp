@@ -313,6 +313,39 @@ std::string Store::studyFingerprint(const std::string& studyId) {
   return std::to_string(s->columnInt(0)) + "|" + s->columnText(1);
 }
 
+std::optional<Store::CachedResponse> Store::findStudyCache(const std::string& studyId,
+                                                           const std::string& name,
+                                                           const std::string& fingerprint) {
+  auto lease = m_impl->reader();
+  auto s = lease.db().prepare(
+      "SELECT c.content_type, c.body FROM study_cache c JOIN studies s ON s.key = c.study "
+      "WHERE s.id = ? AND c.name = ? AND c.fingerprint = ?");
+  s->bind(1, studyId);
+  s->bind(2, name);
+  s->bind(3, fingerprint);
+  if (!s->step()) return std::nullopt;
+  return CachedResponse{s->columnText(0), s->columnText(1)};
+}
+
+bool Store::putStudyCache(const std::string& studyId, const std::string& name,
+                          const std::string& fingerprint, const CachedResponse& response) {
+  std::lock_guard lock(m_impl->writeMutex);
+  Database& db = *m_impl->writer;
+  auto s = db.prepare(
+      "INSERT INTO study_cache (study, name, fingerprint, content_type, body, made_at) "
+      "SELECT key, ?2, ?3, ?4, ?5, ?6 FROM studies WHERE id = ?1 "
+      "ON CONFLICT (study, name) DO UPDATE SET fingerprint = excluded.fingerprint, "
+      "content_type = excluded.content_type, body = excluded.body, made_at = excluded.made_at");
+  s->bind(1, studyId);
+  s->bind(2, name);
+  s->bind(3, fingerprint);
+  s->bind(4, response.contentType);
+  s->bind(5, response.body);
+  s->bind(6, now());
+  s->run();
+  return sqlite3_changes(db.handle()) > 0;
+}
+
 std::vector<std::string> Store::studiesOfJob(const std::string& jobId) {
   auto lease = m_impl->reader();
   auto s = lease.db().prepare(

@@ -30,6 +30,7 @@
 #include "granular/schema/SpeedAccuracyJson.hpp"
 #include "granular/schema/StatisticsJson.hpp"
 #include "jobs/SpeedAccuracy.hpp"
+#include "jobs/Sha256.hpp"
 #include "jobs/StudyPlanner.hpp"
 
 namespace granular::server {
@@ -249,7 +250,11 @@ HttpResponse jobNotFound(const std::string& id) {
 }  // namespace
 
 Api::Api(schema::Store& store, JobManager& jobs, Metrics& metrics, ApiConfig config)
-    : m_store(store), m_jobs(jobs), m_metrics(metrics), m_config(std::move(config)) {
+    : m_store(store),
+      m_jobs(jobs),
+      m_metrics(metrics),
+      m_config(std::move(config)),
+      m_studyCache(256, &store) {
   m_config.access.token = m_config.token;
   using P = PathParams;
   using R = HttpRequest;
@@ -504,24 +509,42 @@ std::vector<Api::StudyGroup> Api::studyGroups(const std::string& id,
   return out;
 }
 
+namespace {
+
+/// What tells this daemon's build from another's in the study cache, which outlives it in the
+/// store: the engine version and a hash of the running executable (a rebuilt daemon may
+/// aggregate or draw differently under the same version).
+const std::string& buildIdentity(const std::string& version) {
+  static const std::string id = [&] {
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return version + ":" +
+           (bytes.empty() ? std::string(__DATE__ " " __TIME__) : sha256Hex(bytes).substr(0, 16));
+  }();
+  return id;
+}
+
+}  // namespace
+
 template <class Make>
-HttpResponse Api::cachedForStudy(const std::string& id, const std::string& key, Make make) const {
-  const std::string fingerprint = m_store.studyFingerprint(id);
-  if (fingerprint.empty()) return make();  // no such study: make() says so
-  if (auto hit = m_studyCache.find(key, fingerprint)) return std::move(*hit);
+HttpResponse Api::cachedForStudy(const std::string& id, const std::string& name, Make make) const {
+  const std::string stored = m_store.studyFingerprint(id);
+  if (stored.empty()) return make();  // no such study: make() says so
+  const std::string fingerprint = buildIdentity(m_config.planner.engineVersion) + "|" + stored;
+  if (auto hit = m_studyCache.find(id, name, fingerprint)) return std::move(*hit);
   HttpResponse response = make();
   // only what the stored data made: a 409 "not ready" goes once a job succeeds, which changes
-  // the fingerprint anyway, but a 500 may be transient
-  if (response.status == 200) m_studyCache.put(key, fingerprint, response);
+  // the fingerprint anyway, but a 500 may be transient (put() keeps only a 200)
+  m_studyCache.put(id, name, fingerprint, response);
   return response;
 }
 
 HttpResponse Api::studyResults(const std::string& id) const {
-  return cachedForStudy(id, "results " + id, [&] { return makeStudyResults(id); });
+  return cachedForStudy(id, "results", [&] { return makeStudyResults(id); });
 }
 
 HttpResponse Api::studyPlot(const std::string& id, const std::string& name) const {
-  return cachedForStudy(id, "plot " + id + " " + name, [&] { return makeStudyPlot(id, name); });
+  return cachedForStudy(id, "plot " + name, [&] { return makeStudyPlot(id, name); });
 }
 
 HttpResponse Api::makeStudyResults(const std::string& id) const {
@@ -578,7 +601,7 @@ HttpResponse Api::studyPlotList(const std::string& id) const {
 }
 
 HttpResponse Api::studyReport(const std::string& id, bool html) const {
-  return cachedForStudy(id, html ? "report " + id : "report.json " + id, [&] {
+  return cachedForStudy(id, html ? "report" : "report.json", [&] {
     const auto study = m_store.study(id);
     if (!study) return errorResponse(404, "not_found", "no study " + id.substr(0, kIdLength * 2));
     return html ? studyReportHtml(m_store, *study) : studyReportJson(m_store, *study);

@@ -99,7 +99,7 @@ class Api {
   HttpResponse makeStudyPlot(const std::string& id, const std::string& name) const;
   /// make() under key, or the response it made before at the study's current fingerprint.
   template <class Make>
-  HttpResponse cachedForStudy(const std::string& id, const std::string& key, Make make) const;
+  HttpResponse cachedForStudy(const std::string& id, const std::string& name, Make make) const;
   /// GET /v1/studies/{id}/report.json and /report (html): the paper's figures and claims
   /// beside ours (Report.hpp).
   HttpResponse studyReport(const std::string& id, bool html) const;

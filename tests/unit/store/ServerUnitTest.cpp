@@ -1,6 +1,7 @@
 /// Router, planner, aggregation and API handlers without sockets.
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <boost/json.hpp>
@@ -130,6 +131,22 @@ TEST(Sha256, IdentityHashesOfExistingSpecsAreUnchanged) {
   ASSERT_EQ(chi2.jobs.size(), 1u);
   EXPECT_NE(chi2.jobs[0].hash, cylinder.jobs[0].hash);
   EXPECT_EQ(chi2.jobs[0].analysis, R"({"fit_method":"chi2"})");
+}
+
+TEST(JobSpecJson, TheEnergyCriterionIsInTheCanonicalTextOnlyWhereItDiffersFromTheDefault) {
+  const auto text = [](const std::string& settle) {
+    return schema::canonicalJson(
+        schema::jobSpecFromJsonText(R"({"n":600,"settle":{)" + settle + "}}").resolved());
+  };
+  EXPECT_EQ(text(R"("max_time":12)").find("pe_"), std::string::npos);
+  EXPECT_EQ(text(R"("max_time":12,"pe_ratio":1e-06,"pe_hold_steps":50000)"), text(R"("max_time":12)"));
+  const std::string named = text(R"("max_time":12,"pe_ratio":1e-07,"pe_hold_steps":30000)");
+  EXPECT_NE(named.find(R"("pe_hold_steps":30000)"), std::string::npos) << named;
+  EXPECT_NE(named.find(R"("pe_ratio":1e-07)"), std::string::npos) << named;
+  // and it reads back to the same spec
+  EXPECT_EQ(schema::canonicalJson(schema::jobSpecFromJsonText(named).resolved()), named);
+  EXPECT_THROW(text(R"("pe_ratio":0)"), schema::ConfigError);
+  EXPECT_THROW(text(R"("pe_hold_steps":0)"), schema::ConfigError);
 }
 
 TEST(StudyPlanner, ExpandsTheCartesianProduct) {
@@ -388,20 +405,82 @@ TEST(StudyCache, KeyedOnTheFingerprintAndBounded) {
   StudyCache cache(2);
   HttpResponse a;
   a.body = "a";
-  cache.put("results s", "f1", a);
-  ASSERT_TRUE(cache.find("results s", "f1"));
-  EXPECT_EQ(cache.find("results s", "f1")->body, "a");
-  EXPECT_FALSE(cache.find("results s", "f2"));  // the study's jobs changed
-  cache.put("plot s x", "f1", a);
-  cache.find("results s", "f1");  // now the most recently used
-  cache.put("plot s y", "f1", a);
+  cache.put("s", "results", "f1", a);
+  ASSERT_TRUE(cache.find("s", "results", "f1"));
+  EXPECT_EQ(cache.find("s", "results", "f1")->body, "a");
+  EXPECT_FALSE(cache.find("s", "results", "f2"));  // the study's jobs changed
+  cache.put("s", "plot x", "f1", a);
+  cache.find("s", "results", "f1");  // now the most recently used
+  cache.put("s", "plot y", "f1", a);
   EXPECT_EQ(cache.size(), 2u);
-  EXPECT_TRUE(cache.find("results s", "f1"));
-  EXPECT_FALSE(cache.find("plot s x", "f1"));  // the least recently used went
+  EXPECT_TRUE(cache.find("s", "results", "f1"));
+  EXPECT_FALSE(cache.find("s", "plot x", "f1"));  // the least recently used went
   HttpResponse streamed;
   streamed.stream = [](std::string&) { return false; };
-  cache.put("streamed", "f1", streamed);
-  EXPECT_FALSE(cache.find("streamed", "f1"));
+  cache.put("s", "streamed", "f1", streamed);
+  EXPECT_FALSE(cache.find("s", "streamed", "f1"));
+  HttpResponse notReady;
+  notReady.status = 409;
+  cache.put("s", "report", "f1", notReady);
+  EXPECT_FALSE(cache.find("s", "report", "f1"));
+}
+
+TEST(StudyCache, OutlivesTheDaemonInTheStoreUntilTheStudyChangesOrGoes) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("granular-study-cache-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string study, job;
+  {
+    ApiRig rig(dir);
+    std::string route;
+    HttpRequest post;
+    post.method = "POST";
+    post.path = "/v1/studies";
+    post.body = R"({"base":{"n":100,"box":[6,6]},"sweep":{"seed":[1,2]}})";
+    const auto created = json::parse(rig.api.handle(post, route).body);
+    study = std::string(created.at("id").as_string());
+    job = std::string(created.at("jobs").as_array()[0].at("id").as_string());
+    ASSERT_EQ(rig.api.handle(get("/v1/studies/" + study + "/results"), route).status, 200);
+  }
+  const auto cachedRows = [&] {
+    sqlite3* db = nullptr;
+    EXPECT_EQ(sqlite3_open((dir / "db.sqlite").c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* s = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db, "SELECT COUNT(*) FROM study_cache", -1, &s, nullptr),
+              SQLITE_OK);
+    EXPECT_EQ(sqlite3_step(s), SQLITE_ROW);
+    const int n = sqlite3_column_int(s, 0);
+    sqlite3_finalize(s);
+    sqlite3_close(db);
+    return n;
+  };
+  EXPECT_EQ(cachedRows(), 1);  // the API's GET stored its aggregate
+  {
+    // a new daemon on the same store: the stored entry, not a recomputation, answers
+    schema::Store store((dir / "db.sqlite").string());
+    const std::string fingerprint = store.studyFingerprint(study);
+    ASSERT_FALSE(fingerprint.empty());
+    StudyCache first(4, &store);
+    HttpResponse planted;
+    planted.body = R"({"planted":true})";
+    first.put(study, "results", "build|" + fingerprint, planted);
+    StudyCache restarted(4, &store);  // nothing in memory
+    const auto hit = restarted.find(study, "results", "build|" + fingerprint);
+    ASSERT_TRUE(hit);
+    EXPECT_EQ(hit->body, planted.body);
+    EXPECT_EQ(hit->contentType, "application/json");
+    EXPECT_FALSE(restarted.find(study, "results", "another build|" + fingerprint));
+    EXPECT_FALSE(restarted.find(study, "plot fig4", "build|" + fingerprint));
+    EXPECT_FALSE(store.putStudyCache("0000000000000000", "results", "x", {"text/plain", "x"}));
+    // a job of the study changes state: the fingerprint moves on, and the entry misses
+    store.markCancelled(job);
+    EXPECT_FALSE(restarted.find(study, "results", "build|" + store.studyFingerprint(study)));
+    ASSERT_TRUE(store.deleteStudy(study));
+    EXPECT_FALSE(store.findStudyCache(study, "results", "build|" + fingerprint));
+  }
+  EXPECT_EQ(cachedRows(), 0);  // the rows went with the study
+  fs::remove_all(dir);
 }
 
 TEST(Api, StudyResultsFollowTheirJobsThroughTheCache) {

@@ -273,6 +273,17 @@ class Store {
   /// its results changes (re-ingested included); "" when there is no such study. What the
   /// caches of a study's aggregated results and plots are keyed on.
   std::string studyFingerprint(const std::string& studyId);
+  /// One aggregated response of a study (results, a plot, the report) as study_cache holds it.
+  struct CachedResponse {
+    std::string contentType;
+    std::string body;
+  };
+  /// The response stored for the study under `name`, if it was made at this fingerprint.
+  std::optional<CachedResponse> findStudyCache(const std::string& studyId, const std::string& name,
+                                               const std::string& fingerprint);
+  /// Stores (or replaces) the study's response under `name`; false if there is no such study.
+  bool putStudyCache(const std::string& studyId, const std::string& name,
+                     const std::string& fingerprint, const CachedResponse& response);
   std::vector<std::string> studiesOfJob(const std::string& jobId);
   /// Deletes a study and, in the same transaction, those of its jobs that no other study uses
   /// (with their results, tables and plots). Returns the ids of the deleted jobs, or nullopt
