@@ -203,8 +203,7 @@ schema::AggregatedField aggregateFields(const std::vector<const SampleField*>& s
                                      [&](const auto& m) { return m.key == key; });
         if (it != s->members.end()) sub.push_back(&it->value);
       }
-      if (sub.size() == samples.size())
-        out.members.push_back({key, aggregateFields(sub, missing)});
+      if (sub.size() == samples.size()) out.members.push_back({key, aggregateFields(sub, missing)});
     }
     return out;
   }

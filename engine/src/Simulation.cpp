@@ -324,6 +324,21 @@ void Simulation::State::contactSignature(std::int64_t& count, std::uint64_t& has
   }
 }
 
+namespace {
+
+/// One check of a criterion that must hold for `hold` steps: `since` is the step at which the
+/// current run of checks that held began (-1: the last check failed). True once it has lasted.
+bool heldFor(bool holds, std::int64_t step, std::int64_t hold, std::int64_t& since) {
+  if (!holds) {
+    since = -1;
+    return false;
+  }
+  if (since < 0) since = step;
+  return step - since >= hold;
+}
+
+}  // namespace
+
 void Simulation::State::updateSettle() {
   const SettleSpec& rule = spec.settle;
   const std::int64_t keEvery = std::clamp<std::int64_t>(rule.holdSteps / 10, 1, 100);
@@ -331,25 +346,16 @@ void Simulation::State::updateSettle() {
     const bool landed = hasLanded();  // one pass over the rattler marks per check
     const double ke = settleKineticEnergy(landed);
     settle.windowMaxKe = std::max(settle.windowMaxKe, ke);
-    if (ke < rule.keRatio && landed) {
-      if (settle.keBelowSince < 0) settle.keBelowSince = step;
-      if (step - settle.keBelowSince >= rule.holdSteps) {
-        end = RunEnd::SettledKinetic;
-        return;
-      }
-    } else {
-      settle.keBelowSince = -1;
+    if (heldFor(ke < rule.keRatio && landed, step, rule.holdSteps, settle.keBelowSince)) {
+      end = RunEnd::SettledKinetic;
+      return;
     }
     // the energy criterion: all of the kinetic energy (rattlers included) against the
     // potential energy above the base
-    if (landed && kineticEnergy() < rule.peRatio * gravitationalEnergy()) {
-      if (settle.peBelowSince < 0) settle.peBelowSince = step;
-      if (step - settle.peBelowSince >= rule.peHoldSteps) {
-        end = RunEnd::SettledEnergy;
-        return;
-      }
-    } else {
-      settle.peBelowSince = -1;
+    const bool belowPe = landed && kineticEnergy() < rule.peRatio * gravitationalEnergy();
+    if (heldFor(belowPe, step, rule.peHoldSteps, settle.peBelowSince)) {
+      end = RunEnd::SettledEnergy;
+      return;
     }
   }
   if (step % rule.windowSteps == 0) {

@@ -29,8 +29,8 @@
 #include "granular/schema/PackingTables.hpp"
 #include "granular/schema/SpeedAccuracyJson.hpp"
 #include "granular/schema/StatisticsJson.hpp"
-#include "jobs/SpeedAccuracy.hpp"
 #include "jobs/Sha256.hpp"
+#include "jobs/SpeedAccuracy.hpp"
 #include "jobs/StudyPlanner.hpp"
 
 namespace granular::server {

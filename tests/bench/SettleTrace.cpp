@@ -81,8 +81,8 @@ int main(int argc, char** argv) {
       sim.step(every);  // the engine's own criterion fired: keep tracing past it
     }
     const schema::Packing p = sim.packing();
-    const double base = p.cell.scene == schema::SceneKind::PeriodicRough ? p.cell.roughBaseTop
-                                                                       : p.cell.baseZ;
+    const double base =
+        p.cell.scene == schema::SceneKind::PeriodicRough ? p.cell.roughBaseTop : p.cell.baseZ;
     std::vector<int> z(mobile, 0);
     for (const auto& c : p.contacts) {
       ++z[static_cast<std::size_t>(c.i)];
@@ -139,7 +139,8 @@ int main(int argc, char** argv) {
       std::size_t diff = 0;
       for (const auto k : now.contacts) diff += last.contacts.count(k) ? 0 : 1;
       for (const auto k : last.contacts) diff += now.contacts.count(k) ? 0 : 1;
-      changed = static_cast<double>(diff) / static_cast<double>(std::max<std::size_t>(1, now.contacts.size()));
+      changed = static_cast<double>(diff) /
+                static_cast<double>(std::max<std::size_t>(1, now.contacts.size()));
       std::vector<double> d;
       d.reserve(load);
       double s2 = 0.0;

@@ -52,8 +52,7 @@ TEST(PourValidation, FrictionalPileMatchesTheKnownPackingFractionAndCoordination
   // may take longer than 60 tau, its whole height still breathing at ~1e-4 d/tau (mean KE
   // ~1e-8 m g d) long after its structure is fixed, and the suite has to stay short
   const PourResult r = pour(0.5, 60.0, 1e-7);
-  EXPECT_TRUE(engine::isSettled(r.end))
-      << engine::runEndName(r.end);
+  EXPECT_TRUE(engine::isSettled(r.end)) << engine::runEndName(r.end);
   EXPECT_GE(r.phi, 0.58);
   EXPECT_LE(r.phi, 0.61);
   EXPECT_GE(r.z, 4.3);

@@ -39,7 +39,8 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      // what the checks read; each is in the thermo line, so it is current after every run
      << "compute ket mobile ke\ncompute ker mobile erotate/sphere\n"
      << "variable ketotal equal c_ket+c_ker\n"
-     << "variable keper equal v_ketotal/(" << o.mobileCount << "*" << n(weight) << ")\n"
+     << "variable keper equal v_ketotal/(" << o.mobileCount << "*" << n(weight)
+     << ")\n"
      // the energy criterion's potential energy m g z of the mobile particles (the base at z = 0)
      << "variable mz atom mass*z\ncompute mzsum mobile reduce sum v_mz\n"
      << "variable pe equal c_mzsum*" << n(weight) << "\n"
@@ -94,7 +95,8 @@ Deck settleDeck(const engine::SceneSpec& s, const DeckOptions& o) {
      << "\" then \"variable criterion string kinetic\" \"jump SELF granular_finish\"\n"
      // energy criterion, on the same samples: the kinetic energy below pe_ratio of the potential
      << "variable peis equal $(v_ketotal<" << n(rule.peRatio) << "*v_pe)\n"
-     << "variable pebelow equal $(v_peis*((v_pebelow<0)*step+(v_pebelow>=0)*v_pebelow)-(1-v_peis))\n"
+     << "variable pebelow equal "
+        "$(v_peis*((v_pebelow<0)*step+(v_pebelow>=0)*v_pebelow)-(1-v_peis))\n"
      << "if \"${pebelow} >= 0 && $(step-v_pebelow) >= " << rule.peHoldSteps
      << "\" then \"variable criterion string energy\" \"jump SELF granular_finish\"\n"
      << "label granular_after_kinetic\n"

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "ApiRig.hpp"
 #include "executors/Executor.hpp"
@@ -39,6 +40,25 @@ HttpRequest get(const std::string& path) {
   r.method = "GET";
   r.path = path;
   return r;
+}
+
+HttpRequest postStudyRequest(const std::string& body) {
+  HttpRequest r;
+  r.method = "POST";
+  r.path = "/v1/studies";
+  r.body = body;
+  return r;
+}
+
+/// The two-seed study the cache tests submit: {id, its first job's id}.
+std::pair<std::string, std::string> submitTwoSeeds(Api& api) {
+  std::string route;
+  const auto created = json::parse(
+      api.handle(postStudyRequest(R"({"base":{"n":100,"box":[6,6]},"sweep":{"seed":[1,2]}})"),
+                 route)
+          .body);
+  return {std::string(created.at("id").as_string()),
+          std::string(created.at("jobs").as_array()[0].at("id").as_string())};
 }
 
 HttpResponse ok(const std::string& text) {
@@ -139,7 +159,8 @@ TEST(JobSpecJson, TheEnergyCriterionIsInTheCanonicalTextOnlyWhereItDiffersFromTh
         schema::jobSpecFromJsonText(R"({"n":600,"settle":{)" + settle + "}}").resolved());
   };
   EXPECT_EQ(text(R"("max_time":12)").find("pe_"), std::string::npos);
-  EXPECT_EQ(text(R"("max_time":12,"pe_ratio":1e-06,"pe_hold_steps":50000)"), text(R"("max_time":12)"));
+  EXPECT_EQ(text(R"("max_time":12,"pe_ratio":1e-06,"pe_hold_steps":50000)"),
+            text(R"("max_time":12)"));
   const std::string named = text(R"("max_time":12,"pe_ratio":1e-07,"pe_hold_steps":30000)");
   EXPECT_NE(named.find(R"("pe_hold_steps":30000)"), std::string::npos) << named;
   EXPECT_NE(named.find(R"("pe_ratio":1e-07)"), std::string::npos) << named;
@@ -434,13 +455,7 @@ TEST(StudyCache, OutlivesTheDaemonInTheStoreUntilTheStudyChangesOrGoes) {
   {
     ApiRig rig(dir);
     std::string route;
-    HttpRequest post;
-    post.method = "POST";
-    post.path = "/v1/studies";
-    post.body = R"({"base":{"n":100,"box":[6,6]},"sweep":{"seed":[1,2]}})";
-    const auto created = json::parse(rig.api.handle(post, route).body);
-    study = std::string(created.at("id").as_string());
-    job = std::string(created.at("jobs").as_array()[0].at("id").as_string());
+    std::tie(study, job) = submitTwoSeeds(rig.api);
     ASSERT_EQ(rig.api.handle(get("/v1/studies/" + study + "/results"), route).status, 200);
   }
   const auto cachedRows = [&] {
@@ -491,13 +506,8 @@ TEST(Api, StudyResultsFollowTheirJobsThroughTheCache) {
   {
     ApiRig rig(dir);
     std::string route;
-    HttpRequest post;
-    post.method = "POST";
-    post.path = "/v1/studies";
-    post.body = R"({"base":{"n":100,"box":[6,6]},"sweep":{"seed":[1,2]}})";
-    const auto created = json::parse(rig.api.handle(post, route).body);
-    const std::string study(created.at("id").as_string());
-    const std::string job(created.at("jobs").as_array()[0].at("id").as_string());
+    const auto ids = submitTwoSeeds(rig.api);
+    const std::string study = ids.first, job = ids.second;
     const auto counts = [&] {
       const auto r = rig.api.handle(get("/v1/studies/" + study + "/results"), route);
       EXPECT_EQ(r.status, 200) << r.body;

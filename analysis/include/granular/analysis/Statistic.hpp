@@ -94,10 +94,10 @@ struct SampleField {
   /// What the field holds.
   enum class Kind { Missing, Number, Text, List, Object };
   Kind kind = Kind::Missing;
-  double value = schema::kNotANumber;                        ///< Number
-  std::string text;                                          ///< Text
-  std::vector<SampleField> items;                            ///< List
-  std::vector<Member> members;                               ///< Object, in order
+  double value = schema::kNotANumber;  ///< Number
+  std::string text;                    ///< Text
+  std::vector<SampleField> items;      ///< List
+  std::vector<Member> members;         ///< Object, in order
   /// List: the sibling list of the same object that is its abscissa, so that the study plots
   /// see a curve (e.g. "f" for pfn.p); "" for a list that is no curve.
   std::string axis;

@@ -224,10 +224,10 @@ struct AggregatedField {
   double mean = kNotANumber;            ///< Scalar (NaN: not finite)
   std::optional<double> standardError;  ///< Scalar; absent for n < 2 or a non-finite mean
   std::vector<double> means;            ///< Series, pointwise (NaN: not finite)
-  std::vector<std::optional<double>> standardErrors;             ///< Series, pointwise
-  std::string text;                                              ///< Text
-  std::vector<AggregatedField> items;                            ///< List
-  std::vector<Member> members;                                   ///< Object, in order
+  std::vector<std::optional<double>> standardErrors;  ///< Series, pointwise
+  std::string text;                                   ///< Text
+  std::vector<AggregatedField> items;                 ///< List
+  std::vector<Member> members;                        ///< Object, in order
 };
 
 /// One member of an Object field (a struct, not a std::pair: a pair of an incomplete type is
