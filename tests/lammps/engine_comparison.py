@@ -80,6 +80,8 @@ def main():
     p.add_argument("--threads", type=int, default=1, help="granular threads")
     p.add_argument("--k", type=float, default=3.0)
     p.add_argument("--max-time", type=float, default=40.0)
+    p.add_argument("--settle", default="{}",
+                   help="more settle fields for both engines, as JSON (e.g. '{\"pe_ratio\": 1e-7}')")
     p.add_argument("--margin", type=float, default=2.0, help="bulk margins at base and top [d]")
     p.add_argument("--floor-phi", type=float, default=0.0, help="smallest limit for phi")
     p.add_argument("--floor-z", type=float, default=0.0, help="smallest limit for z")
@@ -93,7 +95,7 @@ def main():
         return 77
     workdir = args.workdir or tempfile.mkdtemp(prefix="granular-compare-")
     base = {"scene": args.scene, "n": args.n, "box": [args.box, args.box], "mu": args.mu,
-            "fill": 0.35, "settle": {"max_time": args.max_time}}
+            "fill": 0.35, "settle": dict(json.loads(args.settle), max_time=args.max_time)}
     analysis = {"bulk_margin_base": args.margin, "bulk_margin_top": args.margin}
     seeds = [int(s) for s in args.seeds.split(",")]
     rows = {"granular": [], "lammps": []}
