@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <boost/json.hpp>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <stdexcept>
 
@@ -29,6 +30,14 @@ json::value parse(const std::string& text) {
 json::value number(double x) { return std::isfinite(x) ? json::value(x) : json::value(nullptr); }
 
 std::string numberText(double x) { return schema::formatNumber(x); }
+
+/// Ours in the claims table: four significant digits, as the verdict's sentence has them (the
+/// JSON keeps every digit).
+std::string shortText(double x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.4g", x);
+  return buffer;
+}
 
 /// The scene of a job in words, from its canonical params: "hooke rough 20x20, N = 20000"
 /// ("flat" for periodic-flat, "cylinder D = 20").
@@ -455,9 +464,9 @@ HttpResponse studyReportHtml(schema::Store& store, const schema::StudyRecord& st
             "<br><small>tolerance: " + htmlEscape(str(paper.at("tolerance_note"))) + "</small>";
         std::string oursText = "&ndash;";
         if (ours.at("mean").is_double()) {
-          oursText = numberText(ours.at("mean").as_double());
+          oursText = shortText(ours.at("mean").as_double());
           if (ours.at("standard_error").is_double())
-            oursText += " &plusmn; " + numberText(ours.at("standard_error").as_double());
+            oursText += " &plusmn; " + shortText(ours.at("standard_error").as_double());
           oursText += " <small>(" + std::to_string(ours.at("seeds").as_int64()) + " seeds)</small>";
         }
         const std::string verdict = str(c.at("verdict"));
