@@ -48,9 +48,9 @@ PourResult pour(double mu, double maxTime, double keRatio = engine::SettleSpec{}
 }
 
 TEST(PourValidation, FrictionalPileMatchesTheKnownPackingFractionAndCoordination) {
-  // ke_ratio 1e-7 (the issue allows a looser threshold in CI): at the default 1e-8 this pile
-  // may take longer than 60 tau, its whole height still breathing at ~1e-4 d/tau (mean KE
-  // ~1e-8 m g d) long after its structure is fixed, and the suite has to stay short
+  // ke_ratio 1e-7, looser than the default: at 1e-8 this pile may take longer than 60 tau, its
+  // whole height still breathing at ~1e-4 d/tau (mean KE ~1e-8 m g d) long after its structure
+  // is fixed, and the suite has to stay short
   const PourResult r = pour(0.5, 60.0, 1e-7);
   EXPECT_TRUE(engine::isSettled(r.end)) << engine::runEndName(r.end);
   EXPECT_GE(r.phi, 0.58);
