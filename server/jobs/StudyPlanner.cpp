@@ -25,6 +25,13 @@ using schema::ConfigError;
 
 namespace {
 
+/// The engine's checks: the configured stand-in, else `granular-worker check`.
+EngineCheckAnswer askEngineOf(const PlannerConfig& config, const std::vector<EngineJobCheck>& jobs,
+                              const std::optional<CollisionTimeRequest>& collisionTimes) {
+  if (config.engineChecks) return config.engineChecks(jobs, collisionTimes);
+  return askEngine(config.worker, jobs, collisionTimes);
+}
+
 const json::object& requireObject(const json::value& v, const std::string& field) {
   if (!v.is_object()) throw ConfigError(field, field + " must be an object");
   return v.get_object();
@@ -302,8 +309,8 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
   model.kt = baseJob.kt;
   model.gammaN = baseJob.gammaN;
   model.knFactors.assign(o.knFactors.rbegin(), o.knFactors.rend());
-  const EngineCheckAnswer baseAnswer = askEngine(
-      config.worker, {EngineJobCheck{schema::canonicalJson(baseJob), false, false}}, model);
+  const EngineCheckAnswer baseAnswer =
+      askEngineOf(config, {EngineJobCheck{schema::canonicalJson(baseJob), false, false}}, model);
   if (baseAnswer.refusals.at(0)) rethrowUnderBase(*baseAnswer.refusals[0]);
   if (o.stepsPerCollision.size() + o.knFactors.size() + 1 > StudyLimits::kMaxJobs) {
     throw ConfigError("speed_accuracy", "the study expands to more than " +
@@ -340,7 +347,7 @@ StudyPlan planSpeedAccuracy(const std::string& name, const json::object& base,
     identity += record.hash + "\n";
     plan.jobs.push_back(std::move(record));
   }
-  for (const auto& refusal : askEngine(config.worker, checks, std::nullopt).refusals) {
+  for (const auto& refusal : askEngineOf(config, checks, std::nullopt).refusals) {
     if (refusal) rethrowUnderBase(*refusal);
   }
   plan.jobs.push_back(probeJob(plan.jobs, base, config));
@@ -613,7 +620,7 @@ StudyPlan planSeries(const StudyFields& f, const json::value& spec, const Planne
       }
     }
   }
-  const auto refusals = askEngine(config.worker, checks, std::nullopt).refusals;
+  const auto refusals = askEngineOf(config, checks, std::nullopt).refusals;
   for (std::size_t k = 0; k < refusals.size(); ++k) {
     if (refusals[k]) rethrowFromStudyRoot(*refusals[k], checkKeys[k], checkPrefix[k]);
   }
@@ -650,7 +657,7 @@ StudyPlan planStudy(const json::value& spec, const PlannerConfig& config) {
   std::vector<EngineJobCheck> checks = std::move(expansion.checks);
   std::string identity = "granular-study\n" + f.name + "\n" + canonicalAnalysis + "\n";
   for (const schema::NewJob& job : plan.jobs) identity += job.hash + "\n";
-  for (const auto& refusal : askEngine(config.worker, checks, std::nullopt).refusals) {
+  for (const auto& refusal : askEngineOf(config, checks, std::nullopt).refusals) {
     if (refusal) rethrowFromStudyRoot(*refusal, plan.sweptKeys);
   }
   plan.study.id = sha256Hex(identity).substr(0, kIdLength);

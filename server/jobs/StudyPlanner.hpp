@@ -6,10 +6,13 @@
 #include <boost/json/object.hpp>
 #include <boost/json/value.hpp>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "EngineChecks.hpp"
 #include "granular/schema/CanonicalJson.hpp"
 #include "granular/schema/Store.hpp"
 
@@ -40,6 +43,11 @@ struct PlannerConfig {
   /// granular-worker, asked (`check`) whether the engine accepts each job and for the collision
   /// times of a speed-accuracy study; empty: a study cannot be planned.
   std::filesystem::path worker;
+  /// Answers the engine's checks in place of `worker` when set (the fuzz targets, which plan
+  /// thousands of studies a second, cannot start a process for each).
+  std::function<EngineCheckAnswer(const std::vector<EngineJobCheck>&,
+                                  const std::optional<CollisionTimeRequest>&)>
+      engineChecks;
 };
 
 /// Limits of a study's "executor" block.

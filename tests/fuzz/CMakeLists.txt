@@ -3,8 +3,8 @@
 # and checked by ASan and UBSan (the flags are set in the top-level CMakeLists.txt). In the
 # normal build, the CTest test fuzz.smoke runs `run.sh --if-built 100000` on the source tree's
 # build-fuzz directory: it updates that build and runs each target for 1e5 inputs, and it is
-# skipped (exit 77) until `tests/fuzz/run.sh N` has created the build, or where clang++ or
-# libFuzzer's runtime is missing.
+# skipped (exit 77) until `tests/fuzz/run.sh --build-only` (a step of the README's set-up) has
+# created the build, or where clang++ or libFuzzer's runtime is missing.
 if(GRANULAR_FUZZ)
   # clang 14 fails on the coroutines of HttpServer.cpp under the sanitizers ("Cannot represent
   # a difference across sections"); the fuzz targets do not reach that file anyway

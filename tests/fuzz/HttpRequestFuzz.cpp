@@ -2,8 +2,9 @@
 /// without sockets. Beast's request parser with the server's limits (as in HttpServer.cpp),
 /// the same conversion to HttpRequest (origin-form target parsed by Boost.URL, decoded query
 /// parameters, Authorization header), then Api::handle over a real store in a temporary
-/// directory, and the response body drained (streamed bodies included). Api::handle never
-/// throws; a crash, a sanitizer report or an uncaught exception is a bug.
+/// directory (the engine's checks answered in process, StandInEngine.hpp), and the response
+/// body drained (streamed bodies included). Api::handle never throws; a crash, a sanitizer
+/// report or an uncaught exception is a bug.
 
 #include <unistd.h>
 
@@ -17,6 +18,7 @@
 #include <memory>
 #include <string>
 
+#include "StandInEngine.hpp"
 #include "executors/Executor.hpp"
 #include "granular/schema/Store.hpp"
 #include "http/Api.hpp"
@@ -52,6 +54,7 @@ struct Daemon {
     jobs = std::make_unique<JobManager>(*store, executor, metrics, jobConfig);
     ApiConfig config;
     config.planner.engineVersion = "fuzz";
+    config.planner.engineChecks = granular::fuzz::standInEngine;
     config.query.maxSeconds = 0.05;
     config.query.maxRows = 50;
     // the corpus's requests name "Host: x": let them past the Host check to the handlers
@@ -85,6 +88,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     used += n;
   }
   if (!parser.is_done()) {
+    if (!parser.got_some()) return 0;  // nothing parsed: Beast's put_eof requires some input
     parser.put_eof(ec);
     if (ec || !parser.is_done()) return 0;
   }

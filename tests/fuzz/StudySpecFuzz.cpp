@@ -1,11 +1,13 @@
 /// libFuzzer target: a POST /v1/studies body, as the API hands it to the planner. Any input
 /// must either plan or be refused with JsonSyntaxError or schema::ConfigError; any other
-/// exception, a crash or a sanitizer report is a bug. No store is needed: planning is pure.
+/// exception, a crash or a sanitizer report is a bug. No store is needed: planning is pure, and
+/// the engine's checks are answered in process (StandInEngine.hpp).
 
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
+#include "StandInEngine.hpp"
 #include "granular/schema/ConfigError.hpp"
 #include "jobs/StudyPlanner.hpp"
 
@@ -16,6 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     PlannerConfig c;
     c.engineVersion = "fuzz";
     c.executors = {"local", "slurm"};
+    c.engineChecks = granular::fuzz::standInEngine;
     return c;
   }();
   const std::string body(reinterpret_cast<const char*>(data), size);

@@ -1,23 +1,36 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang++ in their own build directory (ASan + UBSan, the
-# whole server instrumented) and runs each for RUNS inputs, starting from tests/fuzz/corpus/
-# and replaying tests/fuzz/regressions/ (inputs that once crashed) first. Fails on any crash,
-# leak, sanitizer report or timeout; the offending input is kept in BUILD_DIR/artifacts/.
-# Prints one line per target: executions, cov: and ft: of libFuzzer's final report.
-# Usage: tests/fuzz/run.sh [--if-built] RUNS [BUILD_DIR]  (default BUILD_DIR: build-fuzz in the
-# source tree). --if-built: exit 77 (skipped) unless BUILD_DIR has been configured already, so
-# that the test suite only updates and runs a fuzz build (a first clang build of the whole
-# server takes half an hour on two cores) and never starts one.
+# Builds the libFuzzer targets with clang++ in their own build directory (ASan + UBSan at -O1,
+# the whole server instrumented; about 3 minutes cold on two cores) and runs each for RUNS
+# inputs, starting from tests/fuzz/corpus/ and replaying tests/fuzz/regressions/ (inputs that
+# once crashed) first. Fails on any crash, leak, sanitizer report or timeout; the offending
+# input is kept in BUILD_DIR/artifacts/. Prints one line per target: executions, cov: and ft:
+# of libFuzzer's final report.
+# Usage: tests/fuzz/run.sh [--if-built | --build-only] RUNS [BUILD_DIR]
+#   (default BUILD_DIR: build-fuzz in the source tree)
+#   --if-built: exit 77 (skipped) unless BUILD_DIR has been configured already, so that the
+#     test suite (fuzz.smoke) updates and runs a fuzz build but never starts one;
+#   --build-only: configure and build, run nothing (the set-up step; RUNS is not given).
 # Exit 77 (skipped) where clang++ or libFuzzer's runtime (libclang-rt-14-dev) is missing.
 set -euo pipefail
 if_built=0
+build_only=0
 if [[ "${1:-}" == --if-built ]]; then
   if_built=1
   shift
+elif [[ "${1:-}" == --build-only ]]; then
+  build_only=1
+  shift
 fi
-runs=${1:?usage: run.sh [--if-built] RUNS [BUILD_DIR]}
+usage="usage: run.sh [--if-built] RUNS [BUILD_DIR] | run.sh --build-only [BUILD_DIR]"
+if ((build_only)); then
+  runs=0
+else
+  runs=${1:?$usage}
+  shift
+  [[ "$runs" =~ ^[1-9][0-9]*$ ]] || { echo "run.sh: RUNS must be a positive integer, not '$runs'" >&2; exit 2; }
+fi
 src=$(cd "$(dirname "$0")/../.." && pwd)
-build=${2:-$src/build-fuzz}
+build=${1:-$src/build-fuzz}
 cxx=${CXX_FUZZ:-clang++}
 if ((if_built)) && [[ ! -f "$build/CMakeCache.txt" ]]; then
   echo "SKIPPED: no fuzz build in $build; create one with: tests/fuzz/run.sh 100000 $build"
@@ -37,12 +50,13 @@ fi
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 t0=$(date +%s)
-cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$cxx" \
-  -DGRANULAR_FUZZ=ON "${launcher[@]}" >"$probe/configure.log" 2>&1 ||
+cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
+  -DCMAKE_CXX_COMPILER="$cxx" -DGRANULAR_FUZZ=ON "${launcher[@]}" >"$probe/configure.log" 2>&1 ||
   { cat "$probe/configure.log"; exit 1; }
 cmake --build "$build" -j"${FUZZ_BUILD_JOBS:-2}" --target fuzz_study_spec fuzz_http_request \
   >"$build/build.log" 2>&1 || { tail -50 "$build/build.log"; exit 1; }
 echo "built the fuzz targets in $(( $(date +%s) - t0 )) s"
+((build_only)) && exit 0
 
 status=0
 for name in study_spec http_request; do
