@@ -357,6 +357,17 @@ std::vector<std::string> Store::studiesOfJob(const std::string& jobId) {
   return out;
 }
 
+std::vector<std::string> Store::studiesWithJobsEndedSince(double since) {
+  auto lease = m_impl->reader();
+  auto s = lease.db().prepare(
+      "SELECT DISTINCT s.id FROM study_jobs sj JOIN studies s ON s.key = sj.study "
+      "JOIN jobs j ON j.key = sj.job WHERE j.finished_at >= ? ORDER BY s.key");
+  s->bind(1, since);
+  std::vector<std::string> out;
+  while (s->step()) out.push_back(s->columnText(0));
+  return out;
+}
+
 std::optional<StudyDeleteOutcome> Store::deleteStudy(const std::string& studyId) {
   std::lock_guard lock(m_impl->writeMutex);
   Database& db = *m_impl->writer;

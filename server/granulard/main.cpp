@@ -69,6 +69,31 @@ std::jthread startWalCheckpoints(granular::schema::Store& store, std::chrono::se
   });
 }
 
+/// Every `period`, aggregates the results of the studies whose jobs ended since the last pass
+/// into the study cache (Api::aggregateEndedStudies), until the returned thread is stopped.
+std::jthread startStudyAggregation(const Api& api, std::chrono::milliseconds period) {
+  return std::jthread([&api, period](std::stop_token stop) {
+    const auto now = [] {
+      return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+          .count();
+    };
+    std::mutex mutex;
+    std::condition_variable_any wake;
+    std::unique_lock lock(mutex);
+    // a pass looks back one period further than the last one started: a job end written
+    // while that pass ran is not missed (a study seen twice costs a cache lookup)
+    double since = now();
+    const double overlap = std::chrono::duration<double>(period).count();
+    while (!stop.stop_requested()) {
+      wake.wait_for(lock, stop, period, [] { return false; });
+      if (stop.stop_requested()) break;
+      const double started = now();
+      api.aggregateEndedStudies(since - overlap);
+      since = started;
+    }
+  });
+}
+
 /// True when `program` is an executable path, or a name found in PATH.
 bool findExecutable(const std::string& program) {
   if (program.find('/') != std::string::npos) return ::access(program.c_str(), X_OK) == 0;
@@ -269,6 +294,7 @@ int main(int argc, char** argv) {
     }
     jobs.start();
     const std::jthread checkpoints = startWalCheckpoints(store, std::chrono::seconds(60));
+    const std::jthread aggregation = startStudyAggregation(api, std::chrono::seconds(1));
     std::printf("listening on %s\n", bound.c_str());
     std::fflush(stdout);
     const int signalNumber = server.run();

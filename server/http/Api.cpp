@@ -539,6 +539,24 @@ HttpResponse Api::cachedForStudy(const std::string& id, const std::string& name,
   return response;
 }
 
+std::size_t Api::aggregateEndedStudies(double since) const {
+  std::vector<std::string> ids;
+  try {
+    ids = m_store.studiesWithJobsEndedSince(since);
+  } catch (const std::exception& e) {
+    logLine(std::string("aggregating the studies of ended jobs: ") + e.what());
+    return 0;
+  }
+  for (const std::string& id : ids) {
+    try {
+      static_cast<void>(studyResults(id));
+    } catch (const std::exception& e) {
+      logLine("aggregating study " + id + ": " + e.what());
+    }
+  }
+  return ids.size();
+}
+
 HttpResponse Api::studyResults(const std::string& id) const {
   return cachedForStudy(id, "results", [&] { return makeStudyResults(id); });
 }

@@ -55,6 +55,12 @@ class Api {
   /// (internal errors become 500).
   HttpResponse handle(const HttpRequest& request, std::string& route) const;
 
+  /// Aggregates the results of every study with a job that ended at or after `since` [s since
+  /// the epoch] into the study cache (a study whose cached aggregate is current costs a
+  /// lookup), so that the first GET of its results after a job's end is served from the cache.
+  /// Returns the studies visited. granulard calls it every second; never throws.
+  std::size_t aggregateEndedStudies(double since) const;
+
   /// The routes this API serves (method and pattern), in the router's order.
   std::vector<RouteName> routes() const { return m_router.routes(); }
   /// The address actually bound (port 0 is known only then), for the Host and Origin checks.

@@ -19,6 +19,7 @@
 #include <boost/json.hpp>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -406,8 +407,10 @@ class JobRunner {
                                               const schema::Statistics& stats) {
     std::vector<std::string> out;
     if (!settle.settled) {
-      out.push_back("not settled: the run ended on " + settle.criterion + " at t = " +
-                    schema::formatNumber(settle.time) + " before a settle criterion held");
+      // the time is steps * dt: rounded to 1e-6 tau, 56.8 rather than 56.800000000000004
+      const double shown = std::round(settle.time * 1e6) / 1e6;
+      out.push_back("not settled: the run ended on " + settle.criterion +
+                    " at t = " + schema::formatNumber(shown) + " before a settle criterion held");
     }
     for (std::string& w : analysis::statisticsWarnings(stats)) out.push_back(std::move(w));
     return out;

@@ -25,6 +25,7 @@ import select
 import shutil
 import signal
 import socket
+import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -188,6 +189,23 @@ def test_lifecycle(tmp):
             wait_job(d, job["id"], timeout=300)
         s = d.json("GET", "/v1/studies/" + created["id"])
         check(s["state"] == "succeeded" and s["counts"]["succeeded"] == 6, "study not succeeded")
+        # the daemon aggregates a study when its jobs end, before anyone asks for its results
+        db = sqlite3.connect("file:%s?mode=ro" % os.path.join(d.data_dir, "granular.sqlite"),
+                             uri=True, timeout=10)
+        try:
+            deadline = time.monotonic() + 15
+            while True:
+                cached = db.execute(
+                    "SELECT c.body FROM study_cache c JOIN studies s ON s.key = c.study "
+                    "WHERE s.id = ? AND c.name = 'results'", (created["id"],)).fetchone()
+                if cached and sum(g["samples"] for g in json.loads(cached[0])["groups"]) == 6:
+                    break
+                check(time.monotonic() < deadline,
+                      "the study's results were not aggregated within 15 s of its last job: %s"
+                      % (cached[0][:200] if cached else None))
+                time.sleep(0.2)
+        finally:
+            db.close()
         listed = d.json("GET", "/v1/studies")["studies"]
         check(any(x["id"] == created["id"] for x in listed), "study not listed")
         by_study = d.json("GET", "/v1/jobs?study=%s&state=succeeded" % created["id"])["jobs"]

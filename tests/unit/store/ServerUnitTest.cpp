@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 #include <unistd.h>
+#include <chrono>
 
 #include <boost/json.hpp>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -444,6 +446,59 @@ TEST(StudyCache, KeyedOnTheFingerprintAndBounded) {
   notReady.status = 409;
   cache.put("s", "report", "f1", notReady);
   EXPECT_FALSE(cache.find("s", "report", "f1"));
+}
+
+TEST(StudyCache, AStudyIsAggregatedWhenOneOfItsJobsEndsBeforeAnyoneAsks) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("granular-study-aggregation-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    ApiRig rig(dir);
+    const auto [study, job] = submitTwoSeeds(rig.api);
+    std::string route;
+    const auto other = json::parse(
+        rig.api
+            .handle(postStudyRequest(R"({"base":{"n":100,"box":[6,6]},"sweep":{"seed":[3]}})"),
+                    route)
+            .body);
+    const std::string otherStudy(other.at("id").as_string());
+    // whether study_cache holds the study's aggregate, at whatever fingerprint
+    const auto cached = [&](const std::string& id) {
+      sqlite3* db = nullptr;
+      EXPECT_EQ(sqlite3_open((dir / "db.sqlite").c_str(), &db), SQLITE_OK);
+      sqlite3_stmt* s = nullptr;
+      EXPECT_EQ(sqlite3_prepare_v2(db,
+                                   "SELECT COUNT(*) FROM study_cache c JOIN studies s ON s.key = "
+                                   "c.study WHERE s.id = ? AND c.name = 'results'",
+                                   -1, &s, nullptr),
+                SQLITE_OK);
+      sqlite3_bind_text(s, 1, id.c_str(), -1, SQLITE_TRANSIENT);
+      EXPECT_EQ(sqlite3_step(s), SQLITE_ROW);
+      const int n = sqlite3_column_int(s, 0);
+      sqlite3_finalize(s);
+      sqlite3_close(db);
+      return n > 0;
+    };
+    const double before =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() -
+        1.0;
+    EXPECT_EQ(rig.api.aggregateEndedStudies(before), 0u);  // no job has ended yet
+    EXPECT_FALSE(cached(study));
+    ASSERT_TRUE(rig.store.markCancelled(job));
+    EXPECT_EQ(rig.api.aggregateEndedStudies(before), 1u);
+    EXPECT_TRUE(cached(study));        // stored without a GET
+    EXPECT_FALSE(cached(otherStudy));  // none of its jobs ended
+    // the stored aggregate is the one a GET serves, and says the job was cancelled
+    const HttpResponse results = rig.api.handle(get("/v1/studies/" + study + "/results"), route);
+    ASSERT_EQ(results.status, 200);
+    EXPECT_NE(results.body.find("cancelled"), std::string::npos) << results.body;
+    const double later =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() +
+        60.0;
+    EXPECT_EQ(rig.api.aggregateEndedStudies(later), 0u);
+  }
+  fs::remove_all(dir);
 }
 
 TEST(StudyCache, OutlivesTheDaemonInTheStoreUntilTheStudyChangesOrGoes) {

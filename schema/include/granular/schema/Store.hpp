@@ -268,7 +268,6 @@ class Store {
   /// The newest `limit` studies, newest first.
   std::vector<StudyRecord> studies(int limit);
   std::vector<StudyMember> studyMembers(const std::string& studyId);
-  /// Ids of the studies a job belongs to.
   /// A text that changes whenever the study's membership, one of its jobs' states or one of
   /// its results changes (re-ingested included); "" when there is no such study. What the
   /// caches of a study's aggregated results and plots are keyed on.
@@ -284,7 +283,11 @@ class Store {
   /// Stores (or replaces) the study's response under `name`; false if there is no such study.
   bool putStudyCache(const std::string& studyId, const std::string& name,
                      const std::string& fingerprint, const CachedResponse& response);
+  /// Ids of the studies a job belongs to.
   std::vector<std::string> studiesOfJob(const std::string& jobId);
+  /// Ids of the studies with a job that ended (succeeded, failed, cancelled) at or after
+  /// `since` [s since the epoch], oldest study first.
+  std::vector<std::string> studiesWithJobsEndedSince(double since);
   /// Deletes a study and, in the same transaction, those of its jobs that no other study uses
   /// (with their results, tables and plots). Returns the ids of the deleted jobs, or nullopt
   /// when there is no such study.
