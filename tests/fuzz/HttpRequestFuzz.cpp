@@ -72,8 +72,20 @@ struct Daemon {
 
 }  // namespace
 
+/// Inputs one store serves before a fresh one replaces it: what the accepted submissions
+/// queue would otherwise grow without end, each listing slower than the last (and an input's
+/// outcome ever more a matter of what came before it).
+constexpr int kInputsPerStore = 1000;
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static Daemon daemon;
+  static std::unique_ptr<Daemon> fresh;
+  static int served = 0;
+  if (!fresh || served++ == kInputsPerStore) {
+    fresh.reset();  // its directory goes before the next one takes the same name
+    fresh = std::make_unique<Daemon>();
+    served = 0;
+  }
+  Daemon& daemon = *fresh;
   http::request_parser<http::string_body> parser;
   parser.eager(true);
   parser.body_limit(daemon.limits.maxBodyBytes);
