@@ -26,7 +26,7 @@ using namespace granular::server;
 
 namespace {
 
-PlannerConfig config() { return PlannerConfig{"test-engine", 1, {}, GRANULAR_TEST_WORKER}; }
+PlannerConfig config() { return PlannerConfig{"test-engine", 1, {}, GRANULAR_TEST_WORKER, {}}; }
 
 /// The field of the ConfigError that planning `spec` throws ("" when it plans).
 std::string errorField(const std::string& spec) {

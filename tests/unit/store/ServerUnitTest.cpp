@@ -117,7 +117,7 @@ TEST(Sha256, KnownVectors) {
 TEST(Sha256, IdentityHashesOfExistingSpecsAreUnchanged) {
   // the job and study identities of client/examples/quickstart-study.json and of
   // tests/regression/specs/cylinder.json (as a study base, run on LAMMPS), as stored jobs have them
-  PlannerConfig config{"0.1.0", 1, {}, GRANULAR_TEST_WORKER};
+  PlannerConfig config{"0.1.0", 1, {}, GRANULAR_TEST_WORKER, {}};
   const auto quickstart = planStudyText(
       R"({"name":"quickstart-friction","base":{"scene":"periodic-rough","n":800,"box":[6,6],
           "law":"hooke","mu":0.5,"seed":1,"settle":{"max_time":30}},
@@ -173,7 +173,7 @@ TEST(JobSpecJson, TheEnergyCriterionIsInTheCanonicalTextOnlyWhereItDiffersFromTh
 }
 
 TEST(StudyPlanner, ExpandsTheCartesianProduct) {
-  PlannerConfig config{"test-engine", 2, {}, GRANULAR_TEST_WORKER};
+  PlannerConfig config{"test-engine", 2, {}, GRANULAR_TEST_WORKER, {}};
   const auto plan = planStudyText(
       R"({"name":"s","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
           "sweep":{"mu":[0,0.1,0.5],"seed":[1,2]}})",
@@ -188,13 +188,13 @@ TEST(StudyPlanner, ExpandsTheCartesianProduct) {
 }
 
 TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
-  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER, {}};
   const auto a = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})", config);
   const auto b = planStudyText(R"({"base":{"mu":6.4E-1,"n":1e2,"box":[6.0,6]}})", config);
   EXPECT_EQ(a.jobs[0].hash, b.jobs[0].hash);
   EXPECT_EQ(a.study.id, b.study.id);
   const auto c = planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]}})",
-                               PlannerConfig{"v2", 1, {}, GRANULAR_TEST_WORKER});
+                               PlannerConfig{"v2", 1, {}, GRANULAR_TEST_WORKER, {}});
   EXPECT_NE(a.jobs[0].hash, c.jobs[0].hash);
   const auto d =
       planStudyText(R"({"base":{"mu":0.64,"n":100,"box":[6,6]},"analysis":{"fcut":3}})", config);
@@ -202,7 +202,7 @@ TEST(StudyPlanner, IdentityIgnoresNumberSpellingButNotEngineVersion) {
 }
 
 TEST(StudyPlanner, ErrorsNameTheField) {
-  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER, {}};
   auto fieldOf = [&](const std::string& text) {
     try {
       planStudyText(text, config);
@@ -227,7 +227,7 @@ TEST(StudyPlanner, ErrorsNameTheField) {
 }
 
 TEST(StudyPlanner, EngineIsPartOfTheIdentityButItsDefaultIsNot) {
-  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER, {}};
   const auto plain = planStudyText(R"({"base":{"n":100,"box":[6,6]}})", config);
   const auto granular =
       planStudyText(R"({"base":{"n":100,"box":[6,6],"engine":"granular"}})", config);
@@ -243,7 +243,7 @@ TEST(StudyPlanner, EngineIsPartOfTheIdentityButItsDefaultIsNot) {
 }
 
 TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
-  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER, {}};
   const auto plan = planStudyText(
       R"({"name":"sa","kind":"speed-accuracy","base":{"scene":"periodic-flat","n":100,"box":[6,6]},
           "speed_accuracy":{"steps_per_collision":[1.5,10,50],"kn_factors":[0.01,0.25],
@@ -292,7 +292,7 @@ TEST(StudyPlanner, SpeedAccuracyExpandsTheSeriesAndTheReference) {
 }
 
 TEST(StudyPlanner, SpeedAccuracyErrorsNameTheField) {
-  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER};
+  PlannerConfig config{"v1", 1, {}, GRANULAR_TEST_WORKER, {}};
   auto fieldOf = [&](const std::string& extra) {
     try {
       planStudyText(R"({"base":{"n":100,"box":[6,6]},)" + extra + "}", config);
