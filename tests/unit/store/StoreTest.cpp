@@ -302,7 +302,11 @@ TEST(StoreWal, CheckpointTruncatesTheLog) {
   TempDir dir;
   Store store(dir.file("db.sqlite"));
   std::vector<NewJob> jobs;
-  for (int k = 0; k < 200; ++k) jobs.push_back(makeJob("j" + std::to_string(k), k));
+  for (int k = 0; k < 200; ++k) {
+    std::string id = "j";
+    id += std::to_string(k);  // not "j" + ...: GCC 12 warns (-Wrestrict) on that, wrongly
+    jobs.push_back(makeJob(id, k));
+  }
   store.insertStudy(makeStudy("wal"), jobs);
   const fs::path wal = dir.file("db.sqlite-wal");
   ASSERT_TRUE(fs::exists(wal));
