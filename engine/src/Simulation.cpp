@@ -536,6 +536,7 @@ double Simulation::State::advanceOnTeam(std::int64_t count, bool monitor, double
 void Simulation::step(std::int64_t steps) {
   State& s = *m_state;
   const auto t0 = std::chrono::steady_clock::now();
+  s.end = RunEnd::Running;  // a run that has ended (settled, time limit) steps on when asked
   s.advanceSteps(steps, false);
   s.wallSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.timedSteps += steps;

@@ -269,6 +269,18 @@ TEST(Settling, AColumnStillFallingIsNeverSettledByTheEnergyCriterion) {
   EXPECT_EQ(end, engine::RunEnd::TimeLimit) << engine::runEndName(end);
 }
 
+TEST(Scenes, StepAdvancesAfterARunHasEnded) {
+  SceneSpec spec = smallRough(0.5);
+  spec.settle.maxTime = 0.05;  // run() ends on the time limit after 500 steps
+  Simulation sim = Simulation::pour(spec);
+  ASSERT_EQ(sim.run(), engine::RunEnd::TimeLimit);
+  const std::int64_t ended = sim.stepCount();
+  const schema::Packing before = sim.packing();
+  sim.step(300);
+  EXPECT_EQ(sim.stepCount(), ended + 300);
+  EXPECT_FALSE(samePacking(before, sim.packing())) << "the column is still falling";
+}
+
 TEST(Stability, BlowUpStopsTheRunWithADiagnostic) {
   // far too soft springs for a head-on impact at 50 d/tau: the overlap bound is crossed
   SceneSpec spec = freeSpace();

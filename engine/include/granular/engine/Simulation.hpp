@@ -114,7 +114,8 @@ class Simulation {
   Simulation& operator=(Simulation&&) noexcept;
   ~Simulation();
 
-  /// Advances `steps` steps. Throws SimulationError on NaN, overlap beyond the bound or a
+  /// Advances `steps` steps, also after run() has ended (settled, time limit): the settle
+  /// criteria are not applied. Throws SimulationError on NaN, overlap beyond the bound or a
   /// kinetic-energy blow-up (checked every spec.checkInterval steps).
   void step(std::int64_t steps);
 
