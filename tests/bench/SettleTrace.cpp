@@ -5,12 +5,14 @@
 // particles), the potential energy per particle above the base, the rattler fraction, the
 // fraction of load-bearing contacts made or broken since the last line, the displacement of
 // the load-bearing particles since the last line (max, 99.9th percentile, rms), the mean and
-// largest net force on them [m g], and the criterion the engine itself would have applied.
+// largest net force on them [m g], the kinetic energy per particle of the column's vertical
+// quarter-wave mode and of everything else, and the criterion the engine itself would have applied.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <unordered_set>
 #include <vector>
 
@@ -106,6 +108,22 @@ int main(int argc, char** argv) {
     }
     double keAll = 0.0, keLoad = 0.0, pe = 0.0, fSum = 0.0, fMax = 0.0;
     std::size_t load = 0;
+    // The column's vertical quarter-wave mode (fixed at the base, free at the top): the
+    // projection of v_z on sin(pi (z - base) / 2H), H the pile's height. A pile that rings in it
+    // carries kinetic energy while its contacts stay put.
+    double height = 0.0;
+    for (std::size_t i = 0; i < mobile; ++i) {
+      height = std::max(height, p.particles[i].position[2] - base);
+    }
+    double modeVs = 0.0, modeSs = 0.0;
+    for (std::size_t i = 0; i < mobile; ++i) {
+      const auto& q = p.particles[i];
+      const double shape = std::sin(std::numbers::pi * (q.position[2] - base) /
+                                    (2.0 * std::max(height, 1.0)));
+      modeVs += q.mass * q.velocity[2] * shape;
+      modeSs += q.mass * shape * shape;
+    }
+    const double keMode = modeSs > 0.0 ? 0.5 * modeVs * modeVs / modeSs : 0.0;
     for (std::size_t i = 0; i < mobile; ++i) {
       const auto& q = p.particles[i];
       const double inertia = 0.4 * q.mass * q.radius * q.radius;
@@ -164,12 +182,14 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"t\":%.3f,\"step\":%lld,\"ke\":%.4g,\"ke_load\":%.4g,\"pe\":%.5g,\"ke_over_pe\":%.4g,"
         "\"rattlers\":%.4f,\"contacts\":%zu,\"z\":%.4f,\"changed\":%.4g,\"disp_max\":%.4g,"
-        "\"disp_p999\":%.4g,\"disp_rms\":%.4g,\"fnet_mean\":%.4g,\"fnet_max\":%.4g}\n",
+        "\"disp_p999\":%.4g,\"disp_rms\":%.4g,\"fnet_mean\":%.4g,\"fnet_max\":%.4g,"
+        "\"ke_mode\":%.4g,\"ke_rest\":%.4g}\n",
         sim.time(), static_cast<long long>(sim.stepCount()), keAll / nm,
         load ? keLoad / static_cast<double>(load) : 0.0, pe / nm, keAll / std::max(pe, 1e-300),
         1.0 - static_cast<double>(load) / nm, now.contacts.size(),
         load ? 2.0 * static_cast<double>(now.contacts.size()) / static_cast<double>(load) : 0.0,
-        changed, dMax, d999, dRms, load ? fSum / static_cast<double>(load) : 0.0, fMax);
+        changed, dMax, d999, dRms, load ? fSum / static_cast<double>(load) : 0.0, fMax,
+        keMode / nm, (keAll - keMode) / nm);
     std::fflush(stdout);
     last = std::move(now);
   }
