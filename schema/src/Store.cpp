@@ -24,6 +24,13 @@ constexpr int kWriteFlags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_
 
 constexpr const char* kStateNames[] = {"queued", "running", "succeeded", "failed", "cancelled"};
 
+// The first column of every row that `s` returns, as text.
+std::vector<std::string> firstColumnTexts(Statement& s) {
+  std::vector<std::string> out;
+  while (s.step()) out.push_back(s.columnText(0));
+  return out;
+}
+
 // The columns readJob() expects, in this order.
 #define GRANULAR_JOB_COLUMNS                                                                  \
   "key, id, hash, params, analysis, engine_version, seed, state, attempts, step, steps_max, " \
@@ -352,9 +359,7 @@ std::vector<std::string> Store::studiesOfJob(const std::string& jobId) {
       "SELECT s.id FROM study_jobs sj JOIN studies s ON s.key = sj.study "
       "JOIN jobs j ON j.key = sj.job WHERE j.id = ? ORDER BY s.key");
   s->bind(1, jobId);
-  std::vector<std::string> out;
-  while (s->step()) out.push_back(s->columnText(0));
-  return out;
+  return firstColumnTexts(*s);
 }
 
 std::vector<std::string> Store::studiesWithJobsEndedSince(double since) {
@@ -363,9 +368,7 @@ std::vector<std::string> Store::studiesWithJobsEndedSince(double since) {
       "SELECT DISTINCT s.id FROM study_jobs sj JOIN studies s ON s.key = sj.study "
       "JOIN jobs j ON j.key = sj.job WHERE j.finished_at >= ? ORDER BY s.key");
   s->bind(1, since);
-  std::vector<std::string> out;
-  while (s->step()) out.push_back(s->columnText(0));
-  return out;
+  return firstColumnTexts(*s);
 }
 
 std::optional<StudyDeleteOutcome> Store::deleteStudy(const std::string& studyId) {
@@ -729,9 +732,7 @@ std::vector<std::string> Store::plotNames(const std::string& jobId) {
   auto s = lease.db().prepare(
       "SELECT p.name FROM plots p JOIN jobs j ON j.key = p.job WHERE j.id = ? ORDER BY p.name");
   s->bind(1, jobId);
-  std::vector<std::string> out;
-  while (s->step()) out.push_back(s->columnText(0));
-  return out;
+  return firstColumnTexts(*s);
 }
 
 std::int64_t Store::contactCount(const std::string& jobId) {
