@@ -122,10 +122,6 @@ int main(int argc, char** argv) {
                                     (2.0 * std::max(height, 1.0)));
       modeVs += q.mass * q.velocity[2] * shape;
       modeSs += q.mass * shape * shape;
-    }
-    const double keMode = modeSs > 0.0 ? 0.5 * modeVs * modeVs / modeSs : 0.0;
-    for (std::size_t i = 0; i < mobile; ++i) {
-      const auto& q = p.particles[i];
       const double inertia = 0.4 * q.mass * q.radius * q.radius;
       double e = 0.0;
       for (int k = 0; k < 3; ++k) {
@@ -179,6 +175,7 @@ int main(int argc, char** argv) {
       }
     }
     const double nm = static_cast<double>(mobile);
+    const double keMode = modeSs > 0.0 ? 0.5 * modeVs * modeVs / modeSs : 0.0;
     std::printf(
         "{\"t\":%.3f,\"step\":%lld,\"ke\":%.4g,\"ke_load\":%.4g,\"pe\":%.5g,\"ke_over_pe\":%.4g,"
         "\"rattlers\":%.4f,\"contacts\":%zu,\"z\":%.4f,\"changed\":%.4g,\"disp_max\":%.4g,"
