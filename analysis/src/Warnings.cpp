@@ -1,11 +1,13 @@
 #include "granular/analysis/Warnings.hpp"
 
+#include <iomanip>
 #include <optional>
+#include <sstream>
 #include <utility>
 
 namespace granular::analysis {
 
-std::vector<std::string> statisticsWarnings(const schema::Statistics& stats) {
+std::vector<std::string> statisticsWarnings(const schema::Statistics& stats, double mu) {
   std::vector<std::string> out;
   const std::size_t bulk = stats.packing.bulkParticles;
   if (bulk == 0) {
@@ -13,6 +15,15 @@ std::vector<std::string> statisticsWarnings(const schema::Statistics& stats) {
   } else if (bulk < kMinReliableBulkParticles) {
     out.push_back("bulk holds " + std::to_string(bulk) + " particles (fewer than " +
                   std::to_string(kMinReliableBulkParticles) + "): phi_bulk and z_mean unreliable");
+  }
+  const double z = stats.packing.zMeanNoRattlers;
+  if (mu == 0.0 && bulk >= kMinReliableBulkParticles && z < kIsostaticFrictionless) {
+    std::ostringstream msg;
+    msg << std::setprecision(3) << "frictionless and below isostatic: z_mean_no_rattlers " << z
+        << " < " << kIsostaticFrictionless
+        << ", fewer contacts than a rigid frictionless packing has: the pile was still "
+           "rearranging when it was stopped";
+    out.push_back(msg.str());
   }
   const std::pair<const char*, const std::optional<schema::ForceDistribution>*> sets[] = {
       {"pfn", &stats.pfn},

@@ -402,9 +402,10 @@ class JobRunner {
     return s;
   }
 
-  /// The warnings of a run: it did not settle, then those of its statistics.
+  /// The warnings of a run: it did not settle, then those of its statistics (mu: the job's
+  /// friction).
   static std::vector<std::string> runWarnings(const schema::SettleOutcome& settle,
-                                              const schema::Statistics& stats) {
+                                              const schema::Statistics& stats, double mu) {
     std::vector<std::string> out;
     if (!settle.settled) {
       // the time is steps * dt: rounded to 1e-6 tau, 56.8 rather than 56.800000000000004
@@ -412,7 +413,7 @@ class JobRunner {
       out.push_back("not settled: the run ended on " + settle.criterion +
                     " at t = " + schema::formatNumber(shown) + " before a settle criterion held");
     }
-    for (std::string& w : analysis::statisticsWarnings(stats)) out.push_back(std::move(w));
+    for (std::string& w : analysis::statisticsWarnings(stats, mu)) out.push_back(std::move(w));
     return out;
   }
 
@@ -444,7 +445,7 @@ class JobRunner {
     }
     result.packing.scalars = result.statistics.packing;
     result.packing.settle = settle;
-    result.warnings = runWarnings(settle, result.statistics);
+    result.warnings = runWarnings(settle, result.statistics, m_in.job.mu);
     run.model = runModel(model, result.statistics);
     result.run = std::move(run);
     server::writeFileAtomically((fs::path(m_outDir) / "result.json").string(),

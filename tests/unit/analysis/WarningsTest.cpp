@@ -1,4 +1,5 @@
-// The warnings of a packing's statistics: a small or empty bulk, a skipped or unconverged fit.
+// The warnings of a packing's statistics: a small or empty bulk, a frictionless pile below
+// isostatic, a skipped or unconverged fit.
 
 #include <gtest/gtest.h>
 
@@ -18,7 +19,7 @@ TEST(Warnings, NoneForALargeBulkWithFits) {
   s.pfn.emplace();
   s.pfn->fit.emplace();
   s.pfn->fit->converged = true;
-  EXPECT_TRUE(statisticsWarnings(s).empty());
+  EXPECT_TRUE(statisticsWarnings(s, 0.5).empty());
 }
 
 TEST(Warnings, SmallBulkSkippedAndUnconvergedFits) {
@@ -29,14 +30,34 @@ TEST(Warnings, SmallBulkSkippedAndUnconvergedFits) {
   s.pfnWall.emplace();
   s.pfnWall->fit.emplace();
   s.pfnWall->fit->solverStatus = 5;
-  EXPECT_EQ(statisticsWarnings(s),
+  EXPECT_EQ(statisticsWarnings(s, 0.5),
             (std::vector<std::string>{
                 "bulk holds 6 particles (fewer than 100): phi_bulk and z_mean unreliable",
                 "pfn fit skipped: 35 samples in the fit range, at least 100 needed",
                 "pfn_wall fit did not converge (solver status 5)"}));
   s.packing.bulkParticles = 0;
-  EXPECT_EQ(statisticsWarnings(s).front(),
+  EXPECT_EQ(statisticsWarnings(s, 0.5).front(),
             "bulk region is empty: phi_bulk, z_mean and the bulk statistics are null");
+}
+
+TEST(Warnings, AFrictionlessPileBelowIsostaticWasStillRearranging) {
+  schema::Statistics s;
+  s.packing.bulkParticles = 3700;
+  s.packing.zMeanNoRattlers = 5.872;  // a 5 000-particle mu = 0 pile stopped in an avalanche
+  EXPECT_EQ(statisticsWarnings(s, 0.0),
+            (std::vector<std::string>{
+                "frictionless and below isostatic: z_mean_no_rattlers 5.87 < 6, fewer contacts "
+                "than a rigid frictionless packing has: the pile was still rearranging when it "
+                "was stopped"}));
+  // with friction a packing is rigid with fewer contacts
+  EXPECT_TRUE(statisticsWarnings(s, 0.5).empty());
+  // at rest, in a lull between avalanches, above 6
+  s.packing.zMeanNoRattlers = 6.068;
+  EXPECT_TRUE(statisticsWarnings(s, 0.0).empty());
+  // a bulk too small to tell gets only its own warning
+  s.packing.bulkParticles = 6;
+  s.packing.zMeanNoRattlers = 4.8;
+  EXPECT_EQ(statisticsWarnings(s, 0.0).size(), 1u);
 }
 
 TEST(Warnings, ATinyPileHasItsFitSkippedWithAReason) {
@@ -60,7 +81,7 @@ TEST(Warnings, ATinyPileHasItsFitSkippedWithAReason) {
   const std::string reason =
       std::to_string(stats.pfn->samples) + " samples in the fit range, at least 100 needed";
   EXPECT_EQ(stats.pfn->fitSkipped, reason);
-  const std::vector<std::string> warnings = statisticsWarnings(stats);
+  const std::vector<std::string> warnings = statisticsWarnings(stats, 0.5);
   EXPECT_NE(std::find(warnings.begin(), warnings.end(), "pfn fit skipped: " + reason),
             warnings.end());
   EXPECT_LT(stats.packing.bulkParticles, kMinReliableBulkParticles);
