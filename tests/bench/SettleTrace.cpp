@@ -6,7 +6,8 @@
 // fraction of load-bearing contacts made or broken since the last line, the displacement of
 // the load-bearing particles since the last line (max, 99.9th percentile, rms), the mean and
 // largest net force on them [m g], the kinetic energy per particle of the column's vertical
-// quarter-wave mode and of everything else, and the criterion the engine itself would have applied.
+// quarter-wave mode and of everything else, and the criterion the engine itself would have
+// applied.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
